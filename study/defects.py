@@ -1,0 +1,240 @@
+"""Defect injectors, regimes, and the contaminated dataset of one seed.
+
+Every defect that changes actions is executed in the simulator in closed loop:
+the scripted expert keeps acting, the perturbation is applied on top, and the
+recorded action is the one the arm executed, so states always follow from
+actions. Truncation alone is applied after the fact (it only cuts).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from study.demos import CLEAN, Dataset, DefectLabel, Demo, LabelTable
+from study.expert import Phase, ScriptedExpert
+from study.sim import ACTION_DIM, OBS_DIM, STATE_DIM, PickPlaceEnv, SimConfig
+
+INJECTORS = ("action_noise", "tremor", "truncation", "detour", "early_release")
+MAX_CLEAN_RETRIES = 20
+
+
+@dataclass
+class DefectParams:
+    """Injector parameters; `conf/defects/default.yaml` gives the reason for each."""
+
+    noise_phi: float = 0.9
+    noise_sigma_translation: float = 0.002
+    noise_sigma_rotation: float = 0.01
+    tremor_hz: float = 6.0
+    tremor_amplitude: float = 0.005
+    truncation_keep: tuple[float, float] = (0.45, 0.55)
+    detour_at: float = 0.5
+    detour_steps: int = 6
+    release_at: float = 0.5
+    release_jitter: float = 0.05
+
+    def __post_init__(self) -> None:
+        _require(0 <= self.noise_phi < 1, "defects.noise_phi", self.noise_phi, "[0, 1)")
+        for key in ("noise_sigma_translation", "noise_sigma_rotation", "tremor_amplitude", "release_jitter"):
+            _require(getattr(self, key) >= 0, f"defects.{key}", getattr(self, key), ">= 0")
+        _require(self.tremor_hz > 0, "defects.tremor_hz", self.tremor_hz, "> 0")
+        lo, hi = self.truncation_keep
+        _require(0 < lo <= hi < 1, "defects.truncation_keep", self.truncation_keep, "0 < lo <= hi < 1")
+        _require(0 < self.detour_at < 1, "defects.detour_at", self.detour_at, "(0, 1)")
+        _require(self.detour_steps >= 1, "defects.detour_steps", self.detour_steps, ">= 1")
+        _require(0 < self.release_at < 1, "defects.release_at", self.release_at, "(0, 1)")
+
+
+@dataclass
+class RegimeConfig:
+    """Which injectors contaminate the pool, and how much of it."""
+
+    name: str = "subtle"
+    injectors: list[str] = field(default_factory=lambda: ["action_noise", "tremor", "truncation", "detour"])
+    contamination: float = 0.4
+
+    def __post_init__(self) -> None:
+        _require(0 <= self.contamination <= 1, "regime.contamination", self.contamination, "[0, 1]")
+        unknown = [i for i in self.injectors if i not in INJECTORS]
+        if unknown:
+            raise ValueError(
+                f"regime.injectors has unknown injector {unknown[0]!r}; known: {', '.join(INJECTORS)}"
+            )
+        if self.contamination > 0 and not self.injectors:
+            raise ValueError("regime.injectors is empty but regime.contamination > 0")
+
+    def n_defective(self, pool_size: int) -> int:
+        return int(round(self.contamination * pool_size))
+
+
+def _require(ok: bool, key: str, value: object, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"{key}={value!r} is out of range: allowed {allowed}")
+
+
+@dataclass
+class Plan:
+    """Per-episode perturbations for one batched expert run."""
+
+    offsets: np.ndarray  # (B, T, ACTION_DIM) additive action perturbation
+    detour_at: np.ndarray  # (B,) carry progress that starts a detour, nan = none
+    detour_steps: int
+    release_at: np.ndarray  # (B,) carry progress that opens the gripper, nan = none
+
+    @classmethod
+    def clean(cls, batch: int, horizon: int, detour_steps: int = 1) -> Plan:
+        nan = np.full(batch, np.nan)
+        return cls(np.zeros((batch, horizon, ACTION_DIM)), nan, detour_steps, nan.copy())
+
+
+@dataclass
+class Episodes:
+    """What a batched expert run recorded, plus where perturbations fired."""
+
+    states: np.ndarray  # (B, T, STATE_DIM)
+    observations: np.ndarray  # (B, T, OBS_DIM)
+    actions: np.ndarray  # (B, T, ACTION_DIM)
+    success: np.ndarray  # (B,)
+    detour_step: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    release_step: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+
+def run_expert(env: PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episodes:
+    """Run the scripted expert on B fresh episodes at once under `plan`."""
+    horizon = env.config.horizon
+    batch = plan.offsets.shape[0]
+    state = env.reset(env.sample_objects(rng, batch))
+    noise = env.sample_noise(rng, batch)
+    expert = ScriptedExpert(env.config)
+    expert.reset(batch)
+    states = np.empty((batch, horizon, STATE_DIM))
+    obs = np.empty((batch, horizon, OBS_DIM))
+    actions = np.empty((batch, horizon, ACTION_DIM))
+    detour_step = np.full(batch, -1)
+    release_step = np.full(batch, -1)
+    rows = np.arange(batch)
+    for t in range(horizon):
+        states[:, t] = state.physical()
+        obs[:, t] = env.observe(state, noise[:, t])
+        action = expert.act(state) + plan.offsets[:, t]
+        progress = expert.carry_progress(state)
+        in_carry = expert.phase == Phase.CARRY
+
+        start = in_carry & (detour_step < 0) & (progress >= plan.detour_at)
+        detour_step[start] = t
+        k = t - detour_step
+        looping = (detour_step >= 0) & (k < plan.detour_steps) & (detour_step >= plan.detour_steps)
+        # Replay the last `detour_steps` moves backwards, then let the expert finish.
+        source = np.clip(detour_step - 1 - k, 0, None)
+        action[looping, :6] = -actions[rows[looping], source[looping], :6]
+
+        opens = in_carry & (release_step < 0) & (progress >= plan.release_at)
+        release_step[opens] = t
+        action[release_step >= 0, 6] = 0.0
+
+        actions[:, t] = env.clip_action(action)
+        state = env.step(state, actions[:, t])
+    return Episodes(states, obs, actions, env.success(state), detour_step, release_step)
+
+
+def make_plan(
+    injector: np.ndarray, params: DefectParams, config: SimConfig, rng: np.random.Generator
+) -> tuple[Plan, list[dict[str, float]]]:
+    """Perturbation plan for episodes whose injector names are given (CLEAN = none)."""
+    batch, horizon = len(injector), config.horizon
+    plan = Plan.clean(batch, horizon, params.detour_steps)
+    record: list[dict[str, float]] = [{} for _ in range(batch)]
+    for b in np.flatnonzero(injector == "action_noise"):
+        plan.offsets[b, :, :6] = _ar1(rng, horizon, params)
+        record[b] = {"phi": params.noise_phi, "sigma_translation": params.noise_sigma_translation}
+    for b in np.flatnonzero(injector == "tremor"):
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        phase = rng.uniform(0, 2 * np.pi)
+        wave = np.sin(2 * np.pi * params.tremor_hz * config.dt * np.arange(horizon) + phase)
+        plan.offsets[b, :, :3] = params.tremor_amplitude * wave[:, None] * direction
+        record[b] = {"hz": params.tremor_hz, "amplitude": params.tremor_amplitude, "phase": phase}
+    for b in np.flatnonzero(injector == "detour"):
+        plan.detour_at[b] = params.detour_at
+        record[b] = {"at_progress": params.detour_at, "steps": float(params.detour_steps)}
+    for b in np.flatnonzero(injector == "early_release"):
+        at = params.release_at + rng.uniform(-params.release_jitter, params.release_jitter)
+        plan.release_at[b] = at
+        record[b] = {"at_progress": float(at)}
+    return plan, record
+
+
+def _ar1(rng: np.random.Generator, horizon: int, params: DefectParams) -> np.ndarray:
+    """(T, 6) stationary AR(1) noise: x_t = phi x_{t-1} + sqrt(1 - phi^2) sigma e_t."""
+    sigma = np.repeat([params.noise_sigma_translation, params.noise_sigma_rotation], 3)
+    phi = params.noise_phi
+    eps = rng.normal(size=(horizon, 6)) * sigma
+    out = np.empty_like(eps)
+    out[0] = eps[0]
+    for t in range(1, horizon):
+        out[t] = phi * out[t - 1] + np.sqrt(1 - phi**2) * eps[t]
+    return out
+
+
+def assign_defects(regime: RegimeConfig, pool_size: int, rng: np.random.Generator) -> np.ndarray:
+    """(pool,) injector name per episode: equal shares, random positions."""
+    names = np.full(pool_size, CLEAN, dtype=object)
+    chosen = rng.permutation(pool_size)[: regime.n_defective(pool_size)]
+    for k, b in enumerate(chosen):
+        names[b] = regime.injectors[k % len(regime.injectors)]
+    return names
+
+
+def make_dataset(
+    regime: RegimeConfig, params: DefectParams, config: SimConfig, pool_size: int, seed: int
+) -> Dataset:
+    """The contaminated pool of one (regime, seed); bit-identical for a seed."""
+    assign_rng, plan_rng, sim_rng, cut_rng, id_rng = (
+        np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)
+    )
+    env = PickPlaceEnv(config)
+    if pool_size < 1:
+        raise ValueError(f"pool_size={pool_size} is out of range: allowed >= 1")
+    injector = assign_defects(regime, pool_size, assign_rng)
+    plan, record = make_plan(injector, params, config, plan_rng)
+    episodes = run_expert(env, sim_rng, plan)
+    _rerun_failed_clean(env, sim_rng, injector, episodes)
+
+    ids = [f"demo-{i:04d}" for i in id_rng.permutation(pool_size)]
+    demos, labels = [], {}
+    for b, demo_id in enumerate(ids):
+        stop, label = config.horizon, DefectLabel(CLEAN)
+        name = str(injector[b])
+        if name == "truncation":
+            lo, hi = params.truncation_keep
+            stop = int(round(config.horizon * cut_rng.uniform(lo, hi)))
+            label = DefectLabel(name, stop, config.horizon, {"keep": stop / config.horizon})
+        elif name == "detour":
+            s = int(episodes.detour_step[b])
+            label = DefectLabel(name, s, s + params.detour_steps, record[b])
+        elif name == "early_release":
+            label = DefectLabel(name, int(episodes.release_step[b]), config.horizon, record[b])
+        elif name != CLEAN:
+            label = DefectLabel(name, 0, config.horizon, record[b])
+        demos.append(
+            Demo(demo_id, episodes.states[b, :stop], episodes.observations[b, :stop], episodes.actions[b, :stop])
+        )
+        labels[demo_id] = label
+    demos.sort(key=lambda d: d.demo_id)
+    return Dataset(tuple(demos), LabelTable(labels))
+
+
+def _rerun_failed_clean(
+    env: PickPlaceEnv, rng: np.random.Generator, injector: np.ndarray, episodes: Episodes
+) -> None:
+    """A clean demo is a successful expert episode: redraw the rare failures."""
+    for _ in range(MAX_CLEAN_RETRIES):
+        failed = np.flatnonzero(((injector == CLEAN) | (injector == "truncation")) & ~episodes.success)
+        if len(failed) == 0:
+            return
+        redo = run_expert(env, rng, Plan.clean(len(failed), env.config.horizon))
+        for name in ("states", "observations", "actions", "success"):
+            getattr(episodes, name)[failed] = getattr(redo, name)
+    raise RuntimeError(f"the scripted expert kept failing after {MAX_CLEAN_RETRIES} redraws")

@@ -1,0 +1,131 @@
+"""Behaviour cloning: a three-layer MLP from observation to action, in PyTorch."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import nn
+
+from study.demos import Demo
+
+
+@dataclass
+class PolicyConfig:
+    """Training choices; `conf/policy/mlp.yaml` gives the reason for each."""
+
+    hidden: int = 256
+    lr: float = 3e-4
+    weight_decay: float = 0.0
+    batch_size: int = 256
+    steps: int = 3000
+    warmup_steps: int = 100
+    std_floor: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for key in ("hidden", "batch_size", "steps"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"policy.{key}={getattr(self, key)!r} is invalid: must be >= 1")
+        if not self.lr > 0:
+            raise ValueError(f"policy.lr={self.lr!r} is invalid: must be > 0")
+
+
+class Normalizer(nn.Module):
+    """Per-dimension affine map fitted to the training set (stored as buffers)."""
+
+    def __init__(self, data: np.ndarray, std_floor: float) -> None:
+        super().__init__()
+        self.register_buffer("mean", torch.as_tensor(data.mean(0), dtype=torch.float32))
+        self.register_buffer("std", torch.as_tensor(np.maximum(data.std(0), std_floor), dtype=torch.float32))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+    def inverse(self, y: torch.Tensor) -> torch.Tensor:
+        return y * self.std + self.mean
+
+
+class MLPPolicy(nn.Module):
+    """obs -> Linear-ReLU-Linear-ReLU-Linear -> action, normalised both ends."""
+
+    def __init__(self, obs: np.ndarray, actions: np.ndarray, config: PolicyConfig) -> None:
+        super().__init__()
+        self.obs_norm = Normalizer(obs, config.std_floor)
+        self.act_norm = Normalizer(actions, config.std_floor)
+        h = config.hidden
+        self.net = nn.Sequential(
+            nn.Linear(obs.shape[1], h), nn.ReLU(), nn.Linear(h, h), nn.ReLU(), nn.Linear(h, actions.shape[1])
+        )
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Normalised action prediction (what the loss compares)."""
+        return self.net(self.obs_norm(obs))
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        x = torch.as_tensor(obs, dtype=torch.float32)
+        return self.act_norm.inverse(self(x)).numpy().astype(np.float64)
+
+    def flops_per_sample(self) -> int:
+        """Multiply-adds x2 of one forward pass; a training step costs ~3x this."""
+        return sum(2 * m.in_features * m.out_features for m in self.net if isinstance(m, nn.Linear))
+
+
+@dataclass
+class TrainResult:
+    policy: MLPPolicy
+    losses: np.ndarray  # (steps,) training loss per step
+    seconds: float
+    samples: int
+
+
+def training_arrays(demos: list[Demo]) -> tuple[np.ndarray, np.ndarray]:
+    return np.concatenate([d.observations for d in demos]), np.concatenate([d.actions for d in demos])
+
+
+def train_policy(
+    demos: list[Demo],
+    config: PolicyConfig,
+    seed: int,
+    on_step: Callable[[int, float], None] | None = None,
+) -> TrainResult:
+    """Fit an MLP by MSE on normalised actions; deterministic for a seed on CPU."""
+    torch.manual_seed(seed)
+    generator = torch.Generator().manual_seed(seed)
+    obs, actions = training_arrays(demos)
+    policy = MLPPolicy(obs, actions, config)
+    x = torch.as_tensor(obs, dtype=torch.float32)
+    y = policy.act_norm(torch.as_tensor(actions, dtype=torch.float32))
+    optimiser = torch.optim.AdamW(policy.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, _warmup_cosine(config))
+    losses = np.empty(config.steps)
+    start = time.perf_counter()
+    for step in range(config.steps):
+        idx = torch.randint(len(x), (config.batch_size,), generator=generator)
+        loss = nn.functional.mse_loss(policy(x[idx]), y[idx])
+        optimiser.zero_grad(set_to_none=True)
+        loss.backward()
+        optimiser.step()
+        schedule.step()
+        losses[step] = loss.item()
+        if not math.isfinite(losses[step]):
+            raise FloatingPointError(
+                f"training loss became {losses[step]} at step {step}; lower policy.lr (now {config.lr})"
+            )
+        if on_step is not None:
+            on_step(step, losses[step])
+    return TrainResult(policy.eval(), losses, time.perf_counter() - start, config.steps * config.batch_size)
+
+
+def _warmup_cosine(config: PolicyConfig) -> Callable[[int], float]:
+    def factor(step: int) -> float:
+        if step < config.warmup_steps:
+            return (step + 1) / config.warmup_steps
+        done = (step - config.warmup_steps) / max(1, config.steps - config.warmup_steps)
+        return 0.5 * (1 + math.cos(math.pi * min(done, 1.0)))
+
+    return factor
