@@ -43,3 +43,9 @@ def checked_scores(metric: Metric, views: Sequence[DemoView], demo_ids: Sequence
             f"({len(bad)} non-finite scores in all); fix the metric or its parameters"
         )
     return scores
+
+
+def require(ok: bool, param: str, value: object, allowed: str) -> None:
+    """Reject a metric parameter, naming its config key `metric.<param>` and the allowed range."""
+    if not ok:
+        raise ValueError(f"metric.{param}={value!r} is out of range: allowed {allowed}")

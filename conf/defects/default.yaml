@@ -1,0 +1,15 @@
+# Injector parameters (study/defects.py). Chosen for physical sense, not fitted.
+defaults:
+  - defects_schema
+  - _self_
+
+noise_phi: 0.9                  # AR(1) correlation 0.9 per 50 ms step: drifts of ~0.5 s, like a shaky hand
+noise_sigma_translation: 0.002  # 4 cm/s velocity noise: visibly shaky, yet the expert still finishes ~97%
+noise_sigma_rotation: 0.01      # 0.2 rad/s wrist wobble
+tremor_hz: 6.0                  # essential-tremor band (4-8 Hz), below the 10 Hz Nyquist limit of 20 Hz control
+tremor_amplitude: 0.005         # 0.1 m/s peak velocity, ~3 mm peak displacement
+truncation_keep: [0.45, 0.55]   # the episode is cut to about half its length
+detour_at: 0.5                  # the loop starts halfway through the carry
+detour_steps: 6                 # 0.3 s of motion replayed backwards before the expert resumes
+release_at: 0.5                 # the gripper opens halfway through the carry: same place in state space
+release_jitter: 0.05            # +-5% of the carry, so release points cluster rather than coincide

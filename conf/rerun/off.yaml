@@ -1,0 +1,5 @@
+defaults:
+  - rerun_schema
+  - _self_
+
+mode: "off"

@@ -1,0 +1,7 @@
+# @package _global_
+# The paper's protocol sizes.
+scale:
+  name: paper
+  pool_size: 400    # at 40% contamination the kept pool (240) always holds N=150
+  n_train: 150      # every condition trains on exactly N=150 demos (the paper)
+  n_rollouts: 50    # 50 fresh evaluation episodes (the paper)

@@ -1,0 +1,12 @@
+# @package _global_
+# Tiny sizes for tests and CI: the same code, seconds per job.
+scale:
+  name: smoke
+  pool_size: 40
+  n_train: 12
+  n_rollouts: 6
+policy:
+  steps: 60
+rerun:
+  max_demos: 40
+  max_rollouts: 6

@@ -1,0 +1,61 @@
+"""On-disk cache of contaminated datasets, keyed by every value they depend on.
+
+Jobs of the same (regime, seed) share one file. The key is a hash of the
+generating config plus `DATASET_VERSION` (bump it when generation code
+changes); a checksum beside the file catches corruption, and any entry that
+does not verify is rebuilt, never used.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import tempfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from study.demos import Dataset
+
+DATASET_VERSION = 1
+log = logging.getLogger(__name__)
+
+
+def config_hash(values: Mapping[str, Any]) -> str:
+    text = json.dumps(values, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def file_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def cached_dataset(cache_dir: Path, name: str, key: Mapping[str, Any], build: Callable[[], Dataset]) -> Dataset:
+    """Load the dataset for `key`, or build it and store it atomically."""
+    digest = config_hash({"version": DATASET_VERSION, **key})
+    path = cache_dir / f"{name}-{digest}.npz"
+    checksum = path.with_suffix(".sha256")
+    if path.exists():
+        try:
+            if checksum.read_text().strip() != file_digest(path):
+                raise ValueError("checksum mismatch")
+            return Dataset.load(path)
+        except Exception as err:  # any unreadable entry is rebuilt
+            log.warning("dataset cache entry %s is corrupt (%s); rebuilding it", path.name, err)
+    dataset = build()
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile(dir=cache_dir, suffix=".npz", delete=False) as tmp:
+        dataset.save(Path(tmp.name))
+    write_atomic(checksum, file_digest(Path(tmp.name)))
+    os.replace(tmp.name, path)
+    return dataset
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write via a temporary file and rename: a reader never sees half a file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", delete=False) as tmp:
+        tmp.write(text)
+    os.replace(tmp.name, path)

@@ -1,0 +1,177 @@
+"""One study job, from config values to its saved outputs; no Hydra in here.
+
+build (or load) the pool -> score -> detection AUROC -> curate -> sample N ->
+train -> evaluate -> write scores.csv, policy.pt, recording.rrd, result.json.
+`result.json` is written last and atomically: it exists only for a job that
+finished, so its presence is what "done" means.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from study.cache import cached_dataset, write_atomic
+from study.config import CurationConfig, RerunConfig, ScaleConfig
+from study.curation import keep_top, oracle_scores, rank_demos, resolve_keep_fraction, sample_training
+from study.defects import DefectParams, RegimeConfig, make_dataset
+from study.demos import Dataset
+from study.detection import auroc, per_defect_auroc
+from study.metrics.base import Metric, checked_scores
+from study.policy import PolicyConfig, train_policy
+from study.progress import progress
+from study.recording import write_recording
+from study.rollouts import eval_episodes, evaluate
+from study.sim import PickPlaceEnv, SimConfig
+
+log = logging.getLogger(__name__)
+RESULT = "result.json"
+CURATION_SEED_TAG = 7_919  # separates the N-sample stream from the data and eval streams
+
+
+@dataclass
+class JobSpec:
+    """Everything a job needs, as plain typed values."""
+
+    regime: RegimeConfig
+    metric_name: str
+    metric: Metric | None  # None for the label-reading `oracle` and for `none`
+    seed: int
+    sim: SimConfig
+    defects: DefectParams
+    policy: PolicyConfig
+    scale: ScaleConfig
+    curation: CurationConfig
+    rerun: RerunConfig
+    out_dir: Path
+    cache_dir: Path
+    config_hash: str
+    threads: int = 1
+
+
+def dataset_key(spec: JobSpec) -> dict[str, Any]:
+    return {
+        "regime": asdict(spec.regime),
+        "defects": asdict(spec.defects),
+        "sim": asdict(spec.sim),
+        "pool_size": spec.scale.pool_size,
+        "seed": spec.seed,
+    }
+
+
+def load_pool(spec: JobSpec) -> Dataset:
+    def build() -> Dataset:
+        return make_dataset(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed)
+
+    name = f"{spec.regime.name}-seed{spec.seed}"
+    return cached_dataset(spec.cache_dir, name, dataset_key(spec), build)
+
+
+def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
+    """Scores through the metric interface (views only); oracle and none apart."""
+    if spec.metric_name == "oracle":
+        return oracle_scores(dataset.ids, dataset.labels)
+    if spec.metric is None:
+        return np.zeros(len(dataset.ids))
+    # Score in demo-id order, whatever order the pool arrived in: a metric that
+    # depends on row order (a random forest) then still gives the same numbers.
+    order = np.argsort(dataset.ids, kind="stable")
+    views = dataset.views()
+    ids = [dataset.ids[i] for i in order]
+    scores = np.empty(len(order))
+    scores[order] = checked_scores(spec.metric, [views[i] for i in order], ids)
+    return scores
+
+
+def run_job(spec: JobSpec) -> dict[str, Any]:
+    """Run one job and write its outputs into `spec.out_dir`; returns result.json's dict."""
+    torch.set_num_threads(spec.threads)
+    started = time.perf_counter()
+    keep_fraction = 1.0 if spec.metric_name == "none" else resolve_keep_fraction(
+        spec.curation.keep_fraction, spec.regime.contamination
+    )
+    dataset = load_pool(spec)
+    t0 = time.perf_counter()
+    scores = score_pool(spec, dataset)
+    score_seconds = time.perf_counter() - t0
+
+    is_clean = dataset.labels.is_clean(dataset.ids)
+    defects = dataset.labels.defects(dataset.ids)
+    detect = spec.metric_name != "none"
+    table = keep_top(rank_demos(dataset.ids, scores), keep_fraction)
+    table["defect"] = dataset.labels.defects(list(table["demo_id"]))  # joined by id, after scoring
+    kept = list(table.loc[table["kept"], "demo_id"])
+    rng = np.random.default_rng(np.random.SeedSequence([spec.seed, CURATION_SEED_TAG]))
+    train_ids = sample_training(kept, spec.scale.n_train, rng)
+    table["trained"] = table["demo_id"].isin(train_ids)
+
+    bar = progress(total=spec.policy.steps, desc=f"train {spec.regime.name}/{spec.metric_name}/{spec.seed}")
+    trained = train_policy(dataset.by_id(train_ids), spec.policy, spec.seed, on_step=lambda *_: bar.update())
+    bar.close()
+    env = PickPlaceEnv(spec.sim)
+    t0 = time.perf_counter()
+    rollouts = evaluate(env, trained.policy.act, *eval_episodes(env, spec.seed, spec.scale.n_rollouts))
+    eval_seconds = time.perf_counter() - t0
+
+    spec.out_dir.mkdir(parents=True, exist_ok=True)
+    write_atomic(spec.out_dir / "scores.csv", table.to_csv(index=False))
+    torch.save(trained.policy.state_dict(), spec.out_dir / "policy.pt")
+    t0 = time.perf_counter()
+    if spec.rerun.mode != "off":
+        write_recording(
+            spec.out_dir / "recording.rrd",
+            job=f"{spec.regime.name}_{spec.metric_name}_seed{spec.seed}",
+            sim=spec.sim,
+            dataset=dataset,
+            table=table,
+            losses=trained.losses,
+            rollouts=rollouts,
+            caps=spec.rerun,
+        )
+    record_seconds = time.perf_counter() - t0
+
+    defective_trained = int(sum(not dataset.labels[i].is_clean for i in train_ids))
+    result = {
+        "regime": spec.regime.name,
+        "metric": spec.metric_name,
+        "seed": spec.seed,
+        "scale": spec.scale.name,
+        "status": "ok",
+        "auroc": auroc(scores, is_clean) if detect else None,
+        "auroc_by_defect": per_defect_auroc(scores, defects) if detect and spec.regime.contamination > 0 else {},
+        "success_rate": rollouts.success_rate,
+        "rollout_success": [bool(s) for s in rollouts.success],
+        "n_train_demos": len(train_ids),
+        "n_rollouts": spec.scale.n_rollouts,
+        "n_kept": len(kept),
+        "pool_size": len(dataset.ids),
+        "keep_fraction": keep_fraction,
+        "train_defect_share": defective_trained / len(train_ids),
+        "kept_defect_share": float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
+        "final_loss": float(trained.losses[-50:].mean()),
+        "train_samples_per_second": trained.samples / trained.seconds,
+        "score_seconds": score_seconds,
+        "train_seconds": trained.seconds,
+        "eval_seconds": eval_seconds,
+        "record_seconds": record_seconds,
+        "total_seconds": time.perf_counter() - started,
+        "config_hash": spec.config_hash,
+    }
+    write_atomic(spec.out_dir / RESULT, json.dumps(result, indent=2))
+    return result
+
+
+def finished(out_dir: Path, config_hash: str) -> bool:
+    """True if `out_dir` holds a complete result of this very config."""
+    try:
+        result = json.loads((out_dir / RESULT).read_text())
+    except (OSError, ValueError):
+        return False
+    return result.get("status") == "ok" and result.get("config_hash") == config_hash

@@ -1,0 +1,26 @@
+"""Shared fixtures: small datasets built once per test session."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+os.environ.setdefault("RERUN_ANALYTICS", "0")
+
+from study.defects import DefectParams, RegimeConfig, make_dataset  # noqa: E402
+from study.demos import Dataset  # noqa: E402
+from study.sim import SimConfig  # noqa: E402
+
+SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
+STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)
+
+
+@pytest.fixture(scope="session")
+def subtle_pool() -> Dataset:
+    return make_dataset(SUBTLE, DefectParams(), SimConfig(), 200, seed=3)
+
+
+@pytest.fixture(scope="session")
+def structural_pool() -> Dataset:
+    return make_dataset(STRUCTURAL, DefectParams(), SimConfig(), 200, seed=3)
