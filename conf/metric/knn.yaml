@@ -1,0 +1,5 @@
+# Minus the mean distance to the k nearest demos in standardised state-trajectory + action features.
+_target_: study.metrics.knn.KNN
+name: knn
+k: 5          # a few neighbours: robust to one near-duplicate, still local in a 400-demo pool
+n_points: 10  # state path sampled at 10 normalised times: the task's phases, not its per-step noise

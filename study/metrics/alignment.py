@@ -1,0 +1,41 @@
+"""Alignment: agreement of a demo's state trajectory with the pool's mean trajectory.
+
+Each state trajectory is resampled to `n_points` normalised times u_j (so a
+truncated demo is stretched, and its missing ending shows up as a mismatch),
+each state dimension is z-scored over all demos and times, and
+
+    m(u_j)  = (1 / n) sum_i z_i(u_j)                     the pool's aggregate behaviour
+    score_i = -(1 / n_points) sum_j || z_i(u_j) - m(u_j) ||_2
+
+Higher = closer to what most demos do. Like a consensus filter it assumes
+the majority of the pool is good and multimodal pools hurt it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from study.demos import DemoView
+from study.metrics import features
+from study.metrics.base import require_int
+
+
+@dataclass
+class Alignment:
+    """Minus the mean over normalised time of the distance to the pool's mean state trajectory."""
+
+    name: str = "alignment"
+    n_points: int = 50
+
+    def __post_init__(self) -> None:
+        self.n_points = require_int("n_points", self.n_points, 2)
+
+    def score(self, views: Sequence[DemoView]) -> np.ndarray:
+        path = features.resample(features.states(views), self.n_points)  # (n, n_points, d_s)
+        flat = path.reshape(-1, path.shape[2])
+        scale = flat.std(axis=0)
+        z = (path - flat.mean(axis=0)) / np.where(scale > 0, scale, 1.0)
+        return -np.linalg.norm(z - z.mean(axis=0), axis=2).mean(axis=1)

@@ -1,0 +1,123 @@
+"""Trajectory-level features shared by several metrics, vectorised over ragged pools.
+
+Demos in a pool have different lengths (truncation, real logs), so per-demo
+loops would dominate the cost at 10^5 demos. Every feature here works on a
+`Ragged` array: all demos' rows concatenated, plus their lengths, so one
+numpy call (`reduceat`, fancy indexing) covers the whole pool.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from study.demos import DemoView
+
+
+@dataclass(frozen=True)
+class Ragged:
+    """Rows of n segments concatenated: `data` (sum(lengths), d), `lengths` (n,), lengths >= 0."""
+
+    data: np.ndarray
+    lengths: np.ndarray
+
+    @property
+    def starts(self) -> np.ndarray:
+        return np.concatenate([[0], np.cumsum(self.lengths)[:-1]]).astype(np.intp)
+
+    @property
+    def n(self) -> int:
+        return len(self.lengths)
+
+    @classmethod
+    def stack(cls, arrays: Sequence[np.ndarray], what: str) -> Ragged:
+        """Concatenate 2-D arrays sharing their column count; `what` names them in errors."""
+        widths = {a.shape[1] for a in arrays}
+        if len(widths) != 1:
+            raise ValueError(f"all demos must have the same number of {what} columns, got {sorted(widths)}")
+        lengths = np.array([len(a) for a in arrays], dtype=np.intp)
+        return cls(np.concatenate(arrays, axis=0), lengths)
+
+
+def states(views: Sequence[DemoView]) -> Ragged:
+    return Ragged.stack([v.states for v in views], "state")
+
+
+def actions(views: Sequence[DemoView]) -> Ragged:
+    return Ragged.stack([v.actions for v in views], "action")
+
+
+def differences(r: Ragged) -> Ragged:
+    """First differences x[t+1] - x[t] inside each segment (a segment of T rows gives T-1)."""
+    diff = np.diff(r.data, axis=0)
+    # Row starts[i] - 1 of `diff` straddles segments i-1 and i; drop those boundary rows.
+    ends = np.cumsum(r.lengths)[:-1] - 1
+    keep = np.ones(len(diff), dtype=bool)
+    keep[ends[(ends >= 0) & (ends < len(diff))]] = False
+    return Ragged(diff[keep], np.maximum(r.lengths - 1, 0))
+
+
+def moments(r: Ragged) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per-segment, per-column mean, std (ddof 0), min and max, each (n, d); 0 for empty segments.
+
+    The std is two-pass (subtract the segment mean first) to avoid the
+    cancellation of E[x^2] - E[x]^2 on signals with a large offset.
+    """
+    d = r.data.shape[1]
+    out = [np.zeros((r.n, d)) for _ in range(4)]
+    full = r.lengths > 0
+    if not full.any():
+        return out[0], out[1], out[2], out[3]
+    lengths = r.lengths[full]
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])  # empty segments hold no rows
+    mean = np.add.reduceat(r.data, starts, axis=0) / lengths[:, None]
+    centred = r.data - np.repeat(mean, lengths, axis=0)
+    out[0][full] = mean
+    out[1][full] = np.sqrt(np.add.reduceat(centred**2, starts, axis=0) / lengths[:, None])
+    out[2][full] = np.minimum.reduceat(r.data, starts, axis=0)
+    out[3][full] = np.maximum.reduceat(r.data, starts, axis=0)
+    return out[0], out[1], out[2], out[3]
+
+
+def summary(r: Ragged) -> np.ndarray:
+    """(n, 4 d) per-column mean, std, min, max of each segment."""
+    return np.concatenate(moments(r), axis=1)
+
+
+def action_summary(views: Sequence[DemoView]) -> np.ndarray:
+    """(n, 8 d_a): summary of the actions and of their step-to-step changes.
+
+    The actions capture where the operator drove the arm; their differences
+    capture how abruptly (noise, tremor and jerky corrections live there).
+    """
+    acts = actions(views)
+    return np.concatenate([summary(acts), summary(differences(acts))], axis=1)
+
+
+def resample(r: Ragged, n_points: int) -> np.ndarray:
+    """(n, n_points, d): each segment linearly interpolated at n_points evenly spaced normalised times.
+
+    Normalised time u in [0, 1] maps to fractional row u (T - 1), so demos of
+    any length T >= 1 become comparable; a one-row segment is held constant.
+    """
+    if (r.lengths < 1).any():
+        raise ValueError("resampling needs every segment to have at least one row")
+    u = np.linspace(0.0, 1.0, n_points)
+    pos = u[None, :] * (r.lengths[:, None] - 1)  # (n, n_points) fractional row inside the segment
+    lo = np.floor(pos).astype(np.intp)
+    hi = np.minimum(lo + 1, r.lengths[:, None] - 1)
+    w = (pos - lo)[..., None]
+    base = r.starts[:, None]
+    return r.data[base + lo] * (1.0 - w) + r.data[base + hi] * w
+
+
+def padded(r: Ragged, rows: np.ndarray, width: int) -> np.ndarray:
+    """(len(rows), width) the 1-column segments `rows` of r, left-aligned and zero-padded."""
+    lengths, starts = r.lengths[rows], r.starts[rows]
+    out = np.zeros((len(rows), width))
+    row = np.repeat(np.arange(len(rows)), lengths)
+    col = np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    out[row, col] = r.data[np.repeat(starts, lengths) + col, 0]
+    return out

@@ -1,0 +1,40 @@
+"""Isolation forest on action summaries: how easily a demo is isolated from the pool.
+
+Liu, Ting, Zhou (2008), "Isolation Forest", ICDM. Random axis-aligned splits
+isolate an outlier in few steps; with h(x) the path length averaged over
+trees and c(m) the average path length of an unsuccessful BST search over m
+samples, the anomaly score is s(x) = 2^(-E[h(x)] / c(m)). scikit-learn's
+`score_samples` returns -s(x), so higher = more normal = better demo, used as
+is. The forest is fitted on the pool being scored (unsupervised: no clean
+reference set exists at curation time). Features: `features.action_summary`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from sklearn.ensemble import IsolationForest
+
+from study.demos import DemoView
+from study.metrics import features
+from study.metrics.base import require_int
+
+
+@dataclass
+class IForest:
+    """`IsolationForest.score_samples` of each demo's action summary, fitted on the pool itself."""
+
+    name: str = "iforest"
+    n_estimators: int = 200
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        self.n_estimators = require_int("n_estimators", self.n_estimators, 1)
+        self.seed = require_int("seed", self.seed, 0)
+
+    def score(self, views: Sequence[DemoView]) -> np.ndarray:
+        x = features.action_summary(views)
+        forest = IsolationForest(n_estimators=self.n_estimators, random_state=self.seed)
+        return forest.fit(x).score_samples(x)

@@ -1,0 +1,119 @@
+"""Smoothness: spectral arc length (SPARC) of the end-effector speed profile.
+
+Balasubramanian, Melendez-Calderon, Roby-Brami, Burdet (2015), "On the analysis
+of movement smoothness", J NeuroEng Rehab 12:112. For a speed profile v of N
+samples at rate f_s:
+
+    nfft  = 2^(ceil(log2 N) + padlevel)               zero padding refines the spectrum
+    M(f)  = |FFT_nfft(v)(f)| / max_f |FFT_nfft(v)(f)|  normalised magnitude, f = k f_s / nfft
+    f_c'  = max{ f <= fc : M(f) >= amp_th }           adaptive cut-off (drops the noise floor)
+    SPARC = -sum_k sqrt((df / f_c')^2 + (dM_k)^2)      over consecutive bins in [0, f_c']
+
+Frequencies are taken from 0 (the paper's interval [0, w_c]); for a speed
+profile the DC bin is the spectrum's maximum anyway. Frequencies above
+Nyquist are never used, so fc is effectively min(fc, f_s / 2). SPARC is
+negative; closer to 0 = smoother, so it is the score as is.
+
+Undefined cases raise instead of inventing a value: a demo with T < 2 has no
+finite-difference speed, and an end effector that never moves has an all-zero
+spectrum that cannot be normalised.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from study.demos import DemoView
+from study.metrics import features
+from study.metrics.base import require, require_int
+
+ROWS_PER_FFT = 4096  # bounds the padded block at ROWS_PER_FFT x nfft floats
+
+
+def sparc(
+    speed: np.ndarray, rate_hz: float, padlevel: int = 4, fc: float = 10.0, amp_th: float = 0.05
+) -> float:
+    """SPARC of one speed profile (1-D, N >= 1 samples at `rate_hz`)."""
+    speed = np.asarray(speed, dtype=np.float64)
+    if speed.ndim != 1 or len(speed) == 0:
+        raise ValueError(f"sparc needs a non-empty 1-D speed profile, got shape {speed.shape}")
+    nfft = _nfft(len(speed), padlevel)
+    block = np.zeros((1, nfft))
+    block[0, : len(speed)] = speed
+    return float(_sparc_rows(block, rate_hz, fc, amp_th)[0])
+
+
+def _nfft(n: int | np.ndarray, padlevel: int) -> np.ndarray:
+    return 2 ** (np.ceil(np.log2(n)).astype(np.intp) + padlevel)
+
+
+def _sparc_rows(block: np.ndarray, rate_hz: float, fc: float, amp_th: float) -> np.ndarray:
+    """SPARC of each row of `block` (g, nfft): speed profiles already zero-padded to nfft."""
+    nfft = block.shape[1]
+    magnitude = np.abs(np.fft.rfft(block, axis=1))
+    peak = magnitude.max(axis=1)
+    if (peak == 0).any():
+        raise ValueError("sparc is undefined for an all-zero speed profile (the end effector never moves)")
+    freqs = np.arange(magnitude.shape[1]) * (rate_hz / nfft)
+    m = magnitude[:, freqs <= fc] / peak[:, None]
+    # Adaptive cut-off: the last bin whose normalised magnitude reaches amp_th.
+    last = m.shape[1] - 1 - np.argmax((m >= amp_th)[:, ::-1], axis=1)
+    f_cut = np.where(last > 0, last * (rate_hz / nfft), 1.0)  # last == 0: a single bin, arc length 0
+    df = (rate_hz / nfft) / f_cut
+    segments = np.sqrt(df[:, None] ** 2 + np.diff(m, axis=1) ** 2)
+    inside = np.arange(m.shape[1] - 1)[None, :] < last[:, None]
+    return -(segments * inside).sum(axis=1)
+
+
+@dataclass
+class Smoothness:
+    """SPARC of the end-effector speed |d p / dt|, p = states[:, ee_columns]; higher = smoother."""
+
+    name: str = "smoothness"
+    rate_hz: float = 20.0
+    padlevel: int = 4
+    fc: float = 10.0
+    amp_th: float = 0.05
+    ee_columns: Sequence[int] = (0, 1, 2)
+
+    def __post_init__(self) -> None:
+        self.ee_columns = tuple(int(c) for c in self.ee_columns)
+        require(self.rate_hz > 0, "rate_hz", self.rate_hz, "> 0")
+        self.padlevel = require_int("padlevel", self.padlevel, 0, 10)
+        require(self.fc > 0, "fc", self.fc, "> 0")
+        require(0 < self.amp_th < 1, "amp_th", self.amp_th, "(0, 1)")
+        require(
+            len(self.ee_columns) >= 1 and min(self.ee_columns) >= 0,
+            "ee_columns",
+            self.ee_columns,
+            "a non-empty list of state column indices >= 0",
+        )
+
+    def score(self, views: Sequence[DemoView]) -> np.ndarray:
+        s = features.states(views)
+        if max(self.ee_columns) >= s.data.shape[1]:
+            raise ValueError(
+                f"metric.ee_columns={list(self.ee_columns)} is out of range for states with "
+                f"{s.data.shape[1]} columns"
+            )
+        short = np.flatnonzero(s.lengths < 2)
+        if len(short):
+            raise ValueError(
+                f"smoothness needs demos of T >= 2 steps; the demo at position {short[0]} "
+                f"has T={s.lengths[short[0]]}"
+            )
+        velocity = features.differences(features.Ragged(s.data[:, self.ee_columns], s.lengths))
+        speed = features.Ragged(
+            np.linalg.norm(velocity.data, axis=1, keepdims=True) * self.rate_hz, velocity.lengths
+        )
+        nfft = _nfft(speed.lengths, self.padlevel)
+        scores = np.empty(speed.n)
+        for width in np.unique(nfft):
+            rows = np.flatnonzero(nfft == width)
+            for chunk in np.array_split(rows, -(-len(rows) // ROWS_PER_FFT)):
+                block = features.padded(speed, chunk, int(width))
+                scores[chunk] = _sparc_rows(block, self.rate_hz, self.fc, self.amp_th)
+        return scores
