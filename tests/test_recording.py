@@ -90,7 +90,9 @@ def index(chunks: list, timeline: str) -> list[int]:
 
 
 @pytest.fixture(scope="module")
-def saved(tmp_path_factory: pytest.TempPathFactory, job_inputs: dict) -> tuple[Path, dict[str, list], RrdReader]:
+def saved(
+    tmp_path_factory: pytest.TempPathFactory, job_inputs: dict
+) -> tuple[Path, dict[str, list], RrdReader]:
     path = tmp_path_factory.mktemp("rec") / "recording.rrd"
     recording.write_recording(path, caps=RerunConfig("save", 100, N_ROLLOUTS - 2), **job_inputs)
     chunks, reader = read(path)
@@ -152,7 +154,12 @@ def test_early_release_moment_is_marked(tmp_path: Path, job_inputs: dict) -> Non
     sim = job_inputs["sim"]
     dataset = make_dataset(STRUCTURAL, DefectParams(), sim, N_DEMOS, seed=1)
     path = tmp_path / "structural.rrd"
-    inputs = {**job_inputs, "dataset": dataset, "table": fake_table(dataset), "job": "structural_oracle_seed1"}
+    inputs = {
+        **job_inputs,
+        "dataset": dataset,
+        "table": fake_table(dataset),
+        "job": "structural_oracle_seed1",
+    }
     recording.write_recording(path, caps=RerunConfig("save", 100, 2), **inputs)
     chunks, reader = read(path)
     assert reader.recordings()[0].application_id == "demo-audit_structural_oracle_seed1"
@@ -231,7 +238,9 @@ def test_max_demos_caps_the_logged_paths(tmp_path: Path, job_inputs: dict) -> No
     assert len(column(chunks["curation/scores"], "demo_id")) == N_DEMOS, "the score table keeps every demo"
 
 
-def test_failure_midway_leaves_no_file(tmp_path: Path, job_inputs: dict, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_failure_midway_leaves_no_file(
+    tmp_path: Path, job_inputs: dict, monkeypatch: pytest.MonkeyPatch
+) -> None:
     path = tmp_path / "recording.rrd"
     path.write_bytes(b"previous recording")
 
