@@ -10,7 +10,7 @@ from study.metrics import METRICS, build_metric
 from study.metrics.base import MetricError, checked_scores
 from study.metrics.ensemble import Ensemble, rank_normalise
 from study.metrics.entropy import Entropy
-from study.metrics.features import Ragged, differences, moments, resample
+from study.metrics.features import Ragged, differences, resample, summary
 from study.metrics.iforest import IForest
 from study.metrics.knn import KNN, mean_neighbour_distance
 from study.metrics.length import Length
@@ -200,6 +200,18 @@ def test_differences_and_moments_stay_inside_each_demo() -> None:
     r = Ragged(np.array([[1.0], [3.0], [100.0], [0.0], [4.0]]), np.array([2, 1, 2]))
     d = differences(r)
     assert list(d.lengths) == [1, 0, 1] and np.allclose(d.data[:, 0], [2.0, 4.0])
-    mean, std, lo, hi = moments(r)
-    assert np.allclose(mean[:, 0], [2.0, 100.0, 2.0]) and np.allclose(std[:, 0], [1.0, 0.0, 2.0])
-    assert np.allclose(lo[:, 0], [1.0, 100.0, 0.0]) and np.allclose(hi[:, 0], [3.0, 100.0, 4.0])
+    assert np.allclose(summary(r), [[2.0, 1.0, 1.0, 3.0], [100.0, 0.0, 100.0, 100.0], [2.0, 2.0, 0.0, 4.0]])
+    assert np.allclose(summary(d), [[2.0, 0.0, 2.0, 2.0], [0.0, 0.0, 0.0, 0.0], [4.0, 0.0, 4.0, 4.0]])
+
+
+def test_knn_reference_subset_keeps_ranking_and_excludes_self() -> None:
+    x = np.random.default_rng(9).normal(size=(400, 3))
+    x[7] += 6.0  # far from everyone
+    exact = mean_neighbour_distance(x, 5)
+    subset = mean_neighbour_distance(x, 5, np.arange(0, 400, 2))
+    assert np.argmax(subset) == 7 and np.corrcoef(exact, subset)[0, 1] > 0.8
+    # Brute force: row 0 is in the subset (skip itself), row 1 is not (keep the 5 nearest).
+    ref = x[::2]
+    for row, skip in ((0, 1), (1, 0)):
+        nearest = np.sort(np.linalg.norm(ref - x[row], axis=1))[skip : skip + 5]
+        assert subset[row] == pytest.approx(nearest.mean())

@@ -37,5 +37,8 @@ class Alignment:
         path = features.resample(features.states(views), self.n_points)  # (n, n_points, d_s)
         flat = path.reshape(-1, path.shape[2])
         scale = flat.std(axis=0)
-        z = (path - flat.mean(axis=0)) / np.where(scale > 0, scale, 1.0)
-        return -np.linalg.norm(z - z.mean(axis=0), axis=2).mean(axis=1)
+        # z-score, centre on the mean trajectory, square: in place, the array is large at 10^5 demos.
+        path /= np.where(scale > 0, scale, 1.0)  # the pool-wide shift cancels against the mean trajectory
+        path -= path.mean(axis=0)
+        np.square(path, out=path)
+        return -np.sqrt(path.sum(axis=2)).mean(axis=1)

@@ -28,5 +28,4 @@ class Entropy:
     name: str = "entropy"
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
-        _, std, _, _ = features.moments(features.actions(views))
-        return std.mean(axis=1)
+        return features.std(features.actions(views)).mean(axis=1)

@@ -8,7 +8,7 @@ numpy call (`reduceat`, fancy indexing) covers the whole pool.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,31 +59,43 @@ def differences(r: Ragged) -> Ragged:
     return Ragged(diff[keep], np.maximum(r.lengths - 1, 0))
 
 
-def moments(r: Ragged) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Per-segment, per-column mean, std (ddof 0), min and max, each (n, d); 0 for empty segments.
-
-    The std is two-pass (subtract the segment mean first) to avoid the
-    cancellation of E[x^2] - E[x]^2 on signals with a large offset.
-    """
-    d = r.data.shape[1]
-    out = [np.zeros((r.n, d)) for _ in range(4)]
+def _per_segment(r: Ragged, reduce: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+    """(n, d) `reduce(data, starts, lengths)` over the non-empty segments, 0 for empty ones."""
+    out = np.zeros((r.n, r.data.shape[1]))
     full = r.lengths > 0
-    if not full.any():
-        return out[0], out[1], out[2], out[3]
-    lengths = r.lengths[full]
-    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])  # empty segments hold no rows
-    mean = np.add.reduceat(r.data, starts, axis=0) / lengths[:, None]
-    centred = r.data - np.repeat(mean, lengths, axis=0)
-    out[0][full] = mean
-    out[1][full] = np.sqrt(np.add.reduceat(centred**2, starts, axis=0) / lengths[:, None])
-    out[2][full] = np.minimum.reduceat(r.data, starts, axis=0)
-    out[3][full] = np.maximum.reduceat(r.data, starts, axis=0)
-    return out[0], out[1], out[2], out[3]
+    if full.any():
+        lengths = r.lengths[full]
+        starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])  # empty segments hold no rows
+        out[full] = reduce(r.data, starts, lengths)
+    return out
+
+
+def _mean(data: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    return np.add.reduceat(data, starts, axis=0) / lengths[:, None]
+
+
+def _std(data: np.ndarray, starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    # Two-pass (subtract the segment mean first): no cancellation in E[x^2] - E[x]^2.
+    centred = data - np.repeat(_mean(data, starts, lengths), lengths, axis=0)
+    np.square(centred, out=centred)
+    return np.sqrt(np.add.reduceat(centred, starts, axis=0) / lengths[:, None])
+
+
+def mean(r: Ragged) -> np.ndarray:
+    """(n, d) per-segment, per-column mean; 0 for empty segments."""
+    return _per_segment(r, _mean)
+
+
+def std(r: Ragged) -> np.ndarray:
+    """(n, d) per-segment, per-column standard deviation (ddof 0); 0 for empty segments."""
+    return _per_segment(r, _std)
 
 
 def summary(r: Ragged) -> np.ndarray:
-    """(n, 4 d) per-column mean, std, min, max of each segment."""
-    return np.concatenate(moments(r), axis=1)
+    """(n, 4 d) per-column mean, std, min and max of each segment; 0 for empty segments."""
+    lowest = _per_segment(r, lambda data, starts, _: np.minimum.reduceat(data, starts, axis=0))
+    highest = _per_segment(r, lambda data, starts, _: np.maximum.reduceat(data, starts, axis=0))
+    return np.concatenate([mean(r), std(r), lowest, highest], axis=1)
 
 
 def action_summary(views: Sequence[DemoView]) -> np.ndarray:
@@ -110,7 +122,12 @@ def resample(r: Ragged, n_points: int) -> np.ndarray:
     hi = np.minimum(lo + 1, r.lengths[:, None] - 1)
     w = (pos - lo)[..., None]
     base = r.starts[:, None]
-    return r.data[base + lo] * (1.0 - w) + r.data[base + hi] * w
+    # a + w (b - a), in place: at 10^5 demos each temporary is hundreds of MB.
+    out, upper = r.data[base + lo], r.data[base + hi]
+    upper -= out
+    upper *= w
+    out += upper
+    return out
 
 
 def padded(r: Ragged, rows: np.ndarray, width: int) -> np.ndarray:

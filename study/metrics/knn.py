@@ -11,6 +11,12 @@ with N_k(i) the k nearest other demos (Ramaswamy, Rastogi, Shim 2000 use the
 k-th distance; the mean is less sensitive to one close twin). A demo off the
 pool's manifold, in state space even with ordinary actions, scores low.
 `NearestNeighbors` keeps memory at O(n k) (chunked brute force in high d).
+
+Exact search costs O(n^2 d) time, about two minutes at n = 10^5. Pools larger
+than `max_reference` are therefore searched against a seeded random subset of
+`max_reference` demos (O(n m d)): the distances then measure density at the
+subset's coarser scale, which changes scores but little of their ranking.
+Pools up to `max_reference` (the study's pools are 400) are searched exactly.
 """
 
 from __future__ import annotations
@@ -33,13 +39,18 @@ def trajectory_features(views: Sequence[DemoView], n_points: int) -> np.ndarray:
     return np.concatenate([path, features.action_summary(views)], axis=1)
 
 
-def mean_neighbour_distance(x: np.ndarray, k: int) -> np.ndarray:
-    """(n,) mean distance from each row to its k nearest other rows (duplicates count as neighbours)."""
+def mean_neighbour_distance(x: np.ndarray, k: int, reference: np.ndarray | None = None) -> np.ndarray:
+    """(n,) mean distance from each row of x to its k nearest other rows of x[reference].
+
+    `reference` (row indices, default all) needs more than k rows. Duplicates
+    count as neighbours at distance 0; only a row's own entry is dropped.
+    """
     n = len(x)
-    distance, index = NearestNeighbors(n_neighbors=k + 1).fit(x).kneighbors(x)
-    # Drop each row's own entry. With more than k exact duplicates a row may not find
-    # itself among the k + 1 (ties at distance 0); then drop the last, also at distance 0.
-    own = index == np.arange(n)[:, None]
+    reference = np.arange(n) if reference is None else reference
+    distance, index = NearestNeighbors(n_neighbors=k + 1).fit(x[reference]).kneighbors(x)
+    # Drop each row's own entry. A row outside the reference, or one with more than k exact
+    # duplicates (ties at distance 0), may not find itself: then drop the farthest of the k + 1.
+    own = reference[index] == np.arange(n)[:, None]
     own[~own.any(axis=1), -1] = True
     return distance[~own].reshape(n, k).mean(axis=1)
 
@@ -51,13 +62,21 @@ class KNN:
     name: str = "knn"
     k: int = 5
     n_points: int = 10
+    max_reference: int = 10000
+    seed: int = 0
 
     def __post_init__(self) -> None:
         self.k = require_int("k", self.k, 1)
         self.n_points = require_int("n_points", self.n_points, 2)
+        self.max_reference = require_int("max_reference", self.max_reference, self.k + 1)
+        self.seed = require_int("seed", self.seed, 0)
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         if len(views) < 2:
             raise ValueError(f"knn needs at least 2 demos to have a neighbour, got {len(views)}")
         z = StandardScaler().fit_transform(trajectory_features(views, self.n_points))
-        return -mean_neighbour_distance(z, min(self.k, len(views) - 1))
+        reference = None
+        if len(views) > self.max_reference:
+            rng = np.random.default_rng(self.seed)
+            reference = np.sort(rng.choice(len(views), self.max_reference, replace=False))
+        return -mean_neighbour_distance(z, min(self.k, len(views) - 1), reference)
