@@ -1,0 +1,158 @@
+"""`make bench`: speed and size figures, reported as medians and ratios.
+
+    python -m study.bench [--outputs outputs/bench] [--repeats 5] [--quick]
+
+Everything runs on one thread (the setting each job uses). Timings on a
+shared machine are noisy: read the ratios, and the medians over repeats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from study.config import CurationConfig, RerunConfig, ScaleConfig, project_path
+from study.defects import DefectParams, Plan, RegimeConfig, make_dataset, run_expert
+from study.job import JobSpec, run_job
+from study.metrics import METRICS
+from study.bench_metrics import bench as bench_metrics
+from study.policy import MLPPolicy, PolicyConfig, train_policy
+from study.sim import PickPlaceEnv, SimConfig
+
+SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
+STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)
+
+
+def median_seconds(fn: Callable[[], object], repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def bench_sim(repeats: int) -> dict[str, float]:
+    sim = SimConfig()
+    env = PickPlaceEnv(sim)
+    steps = {}
+    for batch in (1, 400):
+        seconds = median_seconds(
+            lambda b=batch: run_expert(env, np.random.default_rng(0), Plan.clean(b, sim.horizon)), repeats
+        )
+        steps[batch] = batch * sim.horizon / seconds
+    dataset = median_seconds(lambda: make_dataset(SUBTLE, DefectParams(), sim, 400, 42), repeats)
+    return {
+        "env_steps_per_s_batch1": steps[1],
+        "env_steps_per_s_batch400": steps[400],
+        "batch_speedup": steps[400] / steps[1],
+        "dataset_400_seconds": dataset,
+    }
+
+
+def matmul_gflops(n: int = 1024, seconds: float = 1.0) -> float:
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    a @ b
+    count, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        a @ b
+        count += 1
+    return 2 * n**3 * count / (time.perf_counter() - t0) / 1e9
+
+
+def bench_training(repeats: int) -> dict[str, float]:
+    dataset = make_dataset(SUBTLE, DefectParams(), SimConfig(), 400, 42)
+    demos = [d for d in dataset.demos if dataset.labels[d.demo_id].is_clean][:150]
+    config = PolicyConfig(steps=600)
+    runs = [train_policy(demos, config, seed=0) for _ in range(repeats)]
+    samples_per_s = statistics.median(r.samples / r.seconds for r in runs)
+    flops_per_sample = 3 * MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), config).flops_per_sample()
+    achieved = samples_per_s * flops_per_sample / 1e9
+    peak = matmul_gflops()
+    return {
+        "train_samples_per_s": samples_per_s,
+        "train_gflops": achieved,
+        "matmul_gflops": peak,
+        "train_to_matmul_ratio": achieved / peak,
+    }
+
+
+def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
+    """Paper-scale structural/knn jobs with recording on; medians over repeats."""
+    results = []
+    for r in range(repeats):
+        with tempfile.TemporaryDirectory(dir=outputs) as tmp:
+            spec = JobSpec(
+                regime=STRUCTURAL,
+                metric_name="knn",
+                metric=METRICS["knn"](),
+                seed=42,
+                sim=SimConfig(),
+                defects=DefectParams(),
+                policy=PolicyConfig(),
+                scale=ScaleConfig(),
+                curation=CurationConfig(),
+                rerun=RerunConfig(),
+                out_dir=Path(tmp) / "job",
+                cache_dir=outputs / "cache",
+                config_hash=f"bench{r}",
+            )
+            result = run_job(spec)
+            result["recording_mb"] = (spec.out_dir / "recording.rrd").stat().st_size / 1e6
+            results.append(result)
+
+    def med(key: str) -> float:
+        return statistics.median(r[key] for r in results)
+
+    return {
+        "job_seconds": med("total_seconds"),
+        "job_train_plus_eval_seconds": statistics.median(r["train_seconds"] + r["eval_seconds"] for r in results),
+        "recording_mb": med("recording_mb"),
+        "recording_share_of_job": statistics.median(r["record_seconds"] / r["total_seconds"] for r in results),
+        "grid_minutes_estimate_2_cores": 54 * med("total_seconds") / 2 / 60,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--outputs", default="outputs/bench")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--quick", action="store_true", help="skip the 100k-demo metric pool")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    os.environ.setdefault("RERUN_ANALYTICS", "0")
+    outputs = Path(project_path(args.outputs))
+    outputs.mkdir(parents=True, exist_ok=True)
+
+    report: dict[str, object] = {}
+    print("== simulator (target: dataset < 1 s, batch speed-up >= 50x)")
+    report["sim"] = bench_sim(args.repeats)
+    print(json.dumps(report["sim"], indent=2))
+    print("== metrics (target: all seven on 400 demos < 2 s in total)")
+    sizes = (400, 1000, 10000) if args.quick else (400, 1000, 10000, 100000)
+    table = bench_metrics(sizes)
+    print(table.pivot(index="metric", columns="n_demos", values="seconds").round(3).to_string())
+    report["metrics_400_total_seconds"] = float(table.loc[table.n_demos == 400, "seconds"].sum())
+    print(f"total on 400 demos: {report['metrics_400_total_seconds']:.3f} s")
+    print("== training (target: train / matmul GFLOP/s >= 0.5)")
+    report["training"] = bench_training(args.repeats)
+    print(json.dumps(report["training"], indent=2))
+    print("== paper-scale job (targets: train + eval <= 15 s, recording < 25 MB and < 10% of the job)")
+    report["job"] = bench_job(outputs, max(1, args.repeats // 2))
+    print(json.dumps(report["job"], indent=2))
+    (outputs / "bench.json").write_text(json.dumps(report, indent=2))
+    print(f"written {outputs / 'bench.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
