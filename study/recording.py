@@ -3,8 +3,8 @@
 Entity tree (one `rr.RecordingStream` per job, never the global stream):
 
     scene/table, scene/workspace, scene/goal      static geometry
-    demos/<id>                                    AnyValues: defect, affected steps, score, rank, kept
-    demos/<id>/ee, demos/<id>/object              3-D paths, coloured by the curation decision
+    demos/<id>/ee, demos/<id>/object              3-D paths, coloured by the curation decision; the ee path
+                                                  also holds AnyValues defect, defect_steps, score, rank, kept
     demos/<id>/defect                             defective demos only: affected ee segment, onset point
     demos/<id>/defect/steps                       ...and the affected steps on the gripper plot
     demos/<id>/gripper, demos/<id>/action         time series on the `step` timeline
@@ -69,6 +69,7 @@ EE_RADIUS = 0.0012
 OBJECT_RADIUS = 0.0008
 DEFECT_RADIUS = 0.0025
 MARK_RADIUS = 0.006
+EYE = rrb.EyeControls3D(position=(-0.42, -0.62, 0.48), look_target=(0.0, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))
 
 
 def application_id(job: str) -> str:
@@ -146,7 +147,7 @@ def _status_color(kept: bool, trained: bool) -> np.ndarray:
 def _log_scene(rec: rr.RecordingStream, sim: SimConfig) -> None:
     low, high = np.asarray(sim.workspace_low, np.float32), np.asarray(sim.workspace_high, np.float32)
     center, half = (low + high) / 2, (high - low) / 2
-    rec.log("scene", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     rec.log(
         "scene/table",
         rr.Boxes3D(
@@ -204,31 +205,32 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
     mark_style = _style(rr.Points3D, colors=[DEFECT], radii=MARK_RADIUS, show_labels=True)
     steps_style = _style(rr.SeriesPoints, colors=[DEFECT], marker_sizes=3.0)
     step_cols: dict[int, rr.TimeColumn] = {}
+    rows = {
+        r["demo_id"]: r for r in curation[["demo_id", "score", "rank", "kept", "trained"]].to_dict("records")
+    }
     for index, demo_id in enumerate(shown):
-        demo, row, label = demos[demo_id], curation.loc[demo_id], dataset.labels[demo_id]
+        demo, row, label = demos[demo_id], rows[demo_id], dataset.labels[demo_id]
         status = (bool(row["kept"]), bool(row["trained"]))
         states = demo.states.astype(np.float32)
         ee, obj = states[:, 0:3], states[:, 7:10]
         base = f"demos/{demo_id}"
         what = "trained" if status[1] else "kept" if status[0] else "dropped"
-        rec.log(
-            base,
-            rr.AnyValues(
-                demo_index=pa.array([index], pa.int64()),
-                defect=pa.array([label.defect]),
-                defect_steps=pa.array([[label.start, label.stop]], pa.list_(pa.int64())),
-                score=pa.array([float(row["score"])]),
-                rank=pa.array([int(row["rank"])], pa.int64()),
-                kept=pa.array([status[0]]),
-                trained=pa.array([status[1]]),
-            ),
-            static=True,
+        # The curation facts ride on the ee path itself: selecting the path in the viewer shows them.
+        facts = rr.AnyValues(
+            demo_index=pa.array([index], pa.int64()),
+            defect=pa.array([label.defect]),
+            defect_steps=pa.array([[label.start, label.stop]], pa.list_(pa.int64())),
+            score=pa.array([float(row["score"])]),
+            rank=pa.array([int(row["rank"])], pa.int64()),
+            kept=pa.array([status[0]]),
+            trained=pa.array([status[1]]),
         )
         text = f"{demo_id} rank {int(row['rank'])} {what} ({label.defect})"
         rec.log(
             f"{base}/ee",
             rr.LineStrips3D.from_fields(strips=[ee], labels=[text]),
             ee_style[status],
+            facts,
             static=True,
         )
         rec.log(f"{base}/object", rr.LineStrips3D.from_fields(strips=[obj]), obj_style[status], static=True)
@@ -376,13 +378,19 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
         name="dataset (green = trained, pale = kept, red = dropped, orange = defect)",
         origin="/",
         contents=["+ scene/**", "+ demos/**"],
+        eye_controls=EYE,
     )
     evaluation = rrb.Spatial3DView(
-        name="rollouts (green = success, red = failure)", origin="/", contents=["+ scene/**", "+ rollouts/**"]
+        name="rollouts (green = success, red = failure)",
+        origin="/",
+        contents=["+ scene/**", "+ rollouts/**"],
+        eye_controls=EYE,
     )
     series = [
         rrb.TimeSeriesView(name="gripper closure, all demos", contents=gripper or ["- /**"]),
-        rrb.TimeSeriesView(name="training loss", origin="train", contents=["+ $origin/**"]),
+        rrb.TimeSeriesView(
+            name="training loss (timeline train_step)", origin="train", contents=["+ $origin/**"]
+        ),
     ]
     if highlight is not None:
         series.insert(
@@ -397,7 +405,12 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
             rrb.TimeSeriesView(name="rollout gripper", origin="rollouts", contents=["+ $origin/**"])
         )
     tables = rrb.Tabs(
-        rrb.DataframeView(name="scores by rank", origin="curation/scores", contents=["+ $origin"]),
+        rrb.DataframeView(
+            name="scores by rank",
+            origin="curation/scores",
+            contents=["+ $origin"],
+            query=rrb.archetypes.DataframeQuery(timeline="rank"),
+        ),
         rrb.TextDocumentView(name="summary", origin="curation/summary"),
         rrb.TextDocumentView(name="score table", origin="curation/table"),
     )
@@ -407,7 +420,7 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
             rrb.Vertical(rrb.Tabs(*series), tables, row_shares=[1, 1]),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed", timeline="step"),
         collapse_panels=True,
     )
 

@@ -147,7 +147,7 @@ def test_defect_range_is_marked_on_path_and_series(saved: tuple, job_inputs: dic
             assert steps == list(range(label.start, min(label.stop, demo.length)))
         [onset] = column(chunks[f"{base}/defect"], "Points3D:positions")
         np.testing.assert_allclose(onset, demo.states[steps[0], 0:3], atol=1e-6)
-        assert column(chunks[base], "defect") == [label.defect]
+        assert column(chunks[f"{base}/ee"], "defect") == [label.defect]
 
 
 def test_early_release_moment_is_marked(tmp_path: Path, job_inputs: dict) -> None:
@@ -187,7 +187,7 @@ def test_curation_colours_and_score_table(saved: tuple, job_inputs: dict) -> Non
         [packed] = column(chunks[f"demos/{row.demo_id}/ee"], "LineStrips3D:colors")
         r, g, b, a = expect[status].tolist()
         assert packed == (r << 24) | (g << 16) | (b << 8) | a, (row.demo_id, status)
-        meta = chunks[f"demos/{row.demo_id}"]
+        meta = chunks[f"demos/{row.demo_id}/ee"]
         assert column(meta, "kept") == [row.kept] and column(meta, "trained") == [row.trained]
         assert column(meta, "rank") == [row.rank]
     scores = chunks["curation/scores"]
