@@ -1,0 +1,154 @@
+# %% [markdown]
+# # 0 · The testbed and the protocol
+#
+# This page sets the stage for the rest of the executable paper. Everything on it is read from a
+# finished sweep's saved files: the cached demonstration pools and the per-job results. Nothing is
+# simulated or trained here.
+
+# %% tags=["parameters"]
+OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
+
+# %%
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import seaborn as sns
+from IPython.display import Markdown, display
+
+from study import report
+from study.demos import Dataset
+from study.sim import SimConfig
+
+sns.set_theme(style="whitegrid", context="notebook")
+OUTPUTS = report.resolve_outputs(OUTPUTS)
+results = report.load_results(OUTPUTS)
+display(Markdown(report.missing_note(results, OUTPUTS)))
+
+# %% [markdown]
+# ## The task
+#
+# A single simulated arm, written in NumPy, must pick up a block and bring it to a fixed target
+# disc on the table. The arm is steered by seven-number actions: a small end-effector translation,
+# a small rotation, and a gripper closure target. A policy does not see the block exactly; its
+# eleven-number observation carries the arm's pose and gripper, a block position blurred by fresh
+# Gaussian noise at every step, and the elapsed fraction of the episode. An episode counts as a
+# success when the block lies inside the target disc at the end.
+#
+# Clean demonstrations come from a scripted controller that reads the true block position and
+# moves through fixed phases (approach, grasp, lift, carry, place). Defective ones are the same
+# controller with a perturbation applied while it runs, so the recorded states always follow
+# from the recorded actions.
+
+# %%
+sim = SimConfig()
+pd.Series({
+    "control step dt (s)": sim.dt, "horizon (steps)": sim.horizon, "target centre (x, y) m": sim.goal,
+    "target radius (m)": sim.goal_radius, "object-position noise sd (m)": sim.obs_noise,
+}, name="value").to_frame()
+
+# %% [markdown]
+# ## Defects, metrics and the two scores of a metric
+#
+# A pool is contaminated at a fixed rate. In the **subtle** regime the defective share is split
+# between four injectors: slowly drifting (autocorrelated) action noise, a fast sinusoidal tremor,
+# truncation to about half the episode, and a short detour in which a piece of the carry is
+# replayed backwards. In the **structural** regime the single injector opens the gripper halfway
+# through the carry, so the block is dropped short of the target.
+#
+# Each curation metric gives every demonstration a quality score from its states and actions only;
+# the defect label is kept out of its reach. A metric is then judged twice:
+#
+# * **detection** — AUROC of its score against the hidden clean/defective label (clean is the
+#   positive class, 0.5 is chance, below 0.5 means it prefers the defective demos);
+# * **downstream** — keep the best-scoring share of the pool, draw a fixed number of training demos
+#   from it, train a behaviour-cloning MLP, and count successes over fresh rollouts.
+#
+# Two references frame the downstream number: the *oracle* keeps exactly the clean demos, *none*
+# trains on the contaminated pool as it is. The sizes of this sweep:
+
+# %%
+pd.Series(report.run_info(OUTPUTS, results), name="this sweep").astype(str).to_frame()
+
+# %% [markdown]
+# ## What the defects look like
+#
+# One demonstration of each kind, taken from the cached pools of this sweep. Left: the top-down path
+# of the gripper (line) and the block (dots) with the target disc. Middle: heights over time.
+# Right: gripper closure and its commanded target. The shaded band (and the thick segment on the
+# path) is the span the injector touched; for truncation it is the part that was cut off.
+
+# %%
+def pick_examples(outputs):
+    """First demo of each label (clean, then every injector) across the regimes' cached pools."""
+    picks = []
+    for regime in report.REGIMES:
+        path = report.find_pool(outputs, regime)
+        if path is None:
+            continue
+        pool = Dataset.load(path)
+        wanted = (["clean"] if not picks else []) + list(report.DEFECTS[regime])
+        for name in wanted:
+            demo = next((d for d in pool.demos if pool.labels[d.demo_id].defect == name), None)
+            if demo is not None:
+                picks.append((f"{name} ({regime})" if name != "clean" else "clean", demo,
+                              pool.labels[demo.demo_id]))
+    return picks
+
+
+def draw_demo(axes, title, demo, label, sim):
+    """Three panels for one demo; the affected span is highlighted, clipped to the recorded steps."""
+    xy, obj = demo.states[:, 0:2], demo.states[:, 7:9]
+    t = np.arange(demo.length) * sim.dt
+    lo, hi = label.start, min(label.stop, demo.length)
+    ax = axes[0]
+    ax.add_patch(plt.Circle(sim.goal, sim.goal_radius, color="tab:green", alpha=0.2))
+    ax.plot(xy[:, 0], xy[:, 1], color="0.3", lw=1)
+    ax.scatter(obj[::4, 0], obj[::4, 1], s=6, color="tab:orange")
+    if hi > lo:
+        ax.plot(xy[lo:hi, 0], xy[lo:hi, 1], color="tab:red", lw=3, alpha=0.7)
+    if label.defect == "truncation":
+        ax.scatter(*xy[-1], marker="x", s=60, color="tab:red", zorder=3)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(title, fontsize=10)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    axes[1].plot(t, demo.states[:, 2], label="gripper z")
+    axes[1].plot(t, demo.states[:, 9], label="block z")
+    axes[1].set_ylabel("height (m)")
+    axes[2].plot(t, demo.states[:, 6], label="closure")
+    axes[2].plot(t, demo.actions[:, 6], ls="--", label="target")
+    axes[2].set_ylabel("gripper")
+    for ax in axes[1:]:
+        ax.set_xlim(0, sim.horizon * sim.dt)
+        ax.set_xlabel("time (s)")
+        if label.stop > label.start:
+            ax.axvspan(label.start * sim.dt, label.stop * sim.dt, color="tab:red", alpha=0.12)
+
+
+examples = pick_examples(OUTPUTS)
+if examples:
+    fig, grid = plt.subplots(len(examples), 3, figsize=(12, 2.6 * len(examples)), squeeze=False)
+    for row, (title, demo, label) in zip(grid, examples, strict=True):
+        draw_demo(row, title, demo, label, sim)
+    grid[0, 1].legend(fontsize=8, loc="upper right")
+    grid[0, 2].legend(fontsize=8, loc="center right")
+else:
+    fig, ax = plt.subplots(figsize=(6, 2))
+    report.note_figure(ax, f"no cached demo pools under {OUTPUTS}/cache/datasets")
+fig.tight_layout()
+report.save_figure(fig, OUTPUTS, "testbed_demos")
+plt.show()
+
+# %% [markdown]
+# ## Composition of the pools
+#
+# How many demonstrations of each kind a pool of this sweep holds (one seed per regime).
+
+# %%
+counts = {}
+for regime in report.REGIMES:
+    path = report.find_pool(OUTPUTS, regime)
+    if path is not None:
+        pool = Dataset.load(path)
+        counts[regime] = pd.Series([pool.labels[i].defect for i in pool.ids]).value_counts()
+pd.DataFrame(counts).fillna(0).astype(int) if counts else Markdown("_No cached pools found._")

@@ -1,0 +1,124 @@
+# %% [markdown]
+# # 1 · Detection: does a metric tell defective demos from clean ones?
+#
+# For every metric, regime and seed the sweep stored the AUROC of the metric's quality score
+# against the hidden clean/defective label (clean = positive; 0.5 = chance; below 0.5 = the metric
+# ranks defective demos as *better*). The paper reports that no metric is good in both regimes.
+# Here we recompute its Tables I and II and its Figure 1 from our own sweep, with the paper's
+# numbers (from `study/reference.py`) beside ours.
+
+# %% tags=["parameters"]
+OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
+
+# %%
+import matplotlib.pyplot as plt
+import seaborn as sns
+from IPython.display import Markdown, display
+
+from study import report
+
+sns.set_theme(style="whitegrid", context="notebook")
+OUTPUTS = report.resolve_outputs(OUTPUTS)
+results = report.load_results(OUTPUTS)
+display(Markdown(report.missing_note(results, OUTPUTS)))
+
+# %% [markdown]
+# ## Table I — subtle perturbations
+# Mean ± sd over seeds (population sd, as in the paper); rows in the paper's order.
+
+# %%
+table1 = report.comparison_table(results, "auroc", "subtle")
+report.shown(table1)
+
+# %% [markdown]
+# ## Table II — structural defect
+
+# %%
+table2 = report.comparison_table(results, "auroc", "structural")
+report.shown(table2)
+
+# %% [markdown]
+# ## Figure 1 — AUROC by metric and regime
+# Bars are our seed means with the seed sd as error bars; black diamonds mark the paper's values;
+# the dashed line is chance.
+
+# %%
+detect = results[results["metric"].isin(report.DETECTORS)].dropna(subset=["auroc"]).copy()
+detect["label"] = detect["metric"].map(report.LABELS)
+order = [report.LABELS[m] for m in report.DETECTORS]
+fig, ax = plt.subplots(figsize=(9, 4))
+if detect.empty:
+    report.note_figure(ax, "no detection results in this sweep")
+else:
+    sns.barplot(data=detect, x="label", y="auroc", hue="regime", hue_order=list(report.REGIMES),
+                order=order, errorbar="sd", ax=ax, alpha=0.85)
+    paper = [(report.LABELS[m], r, v.mean) for r in report.REGIMES for m in report.DETECTORS
+             if (v := report.ref.reference("auroc", r, m)) is not None]
+    width = 0.8 / len(report.REGIMES)
+    for name, regime, value in paper:
+        x = order.index(name) - 0.4 + width * (report.REGIMES.index(regime) + 0.5)
+        ax.scatter(x, value, marker="D", color="black", s=18, zorder=3,
+                   label="paper" if (name, regime) == paper[0][:2] else None)
+    ax.axhline(0.5, ls="--", color="0.4", lw=1)
+    ax.set_ylim(0, 1.05)
+    ax.set_xlabel("")
+    ax.set_ylabel("AUROC (clean = positive)")
+    ax.legend(loc="upper right", fontsize=9)
+    plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
+fig.tight_layout()
+report.save_figure(fig, OUTPUTS, "fig1_auroc")
+plt.show()
+
+# %% [markdown]
+# ## Which metrics flip between regimes?
+# The sign of (AUROC − 0.5) in each regime, from our means; "flips" marks a metric that is on the
+# useful side of chance in one regime and on the inverted side in the other.
+
+# %%
+wide = report.summary(results, "auroc").pivot(index="metric", columns="regime", values="mean")
+wide = wide.reindex([m for m in report.DETECTORS if m in wide.index])
+if not wide.empty and set(report.REGIMES) <= set(wide.columns):
+    wide["flips"] = (wide["subtle"] - 0.5) * (wide["structural"] - 0.5) < 0
+    wide["useful in both (> 0.6)"] = (wide[list(report.REGIMES)] > report.CLEAR_DETECTOR).all(axis=1)
+    display(wide.rename(index=report.LABELS).round(3))
+    both = [report.LABELS[m] for m in wide.index[wide["useful in both (> 0.6)"]]]
+    display(Markdown(
+        "Metrics above the clear-detector line in both regimes: " + (", ".join(both) if both else "none")
+        + " (the paper found none)."))
+else:
+    display(Markdown("_Both regimes are needed to compare; one is missing from this sweep._"))
+
+# %% [markdown]
+# ## Per-defect AUROC, subtle regime
+# Clean demos against each injector's demos alone: which perturbation each metric actually sees.
+
+# %%
+report.per_defect_table(results, "subtle")
+
+# %% [markdown]
+# ## ROC curves from the per-demo scores
+# From each job's `scores.csv` (one thin line per seed); the diagonal is chance.
+
+# %%
+fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
+for ax, regime in zip(axes, report.REGIMES, strict=True):
+    roc = report.roc_table(OUTPUTS, results, regime)
+    if roc.empty:
+        report.note_figure(ax, f"no scores.csv for {regime}")
+        continue
+    for (name, _), curve in roc.groupby(["metric", "seed"], sort=False):
+        color = sns.color_palette("tab10")[order.index(name) % 10]
+        ax.plot(curve["fpr"], curve["tpr"], color=color, lw=1, alpha=0.6)
+    for name in roc["metric"].unique():
+        ax.plot([], [], color=sns.color_palette("tab10")[order.index(name) % 10], label=name)
+    ax.plot([0, 1], [0, 1], ls="--", color="0.5", lw=1)
+    ax.set_title(regime)
+    ax.set_xlabel("false-positive rate (defective kept)")
+    ax.legend(fontsize=8, loc="lower right")
+axes[0].set_ylabel("true-positive rate (clean kept)")
+fig.tight_layout()
+report.save_figure(fig, OUTPUTS, "roc_curves")
+plt.show()
+
+# %% [markdown]
+# The detection claims (C1–C4, C10) are checked with confidence intervals in notebook 5.

@@ -1,0 +1,66 @@
+# %% [markdown]
+# # 2 · Subtle perturbations downstream
+#
+# Does curating away subtle perturbations give a better policy? For each metric we trained a
+# behaviour-cloning policy on demos drawn from the share of the pool the metric keeps, and counted
+# successful rollouts. The oracle (clean demos only) and no curation bracket the result. This is
+# the paper's Table III; note that the paper gives no kNN or alignment rows for it (shown as a
+# dash), and that it reads this regime's downstream spread across seeds as large.
+
+# %% tags=["parameters"]
+OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
+
+# %%
+import matplotlib.pyplot as plt
+import seaborn as sns
+from IPython.display import Markdown, display
+
+from study import report
+
+sns.set_theme(style="whitegrid", context="notebook")
+OUTPUTS = report.resolve_outputs(OUTPUTS)
+results = report.load_results(OUTPUTS)
+display(Markdown(report.missing_note(results, OUTPUTS)))
+
+# %% [markdown]
+# ## Table III — success (%) on the subtle regime
+
+# %%
+table3 = report.comparison_table(results, "success", "subtle", digits=1)
+report.shown(table3)
+
+# %% [markdown]
+# ## The gap and how much of it each metric recovers
+# Gap = oracle − no curation (percentage points). Recovered share = (metric − none) / (oracle − none),
+# computed from seed means, with a 95% bootstrap CI over seeds; undefined when there is no positive gap.
+
+# %%
+gaps = report.gap_table(results)
+sub = gaps[gaps["regime"] == "subtle"].set_index("label")
+gap_points = sub["gap_points"].iloc[0] if len(sub) else float("nan")
+paper_gap = report.Means.paper()("success", "subtle", "oracle") - report.Means.paper()("success", "subtle", "none")
+display(Markdown(f"Our oracle − none gap: **{gap_points:.1f}** points (paper: {paper_gap[0]:.1f})."))
+sub[["recovered", "ci_low", "ci_high", "paper"]].round(2)
+
+# %% [markdown]
+# ## Per-seed success
+# Each dot is one seed; the spread across seeds is the reason to read this regime's downstream
+# numbers with caution.
+
+# %%
+data = results[results["regime"] == "subtle"].dropna(subset=["success"]).copy()
+fig, ax = plt.subplots(figsize=(9, 3.8))
+if data.empty:
+    report.note_figure(ax, "no subtle-regime jobs in this sweep")
+else:
+    data["label"] = data["metric"].map(report.LABELS)
+    order = [report.LABELS[m] for m in report.METRICS if m in set(data["metric"])]
+    sns.stripplot(data=data, x="label", y="success", order=order, ax=ax, size=6, color="tab:blue")
+    sns.pointplot(data=data, x="label", y="success", order=order, ax=ax, errorbar=None,
+                  linestyles="none", markers="_", color="black", markersize=20)
+    ax.set_xlabel("")
+    ax.set_ylabel("success (%)")
+    plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
+fig.tight_layout()
+report.save_figure(fig, OUTPUTS, "subtle_success")
+plt.show()

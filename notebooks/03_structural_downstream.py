@@ -1,0 +1,68 @@
+# %% [markdown]
+# # 3 · The structural defect downstream
+#
+# An early release plants a specific wrong action (opening the gripper mid-carry) in the training
+# data. The paper finds this regime opens the largest downstream gap and that only kNN recovers a
+# meaningful part of it. Below: the paper's Table IV and Figure 2, recomputed from this sweep.
+
+# %% tags=["parameters"]
+OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
+
+# %%
+import matplotlib.pyplot as plt
+import seaborn as sns
+from IPython.display import Markdown, display
+
+from study import report
+
+sns.set_theme(style="whitegrid", context="notebook")
+OUTPUTS = report.resolve_outputs(OUTPUTS)
+results = report.load_results(OUTPUTS)
+display(Markdown(report.missing_note(results, OUTPUTS)))
+
+# %% [markdown]
+# ## Table IV — success (%) on the structural regime
+
+# %%
+table4 = report.comparison_table(results, "success", "structural", digits=1)
+report.shown(table4)
+
+# %% [markdown]
+# ## Figure 2 — success by metric
+# Bars: our mean over seeds with the seed sd; dashed lines: the oracle (green) and no-curation (gray)
+# means of this sweep; black diamonds: the paper's values.
+
+# %%
+data = results[(results["regime"] == "structural") & results["metric"].isin(report.DETECTORS)]
+data = data.dropna(subset=["success"]).copy()
+stats = report.summary(results, "success")
+stats = stats[stats["regime"] == "structural"].set_index("metric")
+fig, ax = plt.subplots(figsize=(9, 4))
+if data.empty:
+    report.note_figure(ax, "no structural curation jobs in this sweep")
+else:
+    data["label"] = data["metric"].map(report.LABELS)
+    order = [report.LABELS[m] for m in report.DETECTORS if m in set(data["metric"])]
+    sns.barplot(data=data, x="label", y="success", order=order, errorbar="sd", ax=ax, color="tab:blue",
+                alpha=0.8)
+    for metric, color in (("oracle", "tab:green"), ("none", "0.5")):
+        if metric in stats.index:
+            ax.axhline(stats.loc[metric, "mean"], ls="--", color=color, lw=1.5, label=report.LABELS[metric])
+    for i, name in enumerate(order):
+        key = next(m for m in report.DETECTORS if report.LABELS[m] == name)
+        if (value := report.ref.reference("success", "structural", key)) is not None:
+            ax.scatter(i, value.mean, marker="D", color="black", s=18, zorder=3, label="paper" if i == 0 else None)
+    ax.set_xlabel("")
+    ax.set_ylabel("success (%)")
+    ax.legend(fontsize=9, loc="upper right")
+    plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
+fig.tight_layout()
+report.save_figure(fig, OUTPUTS, "fig2_structural_success")
+plt.show()
+
+# %% [markdown]
+# ## Difference to no curation, with a seed-bootstrap CI
+# Positive = the curated policy beats training on the contaminated pool; seeds are paired.
+
+# %%
+report.lift_table(results, "structural").round(1)

@@ -1,0 +1,85 @@
+# %% [markdown]
+# # 4 · Detecting a defect is not the same as recovering from it
+#
+# A metric can rank defective demos low and still yield a weak policy: what matters downstream is
+# which demos it removes and how many clean ones go with them. The paper's Figure 3 puts structural
+# detection (AUROC) against structural success; here is ours, then the share of the
+# oracle-vs-contaminated gap each metric recovers in each regime.
+
+# %% tags=["parameters"]
+OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
+
+# %%
+import matplotlib.pyplot as plt
+import pandas as pd
+import seaborn as sns
+from IPython.display import Markdown, display
+
+from study import report
+
+sns.set_theme(style="whitegrid", context="notebook")
+OUTPUTS = report.resolve_outputs(OUTPUTS)
+results = report.load_results(OUTPUTS)
+display(Markdown(report.missing_note(results, OUTPUTS)))
+
+# %% [markdown]
+# ## Figure 3 — structural AUROC vs success
+# One point per metric at its seed means; error bars are the seed sd on both axes. Hollow gray
+# markers are the paper's values. Dashed lines: our oracle (green) and no-curation (gray) success.
+
+# %%
+auroc = report.summary(results, "auroc").query("regime == 'structural'").set_index("metric")
+success = report.summary(results, "success").query("regime == 'structural'").set_index("metric")
+both = auroc.add_suffix("_auroc").join(success.add_suffix("_success"), how="inner")
+both = both.loc[[m for m in report.DETECTORS if m in both.index]]
+fig, ax = plt.subplots(figsize=(7, 5))
+if both.empty:
+    report.note_figure(ax, "no structural jobs with both AUROC and success")
+else:
+    palette = dict(zip(report.DETECTORS, sns.color_palette("tab10"), strict=False))
+    for metric, row in both.iterrows():
+        ax.errorbar(row["mean_auroc"], row["mean_success"], xerr=row["sd_auroc"], yerr=row["sd_success"],
+                    fmt="o", color=palette[metric], capsize=3)
+        ax.annotate(report.LABELS[metric], (row["mean_auroc"], row["mean_success"]),
+                    textcoords="offset points", xytext=(6, 4), fontsize=9)
+        a, s = (report.ref.reference(q, "structural", metric) for q in ("auroc", "success"))
+        if a is not None and s is not None:
+            ax.scatter(a.mean, s.mean, marker="o", facecolors="none", edgecolors="0.5", s=40)
+    for metric, color in (("oracle", "tab:green"), ("none", "0.5")):
+        if metric in success.index:
+            ax.axhline(success.loc[metric, "mean"], ls="--", color=color, lw=1.2, label=report.LABELS[metric])
+    ax.axvline(0.5, ls=":", color="0.6", lw=1)
+    ax.scatter([], [], marker="o", facecolors="none", edgecolors="0.5", label="paper")
+    ax.set_xlabel("detection AUROC (structural)")
+    ax.set_ylabel("success (%) (structural)")
+    ax.legend(fontsize=9, loc="best")
+fig.tight_layout()
+report.save_figure(fig, OUTPUTS, "fig3_auroc_vs_success")
+plt.show()
+
+# %% [markdown]
+# ## Gap recovered
+# (metric − none) / (oracle − none) from seed means: 0 = no better than no curation, 1 = as good as
+# the oracle, negative = worse than no curation. 95% CI from resampling seeds; the paper's share is
+# computed the same way from its tables (a dash where it lacks a row).
+
+# %%
+gaps = report.gap_table(results)
+view = gaps.assign(ours=gaps["recovered"].round(2), ci=gaps.apply(
+    lambda r: f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}]" if pd.notna(r["ci_low"]) else "—", axis=1),
+    paper=gaps["paper"].round(2))
+view.pivot(index="label", columns="regime", values=["ours", "ci", "paper"]).reindex(
+    [report.LABELS[m] for m in report.DETECTORS])
+
+# %% [markdown]
+# ## Does detection predict recovery?
+# Rank correlation between structural AUROC and structural success over the metrics of this sweep.
+
+# %%
+if len(both) >= 3 and both["mean_auroc"].nunique() > 1 and both["mean_success"].nunique() > 1:
+    rho = both["mean_auroc"].corr(both["mean_success"], method="spearman")
+    display(Markdown(f"Spearman ρ over {len(both)} metrics: **{rho:.2f}**. A high ρ alone would not settle "
+                     "the question: claim C9 in notebook 5 asks whether metrics with *similar* AUROC "
+                     "recover *different* shares."))
+else:
+    display(Markdown("_Too few metrics (or constant values) to compute a rank correlation._"))

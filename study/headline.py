@@ -1,0 +1,124 @@
+"""Rewrite the README's headline table from a sweep's results, beside the paper's numbers.
+
+    python -m study.headline --outputs DIR --readme README.md [--allow-smoke]
+
+Replaces the text between `<!-- headline:start -->` and `<!-- headline:end -->`.
+A smoke-scale sweep is refused (exit 2) unless --allow-smoke: smoke numbers are
+meaningless as headline results. Missing markers also exit 2, naming them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from study import reference as ref
+from study.config import project_path
+from study.report import DETECTORS, LABELS, METRICS, fmt_mean_sd, load_results, seeds_of, summary
+
+START, END = "<!-- headline:start -->", "<!-- headline:end -->"
+
+
+class HeadlineError(Exception):
+    """A refusal with a message for the user (exit code 2)."""
+
+
+def _cell(stats: pd.DataFrame, regime: str, metric: str, digits: int) -> str:
+    row = stats[(stats["regime"] == regime) & (stats["metric"] == metric)]
+    if row.empty:
+        return "—"
+    return fmt_mean_sd(float(row["mean"].iloc[0]), float(row["sd"].iloc[0]), digits)
+
+
+def _paper(quantity: str, regime: str, metric: str, digits: int) -> str:
+    value = ref.reference(quantity, regime, metric)
+    return fmt_mean_sd(value.mean, value.sd, digits) if value else "—"
+
+
+def run_date(outputs: Path, results: pd.DataFrame) -> str:
+    """Date of the newest result.json of the sweep (today if none can be found)."""
+    stamps = [
+        (outputs / str(p) / "result.json").stat().st_mtime
+        for p in results.get("path", pd.Series(dtype=str)).dropna()
+        if (outputs / str(p) / "result.json").exists()
+    ]
+    when = dt.datetime.fromtimestamp(max(stamps)) if stamps else dt.datetime.now()
+    return when.strftime("%Y-%m-%d")
+
+
+def headline_block(results: pd.DataFrame, date: str) -> str:
+    """The markdown table (one row per metric) and a provenance line."""
+    auroc, success = summary(results, "auroc"), summary(results, "success")
+    lines = [
+        "| metric | AUROC subtle (ours) | paper | AUROC structural (ours) | paper "
+        "| success structural % (ours) | paper |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for metric in METRICS:
+        det = metric in DETECTORS
+        cells = [
+            _cell(auroc, "subtle", metric, 3) if det else "—", _paper("auroc", "subtle", metric, 3),
+            _cell(auroc, "structural", metric, 3) if det else "—", _paper("auroc", "structural", metric, 3),
+            _cell(success, "structural", metric, 1), _paper("success", "structural", metric, 1),
+        ]
+        lines.append(f"| {LABELS[metric]} | " + " | ".join(cells) + " |")
+    scales = ", ".join(sorted(str(s) for s in results["scale"].dropna().unique()))
+    seeds = seeds_of(results)
+    lines.append("")
+    lines.append(
+        f"Run of {date}: scale `{scales}`, {len(seeds)} seed(s) ({', '.join(map(str, seeds))}), "
+        f"{len(results)} finished jobs; mean ± sd over seeds (population sd, as the paper). "
+        "Paper: its Tables I, II and IV (`study/reference.py`)."
+    )
+    return "\n".join(lines)
+
+
+def rewrite(text: str, block: str) -> str:
+    """`text` with the content between the headline markers replaced by `block`."""
+    start, end = text.find(START), text.find(END)
+    if start < 0 or end < 0 or end < start:
+        raise HeadlineError(f"README lacks the markers {START} ... {END} (in that order); add them first")
+    return text[: start + len(START)] + "\n" + block + "\n" + text[end:]
+
+
+def update_readme(outputs: Path, readme: Path, allow_smoke: bool = False) -> str:
+    """Rewrite the README block; raises HeadlineError on a refusal. Returns the new block."""
+    results = load_results(outputs)
+    if results.empty:
+        raise HeadlineError(f"no finished jobs in {outputs}: run a sweep, then `python -m study.aggregate`")
+    scales = set(results["scale"].dropna().astype(str))
+    if "smoke" in scales and not allow_smoke:
+        raise HeadlineError(
+            f"{outputs} holds smoke-scale results, which are not headline numbers; "
+            "run the paper-scale sweep or pass --allow-smoke"
+        )
+    if not readme.exists():
+        raise HeadlineError(f"{readme} does not exist")
+    block = headline_block(results, run_date(outputs, results))
+    readme.write_text(rewrite(readme.read_text(encoding="utf-8"), block), encoding="utf-8")
+    return block
+
+
+def main(argv: list[str] | None = None) -> int:
+    fmt = argparse.RawDescriptionHelpFormatter
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=fmt)
+    parser.add_argument("--outputs", default="outputs", help="sweep folder (relative: from the project root)")
+    parser.add_argument("--readme", default="README.md", help="file holding the headline markers")
+    parser.add_argument("--allow-smoke", action="store_true", help="accept smoke-scale results")
+    args = parser.parse_args(argv)
+    outputs = Path(project_path(args.outputs))
+    try:
+        update_readme(outputs, Path(args.readme), args.allow_smoke)
+    except HeadlineError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"headline table in {args.readme} rewritten from {outputs}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
