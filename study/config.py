@@ -67,13 +67,10 @@ class StudyConfig:
 def register() -> None:
     store = ConfigStore.instance()
     store.store(name="study_schema", node=StudyConfig)
-    store.store(group="regime", name="regime_schema", node=RegimeConfig)
-    store.store(group="policy", name="policy_schema", node=PolicyConfig)
-    store.store(group="sim", name="sim_schema", node=SimConfig)
-    store.store(group="defects", name="defects_schema", node=DefectParams)
-    store.store(group="rerun", name="rerun_schema", node=RerunConfig)
     if not OmegaConf.has_resolver("project_path"):
         OmegaConf.register_new_resolver("project_path", project_path)
+    if not OmegaConf.has_resolver("reciprocal"):  # a sample rate from a period: rate_hz = 1 / sim.dt
+        OmegaConf.register_new_resolver("reciprocal", lambda x: 1.0 / float(x))
 
 
 def project_path(path: str) -> str:

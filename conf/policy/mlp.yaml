@@ -1,8 +1,4 @@
 # Three-layer MLP behaviour cloning (study/policy.py).
-defaults:
-  - policy_schema
-  - _self_
-
 hidden: 256         # two hidden layers of 256: ample for an 11-D -> 7-D map
 lr: 3.0e-4          # AdamW; 1e-3 memorises the per-step perception noise and drops clean success sharply
 weight_decay: 0.0   # no extra regularisation: the learning rate and step count already avoid overfitting

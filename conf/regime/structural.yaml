@@ -1,8 +1,4 @@
 # Structural error: early release of the block on 40% of the pool.
-defaults:
-  - regime_schema
-  - _self_
-
 name: structural
 injectors: [early_release]
 contamination: 0.4   # the paper's contamination rate

@@ -1,5 +1,1 @@
-defaults:
-  - rerun_schema
-  - _self_
-
 mode: "off"

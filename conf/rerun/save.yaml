@@ -1,8 +1,4 @@
 # Write recording.rrd into the job folder.
-defaults:
-  - rerun_schema
-  - _self_
-
 mode: save
 max_demos: 400     # every demo of a paper-scale pool
 max_rollouts: 50   # every evaluation rollout

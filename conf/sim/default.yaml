@@ -1,8 +1,4 @@
 # Physical parameters of the pick-and-place simulator (study/sim.py).
-defaults:
-  - sim_schema
-  - _self_
-
 horizon: 100            # 5 s episodes: the expert places by ~step 60, leaving slack for slower policies
 dt: 0.05                # 20 Hz control, a common teleoperation logging rate
 max_translation: 0.02   # 0.4 m/s end-effector speed limit, a safe tabletop speed

@@ -1,0 +1,202 @@
+"""The Hydra runner: composition, the real CLI, resume, kill, failures, the results table."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from study.config import PROJECT_ROOT, register
+from study.run import build_spec
+
+CONF = PROJECT_ROOT / "conf"
+METRICS = sorted(p.stem for p in (CONF / "metric").glob("*.yaml"))
+ENV = os.environ | {"RERUN_ANALYTICS": "0", "HYDRA_FULL_ERROR": "0"}
+
+
+def cli(*overrides: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "study.run", *overrides],
+        cwd=PROJECT_ROOT,
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def job_dir(outputs: Path, regime: str, metric: str, seed: int = 42) -> Path:
+    return outputs / "runs" / regime / metric / f"seed={seed}"
+
+
+@pytest.fixture(scope="module")
+def compose_cfg():
+    register()
+
+    def _compose(*overrides: str):
+        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+            return compose("config", overrides=list(overrides))
+
+    return _compose
+
+
+def test_the_nine_conditions_exist() -> None:
+    assert METRICS == sorted(
+        ["smoothness", "entropy", "length", "iforest", "ensemble", "knn", "alignment", "oracle", "none"]
+    )
+
+
+@pytest.mark.parametrize("metric", METRICS)
+@pytest.mark.parametrize("regime", ["subtle", "structural"])
+def test_every_metric_and_regime_composes_into_a_typed_job(compose_cfg, tmp_path: Path, regime: str, metric: str):
+    cfg = compose_cfg(f"regime={regime}", f"metric={metric}", "scale=smoke")
+    spec = build_spec(cfg, tmp_path)
+    assert spec.regime.name == regime and spec.metric_name == metric
+    assert (spec.metric is None) == (metric in ("oracle", "none"))
+    assert spec.scale.name == "smoke" and spec.policy.steps == 60
+
+
+@pytest.mark.parametrize("group", ["rerun=off", "rerun=save", "rerun=spawn", "scale=paper", "+experiment=paper"])
+def test_other_groups_compose(compose_cfg, tmp_path: Path, group: str) -> None:
+    spec = build_spec(compose_cfg(group), tmp_path)
+    assert spec.seed == 42
+    if group == "scale=paper":
+        assert (spec.scale.pool_size, spec.scale.n_train, spec.scale.n_rollouts) == (400, 150, 50)
+
+
+def test_config_hash_ignores_paths_but_not_numbers(compose_cfg, tmp_path: Path) -> None:
+    a = build_spec(compose_cfg("paths.outputs=/a", "rerun=off"), tmp_path).config_hash
+    b = build_spec(compose_cfg("paths.outputs=/b"), tmp_path).config_hash
+    c = build_spec(compose_cfg("sim.obs_noise=0.02"), tmp_path).config_hash
+    assert a == b != c
+
+
+def test_typos_and_wrong_types_fail_at_compose_time(compose_cfg) -> None:
+    with pytest.raises(Exception, match="horizn"):
+        compose_cfg("sim.horizn=5")
+    with pytest.raises(Exception, match="seed"):
+        compose_cfg("seed=abc")
+
+
+def test_out_of_range_values_fail_before_any_work(compose_cfg, tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="regime.contamination"):
+        build_spec(compose_cfg("regime.contamination=1.5"), tmp_path)
+    with pytest.raises(ValueError, match="sim.horizon"):
+        build_spec(compose_cfg("sim.horizon=0"), tmp_path)
+
+
+@pytest.fixture(scope="module")
+def two_job_sweep(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess[str]]:
+    outputs = tmp_path_factory.mktemp("sweep")
+    done = cli("-m", "metric=knn,iforest", "regime=structural", "scale=smoke", f"paths.outputs={outputs}")
+    return outputs, done
+
+
+def test_the_users_two_job_multirun(two_job_sweep) -> None:
+    outputs, done = two_job_sweep
+    assert done.returncode == 0, done.stderr
+    for metric in ("knn", "iforest"):
+        folder = job_dir(outputs, "structural", metric)
+        result = json.loads((folder / "result.json").read_text())
+        assert result["metric"] == metric and result["status"] == "ok"
+        assert {"scores.csv", "policy.pt", "recording.rrd", ".hydra"} <= {p.name for p in folder.iterdir()}
+        scores = pd.read_csv(folder / "scores.csv")
+        assert list(scores.columns[:5]) == ["demo_id", "score", "rank", "kept", "defect"]
+        assert f"structural/{metric}/seed=42: AUROC" in done.stdout + done.stderr
+    table = pd.read_parquet(outputs / "results.parquet")
+    assert sorted(table["metric"]) == ["iforest", "knn"]
+    assert {"regime", "metric", "seed", "scale", "auroc", "success_rate"} <= set(table.columns)
+
+
+def test_rerun_skips_finished_jobs(two_job_sweep) -> None:
+    outputs, _ = two_job_sweep
+    result = job_dir(outputs, "structural", "knn") / "result.json"
+    before = result.stat().st_mtime_ns
+    again = cli("-m", "metric=knn,iforest", "regime=structural", "scale=smoke", f"paths.outputs={outputs}")
+    assert again.returncode == 0, again.stderr
+    assert (again.stdout + again.stderr).count("already finished with this config, skipped") == 2
+    assert result.stat().st_mtime_ns == before
+
+
+def test_a_changed_config_is_not_skipped(two_job_sweep) -> None:
+    outputs, _ = two_job_sweep
+    done = cli("metric=knn", "regime=structural", "scale=smoke", "rerun=off", "policy.lr=1e-4", f"paths.outputs={outputs}")
+    assert done.returncode == 0, done.stderr
+    assert "skipped" not in done.stdout + done.stderr
+
+
+def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
+    args = ["metric=length", "regime=subtle", "scale=smoke", "policy.steps=4000", "rerun=off", f"paths.outputs={tmp_path}"]
+    proc = subprocess.Popen([sys.executable, "-m", "study.run", *args], cwd=PROJECT_ROOT, env=ENV,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    folder = job_dir(tmp_path, "subtle", "length")
+    deadline = time.time() + 60
+    while not any((tmp_path / "cache").glob("datasets/*.npz")) and time.time() < deadline:
+        time.sleep(0.1)
+    time.sleep(0.5)  # now inside training
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (folder / "result.json").exists()
+    assert not list(folder.glob(".*.tmp*")) and not (folder / "scores.csv").exists()
+    redo = cli(*args)
+    assert redo.returncode == 0, redo.stderr
+    assert json.loads((folder / "result.json").read_text())["status"] == "ok"
+
+
+def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
+    # n_train=30 fits the 40-demo pool under `none` but not the 24 demos `oracle` keeps.
+    done = cli("-m", "metric=oracle,none", "scale=smoke", "scale.n_train=30", "rerun=off", f"paths.outputs={tmp_path}")
+    assert done.returncode != 0
+    failed = job_dir(tmp_path, "subtle", "oracle")
+    assert not (failed / "result.json").exists()
+    failure = json.loads((failed / "failure.json").read_text())
+    assert failure["status"] == "failed" and "scale.n_train=30" in failure["error"]
+    assert "Traceback" in (failed / "traceback.txt").read_text()
+    assert (job_dir(tmp_path, "subtle", "none") / "result.json").exists()
+    table = pd.read_csv(tmp_path / "results.csv")
+    assert list(table["metric"]) == ["none"]
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("metric=wobble", "Could not find 'metric/wobble'"),
+        ("regime=chaos", "Available options"),
+        ("seed=abc", "seed"),
+        ("regime.contamination=1.5", "regime.contamination=1.5 is out of range"),
+        ("curation.keep_fraction=0", "curation.keep_fraction=0"),
+    ],
+)
+def test_bad_overrides_fail_clearly_and_leave_no_job_folder(tmp_path: Path, override: str, message: str) -> None:
+    done = cli(override, "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
+    assert done.returncode != 0
+    assert message in done.stderr
+    assert not list(tmp_path.glob("runs/*/*/seed=*/result.json"))
+    if override.startswith(("metric=", "regime=", "seed=", "regime.")):
+        assert not list(tmp_path.glob("runs/*/*/seed=*"))
+
+
+def test_help_and_cfg_job_work() -> None:
+    helped = cli("--help")
+    assert helped.returncode == 0 and "regime: structural, subtle" in helped.stdout
+    shown = cli("--cfg", "job", "metric=knn", "regime=structural")
+    assert shown.returncode == 0
+    cfg = OmegaConf.create(shown.stdout)
+    assert cfg.metric.name == "knn" and cfg.regime.injectors == ["early_release"]
+
+
+def test_aggregate_on_demand_lists_results(two_job_sweep) -> None:
+    outputs, _ = two_job_sweep
+    done = subprocess.run([sys.executable, "-m", "study.aggregate", "--outputs", str(outputs)],
+                          cwd=PROJECT_ROOT, env=ENV, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert len(pd.read_csv(outputs / "results.csv")) == len(list(outputs.glob("runs/*/*/seed=*/result.json")))
