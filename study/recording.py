@@ -5,7 +5,7 @@ Entity tree (one `rr.RecordingStream` per job, never the global stream):
     scene/table, scene/workspace, scene/goal      static geometry
     demos/<id>/ee, demos/<id>/object              3-D paths, coloured by the curation decision; the ee path
                                                   also holds AnyValues defect, defect_steps, score, rank, kept
-    demos/<id>/defect                             defective demos only: affected ee segment, onset point
+    demos/<id>/defect                             defective demos only: onset + dots on the affected steps
     demos/<id>/defect/steps                       ...and the affected steps on the gripper plot
     demos/<id>/gripper, demos/<id>/action         time series on the `step` timeline
     curation/scores                               one row per demo on the `rank` timeline (the score table)
@@ -65,11 +65,13 @@ DEFECT = np.array([255, 150, 0, 255], dtype=np.uint8)
 SUCCESS = np.array([40, 200, 90, 255], dtype=np.uint8)
 FAILURE = np.array([230, 50, 50, 255], dtype=np.uint8)
 
-EE_RADIUS = 0.0012
-OBJECT_RADIUS = 0.0008
-DEFECT_RADIUS = 0.0025
-MARK_RADIUS = 0.006
-EYE = rrb.EyeControls3D(position=(-0.42, -0.62, 0.48), look_target=(0.0, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))
+EE_RADIUS = 0.0009
+OBJECT_RADIUS = 0.0006
+MARK_RADIUS = 0.0045  # defect onset
+DOT_RADIUS = 0.0018  # affected steps after the onset
+MAX_DOTS = 25
+TABLE_COLUMNS = ["demo_id", "score", "kept", "trained", "defect", "steps"]
+EYE = rrb.EyeControls3D(position=(-0.36, -0.46, 0.36), look_target=(-0.02, 0.0, 0.07), eye_up=(0.0, 0.0, 1.0))
 
 
 def application_id(job: str) -> str:
@@ -201,8 +203,7 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
     }
     grip_style = {s: _style(rr.SeriesLines, colors=[c], widths=1.0) for s, c in statuses.items()}
     action_style = _style(rr.SeriesLines, colors=ACTION_COLORS, names=ACTION_NAMES, widths=1.5)
-    segment_style = _style(rr.LineStrips3D, colors=[DEFECT], radii=DEFECT_RADIUS)
-    mark_style = _style(rr.Points3D, colors=[DEFECT], radii=MARK_RADIUS, show_labels=True)
+    mark_style = _style(rr.Points3D, colors=[DEFECT], show_labels=False)
     steps_style = _style(rr.SeriesPoints, colors=[DEFECT], marker_sizes=3.0)
     step_cols: dict[int, rr.TimeColumn] = {}
     rows = {
@@ -250,15 +251,15 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
         if label.is_clean:
             continue
         hit = _defect_steps(label, demo.length)
-        segment = ee[hit[0] : hit[-1] + 1]
+        # Onset (large) and then dots along the affected steps, over the path without hiding its colour.
+        dots = hit[:: max(1, -(-len(hit) // MAX_DOTS))]
+        text = f"{label.defect} @ step {int(hit[0])}" + (f"..{int(hit[-1])}" if len(hit) > 1 else "")
         mark = rr.Points3D.from_fields(
-            positions=[ee[hit[0]]], labels=[f"{label.defect} @ step {int(hit[0])}"]
+            positions=ee[dots],
+            radii=np.r_[MARK_RADIUS, np.full(len(dots) - 1, DOT_RADIUS)].astype(np.float32),
+            labels=[text] * len(dots),
         )
         rec.log(f"{base}/defect", mark, mark_style, static=True)
-        if len(segment) >= 2:
-            rec.log(
-                f"{base}/defect", rr.LineStrips3D.from_fields(strips=[segment]), segment_style, static=True
-            )
         rec.log(f"{base}/defect/steps", steps_style, static=True)
         rec.send_columns(
             f"{base}/defect/steps",
@@ -267,13 +268,17 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
         )
 
 
+def _steps_text(defect: str, start: int, stop: int) -> str:
+    return "" if defect == "clean" else f"[{start}, {stop})"
+
+
 def _markdown_table(curation: pd.DataFrame) -> str:
     lines = [
         "| rank | demo | score | kept | trained | defect | steps |",
         "|---:|---|---:|:---:|:---:|---|---|",
     ]
     for r in curation.itertuples(index=False):
-        steps = "" if r.defect == "clean" else f"[{r.start}, {r.stop})"
+        steps = _steps_text(r.defect, r.start, r.stop)
         lines.append(
             f"| {r.rank} | {r.demo_id} | {r.score:.4g} | {'yes' if r.kept else 'no'} | "
             f"{'yes' if r.trained else ''} | {r.defect} | {steps} |"
@@ -294,6 +299,10 @@ def _log_curation(rec: rr.RecordingStream, job: str, curation: pd.DataFrame, rol
             defect=curation["defect"].astype(str).tolist(),
             defect_start=curation["start"].to_numpy(np.int64),
             defect_stop=curation["stop"].to_numpy(np.int64),
+            steps=[
+                _steps_text(d, a, b)
+                for d, a, b in zip(curation["defect"], curation["start"], curation["stop"], strict=True)
+            ],
         ),
     )
     rec.log(
@@ -393,11 +402,15 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
         ),
     ]
     if highlight is not None:
+        label = dataset.labels[highlight]
+        # The deltas are ~0.02 and the gripper target 0..1: hide the target here so the deltas are readable.
+        deltas = rr.SeriesLines.from_fields(visible_series=[True] * 6 + [False])
         series.insert(
             0,
             rrb.TimeSeriesView(
-                name=f"actions of {highlight} ({dataset.labels[highlight].defect})",
-                contents=[f"+ demos/{highlight}/action", f"+ demos/{highlight}/defect/steps"],
+                name=f"actions of {highlight} ({label.defect}, steps {label.start}-{label.stop})",
+                contents=[f"+ demos/{highlight}/action"],
+                overrides={f"/demos/{highlight}/action": deltas},
             ),
         )
     if n_rollouts:
@@ -409,7 +422,10 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
             name="scores by rank",
             origin="curation/scores",
             contents=["+ $origin"],
-            query=rrb.archetypes.DataframeQuery(timeline="rank"),
+            query=rrb.archetypes.DataframeQuery(
+                timeline="rank",
+                select=["rank", *(f"/curation/scores:{c}" for c in TABLE_COLUMNS)],
+            ),
         ),
         rrb.TextDocumentView(name="summary", origin="curation/summary"),
         rrb.TextDocumentView(name="score table", origin="curation/table"),

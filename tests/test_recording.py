@@ -145,8 +145,12 @@ def test_defect_range_is_marked_on_path_and_series(saved: tuple, job_inputs: dic
             assert steps == [demo.length - 1] and demo.length == label.start  # marked at the cut
         else:
             assert steps == list(range(label.start, min(label.stop, demo.length)))
-        [onset] = column(chunks[f"{base}/defect"], "Points3D:positions")
-        np.testing.assert_allclose(onset, demo.states[steps[0], 0:3], atol=1e-6)
+        [dots] = column(chunks[f"{base}/defect"], "Points3D:positions")
+        dots = np.array(dots).reshape(-1, 3)
+        np.testing.assert_allclose(dots[0], demo.states[steps[0], 0:3], atol=1e-6)  # the onset comes first
+        on_path = np.abs(dots[:, None, :] - demo.states[steps, None, 0:3].transpose(1, 0, 2)).max(-1).min(-1)
+        assert on_path.max() < 1e-6, "every dot sits on the ee path within the affected steps"
+        assert 1 <= len(dots) <= recording.MAX_DOTS + 1
         assert column(chunks[f"{base}/ee"], "defect") == [label.defect]
 
 
@@ -167,10 +171,11 @@ def test_early_release_moment_is_marked(tmp_path: Path, job_inputs: dict) -> Non
     assert released
     for demo in released:
         label = dataset.labels[demo.demo_id]
-        [onset] = column(chunks[f"demos/{demo.demo_id}/defect"], "Points3D:positions")
-        np.testing.assert_allclose(onset, demo.states[label.start, 0:3], atol=1e-6)
-        [text] = column(chunks[f"demos/{demo.demo_id}/defect"], "Points3D:labels")
-        assert text == f"early_release @ step {label.start}"
+        [dots] = column(chunks[f"demos/{demo.demo_id}/defect"], "Points3D:positions")
+        np.testing.assert_allclose(np.array(dots).reshape(-1, 3)[0], demo.states[label.start, 0:3], atol=1e-6)
+        [texts] = column(chunks[f"demos/{demo.demo_id}/defect"], "Points3D:labels")
+        texts = texts if isinstance(texts, list) else [texts]
+        assert texts[0] == f"early_release @ step {label.start}..{demo.length - 1}"
 
 
 def test_curation_colours_and_score_table(saved: tuple, job_inputs: dict) -> None:
