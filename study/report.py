@@ -152,9 +152,17 @@ def fmt_mean_sd(mean: float | None, sd: float | None, digits: int = 3) -> str:
     return f"{mean:.{digits}f} ± {sd:.{digits}f}"
 
 
+def with_success(results: pd.DataFrame) -> pd.DataFrame:
+    """The table with `success` in percent, for tables that did not come through `load_results`."""
+    if "success" in results or "success_rate" not in results:
+        return results
+    return results.assign(success=100.0 * pd.to_numeric(results["success_rate"], errors="coerce"))
+
+
 def summary(results: pd.DataFrame, quantity: str) -> pd.DataFrame:
     """Mean, population sd and seed count of one column per (regime, metric); NaN rows dropped."""
     columns = ["regime", "metric", "mean", "sd", "n"]
+    results = with_success(results)
     if quantity not in results or results.empty:
         return pd.DataFrame(columns=columns)
     data = results.dropna(subset=[quantity])
@@ -265,6 +273,7 @@ class Means:
 
 def seed_matrix(results: pd.DataFrame) -> tuple[np.ndarray, dict[tuple[str, str, str], int]]:
     """(n_seeds, n_columns) matrix of auroc and success per (regime, metric); NaN where a job is missing."""
+    results = with_success(results)
     seeds = seeds_of(results)
     cols: dict[tuple[str, str, str], int] = {}
     blocks: list[np.ndarray] = []

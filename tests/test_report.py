@@ -1,0 +1,260 @@
+"""Unit tests of the executable paper's helpers on small synthetic results tables (no sweep needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from study import headline, report
+from study import reference as ref
+
+SEEDS = (42, 0, 7)
+OFFSETS = {42: -1.0, 0: 0.0, 7: 1.0}  # a symmetric per-seed wobble, so seed means equal the centre
+
+
+def synthetic(
+    auroc_wobble: float = 0.005, success_wobble: float = 0.5, scale: str = "paper"
+) -> pd.DataFrame:
+    """A full results table centred on the paper's numbers (60% subtle success where the paper has none)."""
+    rows = []
+    for regime in report.REGIMES:
+        for k, metric in enumerate(report.METRICS):
+            sign = 1.0 if k % 2 else -1.0  # metrics wobble in opposite directions: differences vary by seed
+            a = ref.reference("auroc", regime, metric)
+            s = ref.reference("success", regime, metric)
+            for seed in SEEDS:
+                auroc = 1.0 if metric == "oracle" else (a.mean if a else np.nan)
+                rows.append({
+                    "regime": regime, "metric": metric, "seed": seed, "scale": scale, "status": "ok",
+                    "auroc": np.nan if metric == "none" else auroc + sign * auroc_wobble * OFFSETS[seed],
+                    "success_rate": ((s.mean if s else 60.0) + sign * success_wobble * OFFSETS[seed]) / 100,
+                    "path": f"runs/{regime}/{metric}/seed={seed}",
+                })
+    return pd.DataFrame(rows)
+
+
+def as_loaded(table: pd.DataFrame, tmp_path: Path) -> pd.DataFrame:
+    """Round-trip through results.parquet and `load_results`, as a notebook would read it."""
+    table.to_parquet(tmp_path / "results.parquet", index=False)
+    return report.load_results(tmp_path)
+
+
+def set_auroc(table: pd.DataFrame, regime: str, metric: str, value: float) -> pd.DataFrame:
+    out = table.copy()
+    out.loc[(out["regime"] == regime) & (out["metric"] == metric), "auroc"] = value
+    return out
+
+
+@pytest.fixture
+def results(tmp_path: Path) -> pd.DataFrame:
+    return as_loaded(synthetic(), tmp_path)
+
+
+def verdicts(table: pd.DataFrame) -> dict[str, str]:
+    claims = report.check_claims(table, n_boot=500)
+    return dict(zip(claims["claim"], claims["holds"], strict=True))
+
+
+# ---------------------------------------------------------------- tables
+
+
+def test_summary_is_mean_and_population_sd(results: pd.DataFrame) -> None:
+    stats = report.summary(results, "success").set_index(["regime", "metric"])
+    row = stats.loc[("structural", "knn")]
+    values = 48.0 + 0.5 * np.array([1.0, 0.0, -1.0])
+    assert row["mean"] == pytest.approx(values.mean())
+    assert row["sd"] == pytest.approx(values.std(ddof=0))
+    assert row["n"] == 3
+
+
+def test_fmt_mean_sd_and_dash_for_missing() -> None:
+    assert report.fmt_mean_sd(0.96812, 0.0041) == "0.968 ± 0.004"
+    assert report.fmt_mean_sd(55.33, 0.94, 1) == "55.3 ± 0.9"
+    assert report.fmt_mean_sd(np.nan, 0.1) == "—"
+    assert report.fmt_mean_sd(None, None) == "—"
+
+
+def test_comparison_table_puts_paper_beside_ours_and_leaves_missing_rows_empty(results: pd.DataFrame) -> None:
+    table = report.comparison_table(results, "success", "subtle", digits=1).set_index("key")
+    assert table.loc["iforest", "paper"] == "71.3 ± 10.9"
+    assert table.loc["iforest", "ours"].startswith("71.3 ±")
+    assert table.loc["knn", "paper"] == "—"  # the paper's Table III has no kNN row
+    assert list(table.index[:2]) == ["oracle", "iforest"]  # the paper's row order
+    auroc = report.comparison_table(results, "auroc", "structural").set_index("key")
+    assert "oracle" not in auroc.index and "none" not in auroc.index
+
+
+def test_reference_tables_have_no_invented_rows() -> None:
+    assert ref.SUCCESS["subtle"]["knn"] is None and ref.SUCCESS["subtle"]["alignment"] is None
+    assert ref.reference("auroc", "subtle", "oracle") is None
+    assert ref.reference("auroc", "structural", "knn") == ref.Ref(0.863, 0.025)
+
+
+def test_load_results_on_an_empty_folder_gives_an_empty_table(tmp_path: Path) -> None:
+    table = report.load_results(tmp_path)
+    assert table.empty and {"regime", "metric", "seed", "auroc", "success"} <= set(table.columns)
+    assert report.missing_jobs(table).empty
+    assert "No finished jobs" in report.missing_note(table, tmp_path)
+    claims = report.check_claims(table, n_boot=50)
+    assert len(claims) == 10 and set(claims["holds"]) == {"inconclusive"}
+
+
+# ---------------------------------------------------------------- missing jobs
+
+
+def test_missing_jobs_lists_the_holes_of_the_grid(tmp_path: Path) -> None:
+    full = synthetic()
+    holes = (full["regime"] == "structural") & (full["metric"] == "knn") & (full["seed"] == 0)
+    holes |= (full["regime"] == "subtle") & (full["metric"] == "oracle")
+    failed = tmp_path / "runs" / "structural" / "knn" / "seed=0"
+    failed.mkdir(parents=True)
+    (failed / "failure.json").write_text("{}")
+    table = as_loaded(full[~holes], tmp_path)
+    missing = report.missing_jobs(table, tmp_path)
+    assert len(missing) == 4
+    assert set(zip(missing["regime"], missing["metric"], missing["seed"], strict=True)) == {
+        ("structural", "knn", 0), ("subtle", "oracle", 42), ("subtle", "oracle", 0), ("subtle", "oracle", 7),
+    }
+    assert missing.set_index(["metric", "seed"]).loc[("knn", 0), "status"] == "failed"
+    note = report.missing_note(table, tmp_path)
+    assert "4 job(s) missing" in note and "structural/knn/seed=0 (failed)" in note
+    assert len(report.expected_grid(table)) == 2 * 9 * 3
+
+
+def test_a_claim_needing_a_missing_metric_is_inconclusive(tmp_path: Path) -> None:
+    full = synthetic()
+    table = as_loaded(full[~((full["regime"] == "subtle") & (full["metric"] == "oracle"))], tmp_path)
+    v = verdicts(table)
+    assert v["C5"] == "inconclusive" and v["C6"] == "inconclusive"  # both need the subtle oracle
+    assert v["C1"] == "yes"  # detection claims do not
+
+
+# ---------------------------------------------------------------- bootstrap and gap
+
+
+def test_bootstrap_ci_covers_the_mean_and_is_deterministic() -> None:
+    values = [0.2, 0.5, 0.9, 0.4]
+    lo, hi = report.bootstrap_ci(values, n_boot=1000, seed=3)
+    assert lo <= np.mean(values) <= hi and lo < hi
+    assert report.bootstrap_ci(values, n_boot=1000, seed=3) == (lo, hi)
+    assert report.bootstrap_ci([0.7, 0.7, 0.7]) == (pytest.approx(0.7), pytest.approx(0.7))
+    assert np.isnan(report.bootstrap_ci([np.nan])[0])
+
+
+def test_claim_table_is_deterministic(results: pd.DataFrame) -> None:
+    a, b = report.check_claims(results, n_boot=300), report.check_claims(results, n_boot=300)
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_gap_recovered_formula() -> None:
+    cols = {("success", "structural", k): i for i, k in enumerate(["none", "oracle", "knn", "alignment"])}
+    m = report.Means(np.array([[36.0, 62.0, 49.0, 36.0], [40.0, 40.0, 45.0, 40.0]]), cols)
+    rec = report.gap_recovered(m, "structural", "knn")
+    assert rec[0] == pytest.approx((49 - 36) / (62 - 36))
+    assert np.isnan(rec[1])  # no gap to recover: undefined, not infinite
+    assert report.gap_recovered(m, "structural", "alignment")[0] == pytest.approx(0.0)
+    paper = report.gap_table(synthetic()).set_index(["regime", "metric"])
+    assert paper.loc[("structural", "knn"), "paper"] == pytest.approx((48.0 - 36.0) / (62.7 - 36.0))
+    assert paper.loc[("structural", "knn"), "recovered"] == pytest.approx((48.0 - 36.0) / (62.7 - 36.0))
+
+
+# ---------------------------------------------------------------- claims
+
+
+def test_claims_hold_on_data_shaped_like_the_paper(results: pd.DataFrame) -> None:
+    claims = report.check_claims(results, n_boot=500)
+    assert list(claims["claim"]) == [f"C{i}" for i in range(1, 11)]
+    assert set(claims["holds"]) == {"yes"}, claims[["claim", "holds", "ours", "ci_low"]]
+    assert (claims["paper"] > 0).all()  # each claim holds in the paper's own tables
+    parts = report.check_claim_parts(results, n_boot=200)
+    assert parts["paper_holds"].all() and (parts["holds"] == "yes").all()
+
+
+def test_swapping_iforest_and_knn_flips_c1(results: pd.DataFrame) -> None:
+    swapped = set_auroc(set_auroc(results, "subtle", "iforest", 0.871), "subtle", "knn", 0.968)
+    v = verdicts(swapped)
+    assert v["C1"] == "no"
+    assert v["C2"] == "yes"  # the structural claims are untouched
+
+
+@pytest.mark.parametrize(("claim", "regime", "metric", "value"), [
+    ("C2", "structural", "iforest", 0.80),  # iforest no longer near chance
+    ("C3", "structural", "entropy", 0.70),
+    ("C4", "subtle", "ensemble", 0.90),
+    ("C9", "structural", "alignment", 0.40),  # AUROCs no longer comparable
+    ("C10", "subtle", "length", 0.70),
+])
+def test_detection_claims_flip_when_the_data_flips(
+    results: pd.DataFrame, claim: str, regime: str, metric: str, value: float
+) -> None:
+    assert verdicts(results)[claim] == "yes"
+    assert verdicts(set_auroc(results, regime, metric, value))[claim] == "no"
+
+
+def test_downstream_claims_flip_when_success_flips(results: pd.DataFrame) -> None:
+    table = results.copy()
+    pick = (table["regime"] == "structural") & (table["metric"] == "smoothness")
+    table.loc[pick, "success"] = 50.0  # an action-only metric now beats no curation by 14 points
+    v = verdicts(table)
+    assert v["C7"] == "no" and v["C8"] == "no"
+    flat = results.copy()
+    flat.loc[flat["regime"] == "structural", "success"] = 40.0  # no structural gap at all
+    assert verdicts(flat)["C6"] == "no"
+
+
+def test_wide_seed_spread_makes_a_claim_inconclusive(tmp_path: Path) -> None:
+    table = as_loaded(synthetic(success_wobble=20.0), tmp_path)  # seed sd of ~16 points
+    assert verdicts(table)["C7"] == "inconclusive"
+
+
+def test_one_seed_is_always_inconclusive(results: pd.DataFrame) -> None:
+    one = results[results["seed"] == 42]
+    assert set(report.check_claims(one, n_boot=50)["holds"]) == {"inconclusive"}
+
+
+def test_claim_sentence_follows_the_verdict(results: pd.DataFrame) -> None:
+    row = report.check_claims(results, n_boot=100).iloc[0].copy()
+    assert "reproduces" in report.claim_sentence(row)
+    row["holds"] = "no"
+    assert "does not reproduce" in report.claim_sentence(row)
+
+
+# ---------------------------------------------------------------- headline
+
+
+README = "# demo\n\nintro\n\n<!-- headline:start -->\nold table\n<!-- headline:end -->\n\nrest\n"
+
+
+def test_headline_rewrites_only_the_block(tmp_path: Path) -> None:
+    synthetic().to_parquet(tmp_path / "results.parquet", index=False)
+    readme = tmp_path / "README.md"
+    readme.write_text(README)
+    assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert text.startswith("# demo\n\nintro\n\n<!-- headline:start -->\n")
+    assert text.endswith("<!-- headline:end -->\n\nrest\n")
+    assert "old table" not in text
+    row = "| kNN | 0.871 ± 0.004 | 0.871 ± 0.003 | 0.863 ± 0.004 | 0.863 ± 0.025 | 48.0 ± 0.4 | 48.0 ± 4.3 |"
+    assert row in text
+    assert "3 seed(s)" in text and "scale `paper`" in text
+    assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme)]) == 0
+    assert readme.read_text() == text  # idempotent
+
+
+def test_headline_refuses_smoke_and_missing_markers(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    synthetic(scale="smoke").to_parquet(tmp_path / "results.parquet", index=False)
+    readme = tmp_path / "README.md"
+    readme.write_text(README)
+    assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme)]) == 2
+    assert "smoke" in capsys.readouterr().err and readme.read_text() == README
+    assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme), "--allow-smoke"]) == 0
+    readme.write_text("# no markers\n")
+    assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme), "--allow-smoke"]) == 2
+    assert "markers" in capsys.readouterr().err
+    with pytest.raises(headline.HeadlineError):
+        headline.rewrite("<!-- headline:end --> <!-- headline:start -->", "x")
