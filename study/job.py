@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
 from study.cache import cached_dataset, write_atomic
 from study.config import CurationConfig, RerunConfig, ScaleConfig
@@ -92,7 +93,13 @@ def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
 
 def run_job(spec: JobSpec) -> dict[str, Any]:
     """Run one job and write its outputs into `spec.out_dir`; returns result.json's dict."""
+    # One thread each for torch and BLAS/OpenMP: parallel jobs then never oversubscribe the cores.
     torch.set_num_threads(spec.threads)
+    with threadpool_limits(spec.threads):
+        return _run_job(spec)
+
+
+def _run_job(spec: JobSpec) -> dict[str, Any]:
     started = time.perf_counter()
     keep_fraction = 1.0 if spec.metric_name == "none" else resolve_keep_fraction(
         spec.curation.keep_fraction, spec.regime.contamination

@@ -200,3 +200,9 @@ def test_aggregate_on_demand_lists_results(two_job_sweep) -> None:
                           cwd=PROJECT_ROOT, env=ENV, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert len(pd.read_csv(outputs / "results.csv")) == len(list(outputs.glob("runs/*/*/seed=*/result.json")))
+
+
+def test_submitit_local_launcher_runs_the_jobs(tmp_path: Path) -> None:
+    done = cli("-m", "metric=oracle,none", "hydra/launcher=local", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
+    assert done.returncode == 0, done.stderr
+    assert sorted(pd.read_csv(tmp_path / "results.csv")["metric"]) == ["none", "oracle"]
