@@ -21,7 +21,7 @@ from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from study.cache import config_hash, write_atomic
+from study.cache import DATASET_CODE, config_hash, source_digest, write_atomic
 from study.config import outputs_dir, register
 from study.job import RESULT, JobSpec, finished, run_job
 
@@ -32,12 +32,16 @@ HYDRA_MADE = {".hydra", "run.log"}  # what Hydra writes into a job folder before
 register()
 
 
+# The code a job's numbers come from: editing any of it means finished jobs are redone.
+JOB_CODE = (*DATASET_CODE, "metrics/*.py", "detection.py", "curation.py", "policy.py", "rollouts.py", "job.py")
+
+
 def job_hash(cfg: DictConfig) -> str:
-    """Hash of every config value that can change a job's numbers."""
+    """Hash of every config value and source file that can change a job's numbers."""
     values = OmegaConf.to_container(cfg, resolve=True)
     for key in ("paths", "rerun", "threads"):
         values.pop(key, None)
-    return config_hash(values)
+    return config_hash({"config": values, "code": source_digest(*JOB_CODE)})
 
 
 def build_spec(cfg: DictConfig, out_dir: Path) -> JobSpec:
