@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from study.demos import DemoView
-from study.metrics import METRICS, build_metric
+from study.metrics import METRICS, build_metric, features
 from study.metrics.base import MetricError, checked_scores
 from study.metrics.ensemble import Ensemble, rank_normalise
 from study.metrics.entropy import Entropy
@@ -215,3 +215,19 @@ def test_knn_reference_subset_keeps_ranking_and_excludes_self() -> None:
     for row, skip in ((0, 1), (1, 0)):
         nearest = np.sort(np.linalg.norm(ref - x[row], axis=1))[skip : skip + 5]
         assert subset[row] == pytest.approx(nearest.mean())
+
+
+@pytest.mark.parametrize("name", sorted(METRICS))
+def test_chunked_feature_pipeline_gives_the_same_scores(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    rng = np.random.default_rng(10)
+    views = random_views(6, rng, steps=30) + random_views(5, rng, steps=17)
+    whole = build_metric(name).score(views)
+    monkeypatch.setattr(features, "CHUNK", 4)
+    assert np.allclose(build_metric(name).score(views), whole)
+
+
+def test_pool_with_mixed_action_dims_is_rejected() -> None:
+    rng = np.random.default_rng(11)
+    views = random_views(3, rng, d_a=2) + random_views(3, rng, d_a=3)
+    with pytest.raises(ValueError, match="same number of action columns"):
+        Entropy().score(views)

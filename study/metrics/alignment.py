@@ -34,7 +34,7 @@ class Alignment:
         self.n_points = require_int("n_points", self.n_points, 2)
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
-        path = features.resample(features.states(views), self.n_points)  # (n, n_points, d_s)
+        path = features.state_paths(views, self.n_points)  # (n, n_points, d_s)
         flat = path.reshape(-1, path.shape[2])
         scale = flat.std(axis=0)
         # z-score, centre on the mean trajectory, square: in place, the array is large at 10^5 demos.

@@ -28,4 +28,4 @@ class Entropy:
     name: str = "entropy"
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
-        return features.std(features.actions(views)).mean(axis=1)
+        return features.per_chunk(views, lambda part: features.std(features.actions(part)).mean(axis=1))

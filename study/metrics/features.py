@@ -2,8 +2,12 @@
 
 Demos in a pool have different lengths (truncation, real logs), so per-demo
 loops would dominate the cost at 10^5 demos. Every feature here works on a
-`Ragged` array: all demos' rows concatenated, plus their lengths, so one
-numpy call (`reduceat`, fancy indexing) covers the whole pool.
+`Ragged` array: the demos' rows concatenated, plus their lengths, so one
+numpy call (`reduceat`, fancy indexing) covers many demos. Pool-level
+features go through `per_chunk`, CHUNK demos at a time: per-demo features
+do not depend on the chunking, and temporaries of a few MB are recycled by
+the allocator where pool-sized ones (GBs at 10^5 demos) would be page-faulted
+in afresh by every numpy call, which costs more than the arithmetic.
 """
 
 from __future__ import annotations
@@ -14,6 +18,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from study.demos import DemoView
+
+CHUNK = 2048  # demos per chunk: ~16 MB of (100, 10) float64 states
+
+
+def per_chunk(views: Sequence[DemoView], feature: Callable[[Sequence[DemoView]], np.ndarray]) -> np.ndarray:
+    """`feature` of the whole pool, computed CHUNK views at a time and concatenated along axis 0."""
+    for what, widths in (
+        ("state", {v.states.shape[1] for v in views}),
+        ("action", {v.actions.shape[1] for v in views}),
+    ):
+        if len(widths) > 1:
+            raise ValueError(f"all demos must have the same number of {what} columns, got {sorted(widths)}")
+    return np.concatenate([feature(views[i : i + CHUNK]) for i in range(0, len(views), CHUNK)])
 
 
 @dataclass(frozen=True)
@@ -104,8 +121,17 @@ def action_summary(views: Sequence[DemoView]) -> np.ndarray:
     The actions capture where the operator drove the arm; their differences
     capture how abruptly (noise, tremor and jerky corrections live there).
     """
-    acts = actions(views)
-    return np.concatenate([summary(acts), summary(differences(acts))], axis=1)
+
+    def chunk(part: Sequence[DemoView]) -> np.ndarray:
+        acts = actions(part)
+        return np.concatenate([summary(acts), summary(differences(acts))], axis=1)
+
+    return per_chunk(views, chunk)
+
+
+def state_paths(views: Sequence[DemoView], n_points: int) -> np.ndarray:
+    """(n, n_points, d_s) each demo's state trajectory resampled over normalised time."""
+    return per_chunk(views, lambda part: resample(states(part), n_points))
 
 
 def resample(r: Ragged, n_points: int) -> np.ndarray:

@@ -35,7 +35,7 @@ from study.metrics.base import require_int
 
 def trajectory_features(views: Sequence[DemoView], n_points: int) -> np.ndarray:
     """(n, n_points d_s + 8 d_a) resampled states, flattened, then action summaries."""
-    path = features.resample(features.states(views), n_points).reshape(len(views), -1)
+    path = features.state_paths(views, n_points).reshape(len(views), -1)
     return np.concatenate([path, features.action_summary(views)], axis=1)
 
 

@@ -30,8 +30,6 @@ from study.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_int
 
-ROWS_PER_FFT = 4096  # bounds the padded block at ROWS_PER_FFT x nfft floats
-
 
 def sparc(
     speed: np.ndarray, rate_hz: float, padlevel: int = 4, fc: float = 10.0, amp_th: float = 0.05
@@ -93,27 +91,30 @@ class Smoothness:
         )
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
-        s = features.states(views)
-        if max(self.ee_columns) >= s.data.shape[1]:
+        d_s = views[0].states.shape[1]
+        if max(self.ee_columns) >= d_s:
             raise ValueError(
-                f"metric.ee_columns={list(self.ee_columns)} is out of range for states with "
-                f"{s.data.shape[1]} columns"
+                f"metric.ee_columns={list(self.ee_columns)} is out of range for states with {d_s} columns"
             )
-        short = np.flatnonzero(s.lengths < 2)
-        if len(short):
+        short = [i for i, v in enumerate(views) if v.length < 2]
+        if short:
             raise ValueError(
                 f"smoothness needs demos of T >= 2 steps; the demo at position {short[0]} "
-                f"has T={s.lengths[short[0]]}"
+                f"has T={views[short[0]].length}"
             )
+        return features.per_chunk(views, self._score_chunk)
+
+    def _score_chunk(self, views: Sequence[DemoView]) -> np.ndarray:
+        s = features.states(views)
         velocity = features.differences(features.Ragged(s.data[:, self.ee_columns], s.lengths))
         speed = features.Ragged(
             np.linalg.norm(velocity.data, axis=1, keepdims=True) * self.rate_hz, velocity.lengths
         )
         nfft = _nfft(speed.lengths, self.padlevel)
         scores = np.empty(speed.n)
-        for width in np.unique(nfft):
+        for width in np.unique(nfft):  # demos of similar length share an FFT size
             rows = np.flatnonzero(nfft == width)
-            for chunk in np.array_split(rows, -(-len(rows) // ROWS_PER_FFT)):
-                block = features.padded(speed, chunk, int(width))
-                scores[chunk] = _sparc_rows(block, self.rate_hz, self.fc, self.amp_th)
+            scores[rows] = _sparc_rows(
+                features.padded(speed, rows, int(width)), self.rate_hz, self.fc, self.amp_th
+            )
         return scores
