@@ -24,13 +24,14 @@ CHUNK = 2048  # demos per chunk: ~16 MB of (100, 10) float64 states
 
 def per_chunk(views: Sequence[DemoView], feature: Callable[[Sequence[DemoView]], np.ndarray]) -> np.ndarray:
     """`feature` of the whole pool, computed CHUNK views at a time and concatenated along axis 0."""
-    for what, widths in (
-        ("state", {v.states.shape[1] for v in views}),
-        ("action", {v.actions.shape[1] for v in views}),
-    ):
-        if len(widths) > 1:
-            raise ValueError(f"all demos must have the same number of {what} columns, got {sorted(widths)}")
+    _same_width({v.states.shape[1] for v in views}, "state")
+    _same_width({v.actions.shape[1] for v in views}, "action")
     return np.concatenate([feature(views[i : i + CHUNK]) for i in range(0, len(views), CHUNK)])
+
+
+def _same_width(widths: set[int], what: str) -> None:
+    if len(widths) > 1:
+        raise ValueError(f"all demos must have the same number of {what} columns, got {sorted(widths)}")
 
 
 @dataclass(frozen=True)
@@ -51,9 +52,7 @@ class Ragged:
     @classmethod
     def stack(cls, arrays: Sequence[np.ndarray], what: str) -> Ragged:
         """Concatenate 2-D arrays sharing their column count; `what` names them in errors."""
-        widths = {a.shape[1] for a in arrays}
-        if len(widths) != 1:
-            raise ValueError(f"all demos must have the same number of {what} columns, got {sorted(widths)}")
+        _same_width({a.shape[1] for a in arrays}, what)
         lengths = np.array([len(a) for a in arrays], dtype=np.intp)
         return cls(np.concatenate(arrays, axis=0), lengths)
 
