@@ -70,8 +70,8 @@ OBJECT_RADIUS = 0.0006
 MARK_RADIUS = 0.0045  # defect onset
 DOT_RADIUS = 0.0018  # affected steps after the onset
 MAX_DOTS = 25
-TABLE_COLUMNS = ["demo_id", "score", "kept", "trained", "defect", "steps"]
-EYE = rrb.EyeControls3D(position=(-0.36, -0.46, 0.36), look_target=(-0.02, 0.0, 0.07), eye_up=(0.0, 0.0, 1.0))
+TABLE_COLUMNS = ["demo_id", "score", "kept", "trained", "label"]
+EYE = rrb.EyeControls3D(position=(-0.50, -0.58, 0.40), look_target=(-0.03, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))
 
 
 def application_id(job: str) -> str:
@@ -204,7 +204,7 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
     grip_style = {s: _style(rr.SeriesLines, colors=[c], widths=1.0) for s, c in statuses.items()}
     action_style = _style(rr.SeriesLines, colors=ACTION_COLORS, names=ACTION_NAMES, widths=1.5)
     mark_style = _style(rr.Points3D, colors=[DEFECT], show_labels=False)
-    steps_style = _style(rr.SeriesPoints, colors=[DEFECT], marker_sizes=3.0)
+    steps_style = _style(rr.SeriesPoints, colors=[DEFECT], marker_sizes=2.0)
     step_cols: dict[int, rr.TimeColumn] = {}
     rows = {
         r["demo_id"]: r for r in curation[["demo_id", "score", "rank", "kept", "trained"]].to_dict("records")
@@ -269,19 +269,19 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
 
 
 def _steps_text(defect: str, start: int, stop: int) -> str:
-    return "" if defect == "clean" else f"[{start}, {stop})"
+    return defect if defect == "clean" else f"{defect} [{start}, {stop})"
 
 
 def _markdown_table(curation: pd.DataFrame) -> str:
     lines = [
-        "| rank | demo | score | kept | trained | defect | steps |",
-        "|---:|---|---:|:---:|:---:|---|---|",
+        "| rank | demo | score | kept | trained | defect (hidden label), steps |",
+        "|---:|---|---:|:---:|:---:|---|",
     ]
     for r in curation.itertuples(index=False):
         steps = _steps_text(r.defect, r.start, r.stop)
         lines.append(
             f"| {r.rank} | {r.demo_id} | {r.score:.4g} | {'yes' if r.kept else 'no'} | "
-            f"{'yes' if r.trained else ''} | {r.defect} | {steps} |"
+            f"{'yes' if r.trained else ''} | {steps} |"
         )
     return "\n".join(lines)
 
@@ -299,7 +299,7 @@ def _log_curation(rec: rr.RecordingStream, job: str, curation: pd.DataFrame, rol
             defect=curation["defect"].astype(str).tolist(),
             defect_start=curation["start"].to_numpy(np.int64),
             defect_stop=curation["stop"].to_numpy(np.int64),
-            steps=[
+            label=[
                 _steps_text(d, a, b)
                 for d, a, b in zip(curation["defect"], curation["start"], curation["stop"], strict=True)
             ],
@@ -379,10 +379,17 @@ def _highlight(curation: pd.DataFrame, shown: list[str]) -> str | None:
     return str((defective if len(defective) else logged).iloc[0]["demo_id"])
 
 
+def _is_local(label: DefectLabel, length: int) -> bool:
+    """A defect confined to part of the episode (not noise or tremor over all of it)."""
+    return not label.is_clean and not (label.start <= 0 and label.stop >= length)
+
+
 def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rollouts: int) -> rrb.Blueprint:
     highlight = _highlight(curation, shown)
-    defective = [i for i in shown if not dataset.labels[i].is_clean]
-    gripper = [f"+ demos/{i}/gripper" for i in shown] + [f"+ demos/{i}/defect/steps" for i in defective]
+    # Marks of defects that span the whole episode (noise, tremor) would cover that plot: only local ones.
+    lengths = {d.demo_id: d.length for d in dataset.demos}
+    local = [i for i in shown if _is_local(dataset.labels[i], lengths[i])]
+    gripper = [f"+ demos/{i}/gripper" for i in shown] + [f"+ demos/{i}/defect/steps" for i in local]
     scene = rrb.Spatial3DView(
         name="dataset (green = trained, pale = kept, red = dropped, orange = defect)",
         origin="/",
@@ -396,7 +403,11 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
         eye_controls=EYE,
     )
     series = [
-        rrb.TimeSeriesView(name="gripper closure, all demos", contents=gripper or ["- /**"]),
+        rrb.TimeSeriesView(
+            name="gripper closure, all demos",
+            contents=gripper or ["- /**"],
+            plot_legend=rrb.PlotLegend(visible=False),
+        ),
         rrb.TimeSeriesView(
             name="training loss (timeline train_step)", origin="train", contents=["+ $origin/**"]
         ),
@@ -411,6 +422,7 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
                 name=f"actions of {highlight} ({label.defect}, steps {label.start}-{label.stop})",
                 contents=[f"+ demos/{highlight}/action"],
                 overrides={f"/demos/{highlight}/action": deltas},
+                plot_legend=rrb.PlotLegend(corner="RightBottom"),
             ),
         )
     if n_rollouts:
@@ -418,6 +430,7 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
             rrb.TimeSeriesView(name="rollout gripper", origin="rollouts", contents=["+ $origin/**"])
         )
     tables = rrb.Tabs(
+        rrb.TextDocumentView(name="score table", origin="curation/table"),
         rrb.DataframeView(
             name="scores by rank",
             origin="curation/scores",
@@ -428,7 +441,6 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
             ),
         ),
         rrb.TextDocumentView(name="summary", origin="curation/summary"),
-        rrb.TextDocumentView(name="score table", origin="curation/table"),
     )
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -436,7 +448,7 @@ def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rol
             rrb.Vertical(rrb.Tabs(*series), tables, row_shares=[1, 1]),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(state="collapsed", timeline="step"),
+        rrb.TimePanel(state="collapsed", timeline="step", play_state="paused"),
         collapse_panels=True,
     )
 
