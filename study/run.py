@@ -97,23 +97,26 @@ def _record_failure(out_dir: Path, cfg: DictConfig, err: BaseException) -> None:
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> str:
+    """Run one job. In a multirun a failure is recorded and the sweep goes on
+    (the aggregate callback then exits non-zero); a single run re-raises."""
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     multirun = HydraConfig.get().mode == RunMode.MULTIRUN
+    name = f"{cfg.regime.name}/{cfg.metric.name}/seed={cfg.seed}"
+    started = False
     try:
         spec = build_spec(cfg, out_dir)
-    except Exception:
-        _discard_if_empty(out_dir)
-        raise
-    name = f"{spec.regime.name}/{spec.metric_name}/seed={spec.seed}"
-    if finished(out_dir, spec.config_hash):
-        log.info("%s: already finished with this config, skipped (%s)", name, out_dir / RESULT)
-        return "skipped"
-    (out_dir / RESULT).unlink(missing_ok=True)  # a result of another config is stale
-    try:
+        started = True
+        if finished(out_dir, spec.config_hash):
+            log.info("%s: already finished with this config, skipped (%s)", name, out_dir / RESULT)
+            return "skipped"
+        (out_dir / RESULT).unlink(missing_ok=True)  # a result of another config is stale
         result = run_job(spec)
     except Exception as err:
-        _record_failure(out_dir, cfg, err)
-        log.error("%s: FAILED: %s (traceback in %s)", name, err, out_dir / "traceback.txt")
+        if not multirun and not started:
+            _discard_if_empty(out_dir)  # rejected before any work: leave nothing behind
+        if out_dir.is_dir():
+            _record_failure(out_dir, cfg, err)
+        log.error("%s: FAILED: %s", name, err)
         if not multirun:
             raise
         return "failed"
