@@ -206,3 +206,12 @@ def test_submitit_local_launcher_runs_the_jobs(tmp_path: Path) -> None:
     done = cli("-m", "metric=oracle,none", "hydra/launcher=local", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
     assert done.returncode == 0, done.stderr
     assert sorted(pd.read_csv(tmp_path / "results.csv")["metric"]) == ["none", "oracle"]
+
+
+def test_a_single_job_whose_loss_turns_nan_is_recorded_as_failed(tmp_path: Path) -> None:
+    done = cli("metric=none", "scale=smoke", "policy.lr=1e12", "policy.warmup_steps=1", "rerun=off",
+               f"paths.outputs={tmp_path}")
+    assert done.returncode != 0 and "policy.lr" in done.stderr
+    folder = job_dir(tmp_path, "subtle", "none")
+    assert "policy.lr" in json.loads((folder / "failure.json").read_text())["error"]
+    assert not (folder / "result.json").exists()
