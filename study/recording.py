@@ -71,7 +71,7 @@ MARK_RADIUS = 0.0045  # defect onset
 DOT_RADIUS = 0.0018  # affected steps after the onset
 MAX_DOTS = 25
 TABLE_COLUMNS = ["demo_id", "score", "kept", "trained", "label"]
-EYE = rrb.EyeControls3D(position=(-0.50, -0.58, 0.40), look_target=(-0.03, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))
+EYE = rrb.EyeControls3D(position=(-0.12, -0.56, 0.30), look_target=(-0.02, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))
 
 
 def application_id(job: str) -> str:
@@ -162,7 +162,7 @@ def _log_scene(rec: rr.RecordingStream, sim: SimConfig) -> None:
     )
     rec.log(
         "scene/workspace",
-        rr.Boxes3D(centers=[center], half_sizes=[half], colors=[[120, 120, 120, 120]], radii=0.0008),
+        rr.Boxes3D(centers=[center], half_sizes=[half], colors=[[120, 120, 120, 90]], radii=0.0005),
         static=True,
     )
     rec.log(
