@@ -117,6 +117,19 @@ def test_recording_and_application_ids(saved: tuple) -> None:
     assert reader.blueprints(), "a default blueprint must be stored with the recording"
 
 
+def test_default_blueprint_has_scene_series_and_table_views(saved: tuple) -> None:
+    _, _, reader = saved
+    [blueprint] = reader.blueprints()
+    assert blueprint.application_id == reader.recordings()[0].application_id
+    kinds = []
+    for chunk in reader.stream(store=blueprint):
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in batch.schema.names:
+            kinds += [v[0] for v in batch.column("ViewBlueprint:class_identifier").to_pylist()]
+    assert kinds.count("3D") == 2  # dataset and rollouts
+    assert {"TimeSeries", "Dataframe", "TextDocument"} <= set(kinds)
+
+
 def test_one_path_per_demo_and_defect_marks_only_on_defective(saved: tuple, job_inputs: dict) -> None:
     _, chunks, _ = saved
     dataset: Dataset = job_inputs["dataset"]
