@@ -32,8 +32,8 @@ class DefectParams:
     truncation_keep: tuple[float, float] = (0.45, 0.55)
     detour_at: float = 0.5
     detour_steps: int = 6
-    release_at: float = 0.5
-    release_jitter: float = 0.05
+    release_x: float = 0.05
+    release_jitter: float = 0.01
 
     def __post_init__(self) -> None:
         _require(0 <= self.noise_phi < 1, "defects.noise_phi", self.noise_phi, "[0, 1)")
@@ -44,7 +44,6 @@ class DefectParams:
         _require(0 < lo <= hi < 1, "defects.truncation_keep", self.truncation_keep, "0 < lo <= hi < 1")
         _require(0 < self.detour_at < 1, "defects.detour_at", self.detour_at, "(0, 1)")
         _require(self.detour_steps >= 1, "defects.detour_steps", self.detour_steps, ">= 1")
-        _require(0 < self.release_at < 1, "defects.release_at", self.release_at, "(0, 1)")
 
 
 @dataclass
@@ -81,7 +80,7 @@ class Plan:
     offsets: np.ndarray  # (B, T, ACTION_DIM) additive action perturbation
     detour_at: np.ndarray  # (B,) carry progress that starts a detour, nan = none
     detour_steps: int
-    release_at: np.ndarray  # (B,) carry progress that opens the gripper, nan = none
+    release_x: np.ndarray  # (B,) x the carrying arm crosses when it opens the gripper, nan = none
 
     @classmethod
     def clean(cls, batch: int, horizon: int, detour_steps: int = 1) -> Plan:
@@ -130,7 +129,8 @@ def run_expert(env: PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episo
         source = np.clip(detour_step - 1 - k, 0, None)
         action[looping, :6] = -actions[rows[looping], source[looping], :6]
 
-        opens = in_carry & (release_step < 0) & (progress >= plan.release_at)
+        # The same place in the workspace for every defective demo: a systematic error.
+        opens = in_carry & (release_step < 0) & (state.ee_pos[:, 0] >= plan.release_x)
         release_step[opens] = t
         action[release_step >= 0, 6] = 0.0
 
@@ -160,9 +160,9 @@ def make_plan(
         plan.detour_at[b] = params.detour_at
         record[b] = {"at_progress": params.detour_at, "steps": float(params.detour_steps)}
     for b in np.flatnonzero(injector == "early_release"):
-        at = params.release_at + rng.uniform(-params.release_jitter, params.release_jitter)
-        plan.release_at[b] = at
-        record[b] = {"at_progress": float(at)}
+        at = params.release_x + rng.uniform(-params.release_jitter, params.release_jitter)
+        plan.release_x[b] = at
+        record[b] = {"at_x": float(at)}
     return plan, record
 
 

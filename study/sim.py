@@ -2,8 +2,11 @@
 
 One `step` advances B environments with array operations only. The arm is an
 end-effector controlled by position/orientation deltas; the gripper tracks a
-commanded closure in [0, 1]. A block is grasped when the fingers close on it,
-carried while held, and falls to the table when the fingers open.
+commanded closure in [0, 1]. The fingers are compliant and the closure is the
+motor's reading, so it keeps moving past first contact: the block is held
+while the closure stays at or above `contact_closure` and slips the moment it
+drops below. A block is grasped when the fingers close on it, carried while
+held, and falls to the table when the fingers open.
 
 Action (7): d_position (3, m), d_orientation (3, rad), gripper target (1).
 Observation (11): ee position (3), ee orientation (3), gripper closure (1),

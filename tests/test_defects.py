@@ -80,17 +80,18 @@ def test_early_release_drops_the_block_midway_and_fails() -> None:
         start = ep.states[b, 0, 7:9]
         assert final[2] == pytest.approx(config.object_half_height)  # resting on the table
         to_goal = np.linalg.norm(np.asarray(config.goal) - start)
-        assert 0.25 * to_goal < np.linalg.norm(final[:2] - start) < 0.75 * to_goal  # partway
-        assert 0.45 <= record[b]["at_progress"] <= 0.55
+        assert 0.25 * to_goal < np.linalg.norm(final[:2] - start) < 0.9 * to_goal  # partway
+        assert np.linalg.norm(final[:2] - np.asarray(config.goal)) > config.goal_radius
+        assert abs(record[b]["at_x"] - DefectParams().release_x) <= DefectParams().release_jitter
 
 
 def test_early_release_is_systematic_in_state_space() -> None:
     ep, _ = _episodes("early_release")
-    config = SimConfig()
-    starts = ep.states[:, 0, 7:9]
-    drops = ep.states[np.arange(len(starts)), ep.release_step, :2]
-    frac = np.linalg.norm(drops - starts, axis=1) / np.linalg.norm(np.asarray(config.goal) - starts, axis=1)
-    assert frac.std() < 0.1  # the release happens at the same stage of the carry
+    at_release = ep.states[np.arange(len(ep.success)), ep.release_step]
+    params = DefectParams()
+    # every defective demo lets go in the same strip of the workspace, carrying, gripper closed
+    assert np.all(np.abs(at_release[:, 0] - params.release_x) <= params.release_jitter + SimConfig().max_translation)
+    assert np.all(at_release[:, 6] == 1.0) and np.all(at_release[:, 9] > 0.1)
 
 
 def test_detour_loops_back_then_completes() -> None:

@@ -7,5 +7,6 @@ tremor_amplitude: 0.005         # 0.1 m/s peak velocity, ~3 mm peak displacement
 truncation_keep: [0.45, 0.55]   # the episode is cut to about half its length
 detour_at: 0.5                  # the loop starts halfway through the carry
 detour_steps: 6                 # 0.3 s of motion replayed backwards before the expert resumes
-release_at: 0.5                 # the gripper opens halfway through the carry: same place in state space
-release_jitter: 0.05            # +-5% of the carry, so release points cluster rather than coincide
+release_x: 0.05                 # the gripper opens as the carrying arm crosses x = 5 cm, 10 cm short of the goal:
+                                #   the same place in the workspace for every defective demo (systematic)
+release_jitter: 0.01            # +-1 cm, so release points cluster rather than coincide

@@ -4,7 +4,7 @@ dt: 0.05                # 20 Hz control, a common teleoperation logging rate
 max_translation: 0.02   # 0.4 m/s end-effector speed limit, a safe tabletop speed
 max_rotation: 0.1       # 2 rad/s wrist speed limit
 gripper_speed: 0.25     # fingers go fully open -> closed in 4 steps (0.2 s)
-contact_closure: 0.75   # fingers touch the 2 cm block at 75% closure; below it the block is not held
+contact_closure: 0.75   # compliant fingers grip the 4 cm block from 75% motor closure; below it the block slips
 grasp_radius: 0.04      # block captured if within 4 cm of the finger centre (10 cm opening, 2 cm block)
 object_half_height: 0.02  # 4 cm cube resting on the table
 gravity: 9.81           # a released block falls to the table
