@@ -41,10 +41,16 @@ display(Markdown(report.missing_note(results, OUTPUTS)))
 
 # %%
 sim = SimConfig()
-pd.Series({
-    "control step dt (s)": sim.dt, "horizon (steps)": sim.horizon, "target centre (x, y) m": sim.goal,
-    "target radius (m)": sim.goal_radius, "object-position noise sd (m)": sim.obs_noise,
-}, name="value").to_frame()
+pd.Series(
+    {
+        "control step dt (s)": sim.dt,
+        "horizon (steps)": sim.horizon,
+        "target centre (x, y) m": sim.goal,
+        "target radius (m)": sim.goal_radius,
+        "object-position noise sd (m)": sim.obs_noise,
+    },
+    name="value",
+).to_frame()
 
 # %% [markdown]
 # ## Defects, metrics and the two scores of a metric
@@ -77,6 +83,7 @@ pd.Series(report.run_info(OUTPUTS, results), name="this sweep").astype(str).to_f
 # Right: gripper closure and its commanded target. The shaded band (and the thick segment on the
 # path) is the span the injector touched; for truncation it is the part that was cut off.
 
+
 # %%
 def pick_examples(outputs):
     """First demo of each label (clean, then every injector) across the regimes' cached pools."""
@@ -90,8 +97,9 @@ def pick_examples(outputs):
         for name in wanted:
             demo = next((d for d in pool.demos if pool.labels[d.demo_id].defect == name), None)
             if demo is not None:
-                picks.append((f"{name} ({regime})" if name != "clean" else "clean", demo,
-                              pool.labels[demo.demo_id]))
+                picks.append(
+                    (f"{name} ({regime})" if name != "clean" else "clean", demo, pool.labels[demo.demo_id])
+                )
     return picks
 
 

@@ -50,15 +50,35 @@ fig, ax = plt.subplots(figsize=(9, 4))
 if detect.empty:
     report.note_figure(ax, "no detection results in this sweep")
 else:
-    sns.barplot(data=detect, x="label", y="auroc", hue="regime", hue_order=list(report.REGIMES),
-                order=order, errorbar="sd", ax=ax, alpha=0.85)
-    paper = [(report.LABELS[m], r, v.mean) for r in report.REGIMES for m in report.DETECTORS
-             if (v := report.ref.reference("auroc", r, m)) is not None]
+    sns.barplot(
+        data=detect,
+        x="label",
+        y="auroc",
+        hue="regime",
+        hue_order=list(report.REGIMES),
+        order=order,
+        errorbar="sd",
+        ax=ax,
+        alpha=0.85,
+    )
+    paper = [
+        (report.LABELS[m], r, v.mean)
+        for r in report.REGIMES
+        for m in report.DETECTORS
+        if (v := report.ref.reference("auroc", r, m)) is not None
+    ]
     width = 0.8 / len(report.REGIMES)
     for name, regime, value in paper:
         x = order.index(name) - 0.4 + width * (report.REGIMES.index(regime) + 0.5)
-        ax.scatter(x, value, marker="D", color="black", s=18, zorder=3,
-                   label="paper" if (name, regime) == paper[0][:2] else None)
+        ax.scatter(
+            x,
+            value,
+            marker="D",
+            color="black",
+            s=18,
+            zorder=3,
+            label="paper" if (name, regime) == paper[0][:2] else None,
+        )
     ax.axhline(0.5, ls="--", color="0.4", lw=1)
     ax.set_ylim(0, 1.05)
     ax.set_xlabel("")
@@ -82,9 +102,13 @@ if not wide.empty and set(report.REGIMES) <= set(wide.columns):
     wide["useful in both (> 0.6)"] = (wide[list(report.REGIMES)] > report.CLEAR_DETECTOR).all(axis=1)
     display(wide.rename(index=report.LABELS).round(3))
     both = [report.LABELS[m] for m in wide.index[wide["useful in both (> 0.6)"]]]
-    display(Markdown(
-        "Metrics above the clear-detector line in both regimes: " + (", ".join(both) if both else "none")
-        + " (the paper found none)."))
+    display(
+        Markdown(
+            "Metrics above the clear-detector line in both regimes: "
+            + (", ".join(both) if both else "none")
+            + " (the paper found none)."
+        )
+    )
 else:
     display(Markdown("_Both regimes are needed to compare; one is missing from this sweep._"))
 

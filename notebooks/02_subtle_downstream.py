@@ -38,7 +38,9 @@ report.shown(table3)
 gaps = report.gap_table(results)
 sub = gaps[gaps["regime"] == "subtle"].set_index("label")
 gap_points = sub["gap_points"].iloc[0] if len(sub) else float("nan")
-paper_gap = report.Means.paper()("success", "subtle", "oracle") - report.Means.paper()("success", "subtle", "none")
+paper_gap = report.Means.paper()("success", "subtle", "oracle") - report.Means.paper()(
+    "success", "subtle", "none"
+)
 display(Markdown(f"Our oracle − none gap: **{gap_points:.1f}** points (paper: {paper_gap[0]:.1f})."))
 sub[["recovered", "ci_low", "ci_high", "paper"]].round(2)
 
@@ -56,8 +58,18 @@ else:
     data["label"] = data["metric"].map(report.LABELS)
     order = [report.LABELS[m] for m in report.METRICS if m in set(data["metric"])]
     sns.stripplot(data=data, x="label", y="success", order=order, ax=ax, size=6, color="tab:blue")
-    sns.pointplot(data=data, x="label", y="success", order=order, ax=ax, errorbar=None,
-                  linestyles="none", markers="_", color="black", markersize=20)
+    sns.pointplot(
+        data=data,
+        x="label",
+        y="success",
+        order=order,
+        ax=ax,
+        errorbar=None,
+        linestyles="none",
+        markers="_",
+        color="black",
+        markersize=20,
+    )
     ax.set_xlabel("")
     ax.set_ylabel("success (%)")
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")

@@ -43,15 +43,18 @@ if data.empty:
 else:
     data["label"] = data["metric"].map(report.LABELS)
     order = [report.LABELS[m] for m in report.DETECTORS if m in set(data["metric"])]
-    sns.barplot(data=data, x="label", y="success", order=order, errorbar="sd", ax=ax, color="tab:blue",
-                alpha=0.8)
+    sns.barplot(
+        data=data, x="label", y="success", order=order, errorbar="sd", ax=ax, color="tab:blue", alpha=0.8
+    )
     for metric, color in (("oracle", "tab:green"), ("none", "0.5")):
         if metric in stats.index:
             ax.axhline(stats.loc[metric, "mean"], ls="--", color=color, lw=1.5, label=report.LABELS[metric])
     for i, name in enumerate(order):
         key = next(m for m in report.DETECTORS if report.LABELS[m] == name)
         if (value := report.ref.reference("success", "structural", key)) is not None:
-            ax.scatter(i, value.mean, marker="D", color="black", s=18, zorder=3, label="paper" if i == 0 else None)
+            ax.scatter(
+                i, value.mean, marker="D", color="black", s=18, zorder=3, label="paper" if i == 0 else None
+            )
     ax.set_xlabel("")
     ax.set_ylabel("success (%)")
     ax.legend(fontsize=9, loc="upper right")

@@ -38,10 +38,22 @@ if both.empty:
 else:
     palette = dict(zip(report.DETECTORS, sns.color_palette("tab10"), strict=False))
     for metric, row in both.iterrows():
-        ax.errorbar(row["mean_auroc"], row["mean_success"], xerr=row["sd_auroc"], yerr=row["sd_success"],
-                    fmt="o", color=palette[metric], capsize=3)
-        ax.annotate(report.LABELS[metric], (row["mean_auroc"], row["mean_success"]),
-                    textcoords="offset points", xytext=(6, 4), fontsize=9)
+        ax.errorbar(
+            row["mean_auroc"],
+            row["mean_success"],
+            xerr=row["sd_auroc"],
+            yerr=row["sd_success"],
+            fmt="o",
+            color=palette[metric],
+            capsize=3,
+        )
+        ax.annotate(
+            report.LABELS[metric],
+            (row["mean_auroc"], row["mean_success"]),
+            textcoords="offset points",
+            xytext=(6, 4),
+            fontsize=9,
+        )
         a, s = (report.ref.reference(q, "structural", metric) for q in ("auroc", "success"))
         if a is not None and s is not None:
             ax.scatter(a.mean, s.mean, marker="o", facecolors="none", edgecolors="0.5", s=40)
@@ -65,11 +77,16 @@ plt.show()
 
 # %%
 gaps = report.gap_table(results)
-view = gaps.assign(ours=gaps["recovered"].round(2), ci=gaps.apply(
-    lambda r: f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}]" if pd.notna(r["ci_low"]) else "—", axis=1),
-    paper=gaps["paper"].round(2))
+view = gaps.assign(
+    ours=gaps["recovered"].round(2),
+    ci=gaps.apply(
+        lambda r: f"[{r['ci_low']:.2f}, {r['ci_high']:.2f}]" if pd.notna(r["ci_low"]) else "—", axis=1
+    ),
+    paper=gaps["paper"].round(2),
+)
 view.pivot(index="label", columns="regime", values=["ours", "ci", "paper"]).reindex(
-    [report.LABELS[m] for m in report.DETECTORS])
+    [report.LABELS[m] for m in report.DETECTORS]
+)
 
 # %% [markdown]
 # ## Does detection predict recovery?
@@ -78,8 +95,12 @@ view.pivot(index="label", columns="regime", values=["ours", "ci", "paper"]).rein
 # %%
 if len(both) >= 3 and both["mean_auroc"].nunique() > 1 and both["mean_success"].nunique() > 1:
     rho = both["mean_auroc"].corr(both["mean_success"], method="spearman")
-    display(Markdown(f"Spearman ρ over {len(both)} metrics: **{rho:.2f}**. A high ρ alone would not settle "
-                     "the question: claim C9 in notebook 5 asks whether metrics with *similar* AUROC "
-                     "recover *different* shares."))
+    display(
+        Markdown(
+            f"Spearman ρ over {len(both)} metrics: **{rho:.2f}**. A high ρ alone would not settle "
+            "the question: claim C9 in notebook 5 asks whether metrics with *similar* AUROC "
+            "recover *different* shares."
+        )
+    )
 else:
     display(Markdown("_Too few metrics (or constant values) to compute a rank correlation._"))

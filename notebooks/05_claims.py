@@ -30,21 +30,27 @@ display(Markdown(report.missing_note(results, OUTPUTS)))
 # The words of the claims, made precise. These are the module constants the checks use.
 
 # %%
-pd.DataFrame([
-    ("near chance", f"|AUROC − 0.5| < {report.CHANCE_BAND}"),
-    ("clear detector", f"AUROC > {report.CLEAR_DETECTOR} (CI lower bound above it)"),
-    ("below chance", "AUROC < 0.5"),
-    ("inverted", f"AUROC < {report.INVERTED:g}"),
-    ("clear gap / improves", f"success difference > {report.MIN_EFFECT:g} points"),
-    ("does not improve", f"success difference < {report.MIN_EFFECT:g} points"),
-    ("at or below no curation", f"success difference < {report.AT_TOLERANCE:g} points"),
-    ("closes most of the gap", f"share recovered > {report.MOST_OF_GAP}"),
-    ("comparable AUROC", f"|difference| < {report.COMPARABLE_AUROC}"),
-    ("very different share", f"|difference in share recovered| > {report.DIFFERENT_SHARE}"),
-    ("AUROC is x", f"within ±{report.EXACT_TOL} of x"),
-    ("enough seeds", f"at least {report.MIN_SEEDS}"),
-    ("bootstrap", f"{report.N_BOOT} resamples of the seeds, RNG seed {report.BOOT_SEED}, percentile 95% CI"),
-], columns=["phrase", "meaning here"]).set_index("phrase")
+pd.DataFrame(
+    [
+        ("near chance", f"|AUROC − 0.5| < {report.CHANCE_BAND}"),
+        ("clear detector", f"AUROC > {report.CLEAR_DETECTOR} (CI lower bound above it)"),
+        ("below chance", "AUROC < 0.5"),
+        ("inverted", f"AUROC < {report.INVERTED:g}"),
+        ("clear gap / improves", f"success difference > {report.MIN_EFFECT:g} points"),
+        ("does not improve", f"success difference < {report.MIN_EFFECT:g} points"),
+        ("at or below no curation", f"success difference < {report.AT_TOLERANCE:g} points"),
+        ("closes most of the gap", f"share recovered > {report.MOST_OF_GAP}"),
+        ("comparable AUROC", f"|difference| < {report.COMPARABLE_AUROC}"),
+        ("very different share", f"|difference in share recovered| > {report.DIFFERENT_SHARE}"),
+        ("AUROC is x", f"within ±{report.EXACT_TOL} of x"),
+        ("enough seeds", f"at least {report.MIN_SEEDS}"),
+        (
+            "bootstrap",
+            f"{report.N_BOOT} resamples of the seeds, RNG seed {report.BOOT_SEED}, percentile 95% CI",
+        ),
+    ],
+    columns=["phrase", "meaning here"],
+).set_index("phrase")
 
 # %% [markdown]
 # ## The ten claims
@@ -57,9 +63,13 @@ claims[["claim", "statement", "paper", "ours", "ci_low", "ci_high", "holds"]].se
 # %%
 display(Markdown("\n".join(f"- {report.claim_sentence(row)}" for _, row in claims.iterrows())))
 tally = claims["holds"].value_counts().reindex(["yes", "no", "inconclusive"], fill_value=0)
-display(Markdown(f"Of {len(claims)} claims, **{tally['yes']}** reproduce, **{tally['no']}** do not, and "
-                 f"**{tally['inconclusive']}** are inconclusive on this sweep "
-                 f"({claims['n_seeds'].iloc[0]} seed(s))."))
+display(
+    Markdown(
+        f"Of {len(claims)} claims, **{tally['yes']}** reproduce, **{tally['no']}** do not, and "
+        f"**{tally['inconclusive']}** are inconclusive on this sweep "
+        f"({claims['n_seeds'].iloc[0]} seed(s))."
+    )
+)
 
 # %% [markdown]
 # ## Every condition
@@ -79,5 +89,9 @@ diff = parts[parts["paper_holds"] != (parts["holds"] == "yes")]
 if diff.empty:
     display(Markdown("Every condition that holds in the paper's tables also holds here, and vice versa."))
 else:
-    display(diff[["claim", "condition", "paper", "ours", "ci_low", "ci_high", "holds"]].set_index("claim").round(3))
+    display(
+        diff[["claim", "condition", "paper", "ours", "ci_low", "ci_high", "holds"]]
+        .set_index("claim")
+        .round(3)
+    )
     display(Markdown(f"{len(diff)} condition(s) differ between the paper's tables and this sweep."))

@@ -20,11 +20,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from study.bench_metrics import bench as bench_metrics
 from study.config import CurationConfig, RerunConfig, ScaleConfig, project_path
 from study.defects import DefectParams, Plan, RegimeConfig, make_dataset, run_expert
 from study.job import JobSpec, run_job
 from study.metrics import METRICS
-from study.bench_metrics import bench as bench_metrics
 from study.policy import MLPPolicy, PolicyConfig, train_policy
 from study.sim import PickPlaceEnv, SimConfig
 
@@ -115,15 +115,21 @@ def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
 
     return {
         "job_seconds": med("total_seconds"),
-        "job_train_plus_eval_seconds": statistics.median(r["train_seconds"] + r["eval_seconds"] for r in results),
+        "job_train_plus_eval_seconds": statistics.median(
+            r["train_seconds"] + r["eval_seconds"] for r in results
+        ),
         "recording_mb": med("recording_mb"),
-        "recording_share_of_job": statistics.median(r["record_seconds"] / r["total_seconds"] for r in results),
+        "recording_share_of_job": statistics.median(
+            r["record_seconds"] / r["total_seconds"] for r in results
+        ),
         "grid_minutes_estimate_2_cores": 54 * med("total_seconds") / 2 / 60,
     }
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--outputs", default="outputs/bench")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="skip the 100k-demo metric pool")

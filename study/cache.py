@@ -45,7 +45,9 @@ def file_digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def cached_dataset(cache_dir: Path, name: str, key: Mapping[str, Any], build: Callable[[], Dataset]) -> Dataset:
+def cached_dataset(
+    cache_dir: Path, name: str, key: Mapping[str, Any], build: Callable[[], Dataset]
+) -> Dataset:
     """Load the dataset for `key`, or build it and store it atomically."""
     digest = config_hash({"code": source_digest(*DATASET_CODE), **key})
     path = cache_dir / f"{name}-{digest}.npz"

@@ -219,7 +219,12 @@ def make_dataset(
         elif name != CLEAN:
             label = DefectLabel(name, 0, config.horizon, record[b])
         demos.append(
-            Demo(demo_id, episodes.states[b, :stop], episodes.observations[b, :stop], episodes.actions[b, :stop])
+            Demo(
+                demo_id,
+                episodes.states[b, :stop],
+                episodes.observations[b, :stop],
+                episodes.actions[b, :stop],
+            )
         )
         labels[demo_id] = label
     demos.sort(key=lambda d: d.demo_id)

@@ -42,7 +42,8 @@ class DemoView:
             )
         if len(states) != len(actions) or len(states) == 0:
             raise ValueError(
-                f"states and actions must have the same number T >= 1 of rows, got {len(states)} and {len(actions)}"
+                "states and actions must have the same number T >= 1 of rows, "
+                f"got {len(states)} and {len(actions)}"
             )
         self._states = _frozen(states)
         self._actions = _frozen(actions)

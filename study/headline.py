@@ -61,9 +61,12 @@ def headline_block(results: pd.DataFrame, date: str) -> str:
     for metric in METRICS:
         det = metric in DETECTORS
         cells = [
-            _cell(auroc, "subtle", metric, 3) if det else "—", _paper("auroc", "subtle", metric, 3),
-            _cell(auroc, "structural", metric, 3) if det else "—", _paper("auroc", "structural", metric, 3),
-            _cell(success, "structural", metric, 1), _paper("success", "structural", metric, 1),
+            _cell(auroc, "subtle", metric, 3) if det else "—",
+            _paper("auroc", "subtle", metric, 3),
+            _cell(auroc, "structural", metric, 3) if det else "—",
+            _paper("auroc", "structural", metric, 3),
+            _cell(success, "structural", metric, 1),
+            _paper("success", "structural", metric, 1),
         ]
         lines.append(f"| {LABELS[metric]} | " + " | ".join(cells) + " |")
     scales = ", ".join(sorted(str(s) for s in results["scale"].dropna().unique()))

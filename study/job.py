@@ -101,8 +101,10 @@ def run_job(spec: JobSpec) -> dict[str, Any]:
 
 def _run_job(spec: JobSpec) -> dict[str, Any]:
     started = time.perf_counter()
-    keep_fraction = 1.0 if spec.metric_name == "none" else resolve_keep_fraction(
-        spec.curation.keep_fraction, spec.regime.contamination
+    keep_fraction = (
+        1.0
+        if spec.metric_name == "none"
+        else resolve_keep_fraction(spec.curation.keep_fraction, spec.regime.contamination)
     )
     dataset = load_pool(spec)
     t0 = time.perf_counter()
@@ -152,7 +154,9 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
         "scale": spec.scale.name,
         "status": "ok",
         "auroc": auroc(scores, is_clean) if detect else None,
-        "auroc_by_defect": per_defect_auroc(scores, defects) if detect and spec.regime.contamination > 0 else {},
+        "auroc_by_defect": per_defect_auroc(scores, defects)
+        if detect and spec.regime.contamination > 0
+        else {},
         "success_rate": rollouts.success_rate,
         "rollout_success": [bool(s) for s in rollouts.success],
         "n_train_demos": len(train_ids),

@@ -72,10 +72,14 @@ def execute_one(source: Path, out_dir: Path, spec_root: Path) -> tuple[str, floa
     nb = jupytext.read(source)
     nb.metadata["kernelspec"] = {"name": KERNEL_NAME, "display_name": "demo-audit", "language": "python"}
     specs = KernelSpecManager(kernel_dirs=[str(spec_root)])
-    km = KernelManager(kernel_name=KERNEL_NAME, kernel_spec_manager=specs, transport="ipc",
-                       ip=str(spec_root / "kernel"))
+    km = KernelManager(
+        kernel_name=KERNEL_NAME, kernel_spec_manager=specs, transport="ipc", ip=str(spec_root / "kernel")
+    )
     client = NotebookClient(
-        nb, km=km, timeout=CELL_TIMEOUT, kernel_name=KERNEL_NAME,
+        nb,
+        km=km,
+        timeout=CELL_TIMEOUT,
+        kernel_name=KERNEL_NAME,
         resources={"metadata": {"path": str(source.parent)}},
     )
     started, error = time.perf_counter(), None

@@ -29,7 +29,15 @@ from study import reference as ref
 
 REGIMES: tuple[str, ...] = ("subtle", "structural")
 METRICS: tuple[str, ...] = (
-    "smoothness", "entropy", "length", "iforest", "ensemble", "knn", "alignment", "oracle", "none",
+    "smoothness",
+    "entropy",
+    "length",
+    "iforest",
+    "ensemble",
+    "knn",
+    "alignment",
+    "oracle",
+    "none",
 )
 DETECTORS: tuple[str, ...] = METRICS[:7]  # the seven audited curation metrics
 ACTION_ONLY: tuple[str, ...] = ("smoothness", "entropy", "length", "iforest", "ensemble")
@@ -39,9 +47,15 @@ DEFECTS: dict[str, tuple[str, ...]] = {
     "structural": ("early_release",),
 }
 LABELS: dict[str, str] = {
-    "smoothness": "smoothness", "entropy": "entropy", "length": "length",
-    "iforest": "isolation forest", "ensemble": "ensemble", "knn": "kNN",
-    "alignment": "trajectory alignment", "oracle": "oracle (clean only)", "none": "no curation",
+    "smoothness": "smoothness",
+    "entropy": "entropy",
+    "length": "length",
+    "iforest": "isolation forest",
+    "ensemble": "ensemble",
+    "knn": "kNN",
+    "alignment": "trajectory alignment",
+    "oracle": "oracle (clean only)",
+    "none": "no curation",
 }
 OUTPUTS_ENV = "DEMO_AUDIT_OUTPUTS"
 KEYS = ["regime", "metric", "seed"]
@@ -169,9 +183,13 @@ def summary(results: pd.DataFrame, quantity: str) -> pd.DataFrame:
     if data.empty:
         return pd.DataFrame(columns=columns)
     grouped = data.groupby(["regime", "metric"])[quantity]
-    out = pd.DataFrame({
-        "mean": grouped.mean(), "sd": grouped.std(ddof=0), "n": grouped.size(),
-    }).reset_index()
+    out = pd.DataFrame(
+        {
+            "mean": grouped.mean(),
+            "sd": grouped.std(ddof=0),
+            "n": grouped.size(),
+        }
+    ).reset_index()
     return out[columns]
 
 
@@ -197,13 +215,19 @@ def comparison_table(results: pd.DataFrame, quantity: str, regime: str, digits: 
         mean, sd, n = _lookup(stats, regime, metric)
         paper = ref.reference(quantity, regime, metric)
         p_mean = paper.mean if paper else np.nan
-        rows.append({
-            "metric": LABELS[metric], "key": metric,
-            "ours": fmt_mean_sd(mean, sd, digits),
-            "paper": fmt_mean_sd(p_mean, paper.sd if paper else None, digits),
-            "ours − paper": f"{mean - p_mean:+.{digits}f}" if np.isfinite(mean - p_mean) else "—",
-            "seeds": n, "ours_mean": mean, "ours_sd": sd, "paper_mean": p_mean,
-        })
+        rows.append(
+            {
+                "metric": LABELS[metric],
+                "key": metric,
+                "ours": fmt_mean_sd(mean, sd, digits),
+                "paper": fmt_mean_sd(p_mean, paper.sd if paper else None, digits),
+                "ours − paper": f"{mean - p_mean:+.{digits}f}" if np.isfinite(mean - p_mean) else "—",
+                "seeds": n,
+                "ours_mean": mean,
+                "ours_sd": sd,
+                "paper_mean": p_mean,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -280,8 +304,9 @@ def seed_matrix(results: pd.DataFrame) -> tuple[np.ndarray, dict[tuple[str, str,
     if results.empty:
         return np.empty((0, 0)), cols
     for quantity in ("auroc", "success"):
-        wide = results.pivot_table(index="seed", columns=["regime", "metric"], values=quantity,
-                                   aggfunc="mean")
+        wide = results.pivot_table(
+            index="seed", columns=["regime", "metric"], values=quantity, aggfunc="mean"
+        )
         wide = wide.reindex(seeds)
         for key in wide.columns:
             cols[(quantity, *key)] = len(cols)
@@ -332,11 +357,18 @@ def gap_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED
         gap = float((point("success", regime, "oracle") - point("success", regime, "none"))[0])
         for metric in DETECTORS:
             lo, hi = _ci(gap_recovered(boot, regime, metric))
-            rows.append({
-                "regime": regime, "metric": metric, "label": LABELS[metric],
-                "recovered": float(gap_recovered(point, regime, metric)[0]), "ci_low": lo, "ci_high": hi,
-                "paper": float(gap_recovered(paper, regime, metric)[0]), "gap_points": gap,
-            })
+            rows.append(
+                {
+                    "regime": regime,
+                    "metric": metric,
+                    "label": LABELS[metric],
+                    "recovered": float(gap_recovered(point, regime, metric)[0]),
+                    "ci_low": lo,
+                    "ci_high": hi,
+                    "paper": float(gap_recovered(paper, regime, metric)[0]),
+                    "gap_points": gap,
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -350,8 +382,15 @@ def lift_table(
     for metric in DETECTORS:
         lift = _lift(regime, metric)
         lo, hi = _ci(lift(boot))
-        rows.append({"metric": LABELS[metric], "ours − none": float(lift(point)[0]), "ci_low": lo,
-                     "ci_high": hi, "paper − none": float(lift(paper)[0])})
+        rows.append(
+            {
+                "metric": LABELS[metric],
+                "ours − none": float(lift(point)[0]),
+                "ci_low": lo,
+                "ci_high": hi,
+                "paper − none": float(lift(paper)[0]),
+            }
+        )
     return pd.DataFrame(rows).set_index("metric")
 
 
@@ -412,8 +451,7 @@ def _gap(regime: str) -> Callable[[Means], np.ndarray]:
 def inverted_on_structural() -> tuple[str, ...]:
     """Action-only metrics the paper's Table II puts below chance (the 'inverted' ones of claim C8)."""
     return tuple(
-        k for k in ACTION_ONLY
-        if (r := ref.reference("auroc", "structural", k)) is not None and r.mean < 0.5
+        k for k in ACTION_ONLY if (r := ref.reference("auroc", "structural", k)) is not None and r.mean < 0.5
     )
 
 
@@ -425,62 +463,143 @@ def claims() -> tuple[Claim, ...]:
     inverted = inverted_on_structural()
     length_s, length_st = ref.reference("auroc", s, "length"), ref.reference("auroc", st, "length")
     return (
-        Claim("C1", "subtle: isolation forest has the best AUROC, kNN the second best", (
-            Part("iforest − best other detector (AUROC, subtle)",
-                 lambda m: m("auroc", s, "iforest") - _best(m, "auroc", s, others), ">", 0.0),
-            Part("kNN − best detector other than iforest, kNN (AUROC, subtle)",
-                 lambda m: m("auroc", s, "knn") - _best(m, "auroc", s, rest), ">", 0.0),
-        )),
-        Claim("C2", "structural: isolation forest near chance; kNN and alignment the only clear detectors", (
-            Part("iforest AUROC (structural)", _auroc(st, "iforest"), "≈", 0.5, CHANCE_BAND),
-            Part("kNN AUROC (structural)", _auroc(st, "knn"), ">", CLEAR_DETECTOR),
-            Part("alignment AUROC (structural)", _auroc(st, "alignment"), ">", CLEAR_DETECTOR),
-            Part("best action-only AUROC (structural)",
-                 lambda m: _best(m, "auroc", st, ACTION_ONLY), "<", CLEAR_DETECTOR),
-        )),
-        Claim("C3", "structural: smoothness and entropy score below chance", (
-            Part("smoothness AUROC (structural)", _auroc(st, "smoothness"), "<", 0.5),
-            Part("entropy AUROC (structural)", _auroc(st, "entropy"), "<", 0.5),
-        )),
-        Claim("C4", "subtle: entropy is inverted and the ensemble inherits the inversion", (
-            Part("entropy AUROC (subtle)", _auroc(s, "entropy"), "<", INVERTED),
-            Part("ensemble AUROC (subtle)", _auroc(s, "ensemble"), "<", INVERTED),
-        )),
-        Claim("C5", "subtle: a clear oracle-vs-contaminated gap that isolation forest mostly closes", (
-            Part("oracle − none success gap, points (subtle)", _gap(s), ">", MIN_EFFECT),
-            Part("iforest share of the gap recovered (subtle)",
-                 lambda m: gap_recovered(m, s, "iforest"), ">", MOST_OF_GAP),
-        )),
-        Claim("C6", "structural: the oracle-vs-contaminated gap is larger than on subtle", (
-            Part("gap structural − gap subtle, points", lambda m: _gap(st)(m) - _gap(s)(m), ">", 0.0),
-        )),
-        Claim("C7", "structural: kNN recovers part of the gap; no action-only metric improves on "
-              "no curation", (
-            Part("kNN − none success, points (structural)", _lift(st, "knn"), ">", MIN_EFFECT),
-            Part("oracle − kNN success, points (structural)",
-                 lambda m: m("success", st, "oracle") - m("success", st, "knn"), ">", 0.0),
-            Part("best action-only − none success, points (structural)",
-                 lambda m: _best(m, "success", st, ACTION_ONLY) - m("success", st, "none"), "<", MIN_EFFECT),
-        )),
-        Claim("C8", f"structural: the inverted action-only metrics ({', '.join(inverted)}) sit at or "
-              "below no curation", (
-            Part("best inverted − none success, points (structural)",
-                 lambda m: _best(m, "success", st, inverted) - m("success", st, "none"), "<", AT_TOLERANCE),
-        )),
-        Claim("C9", "structural: kNN and alignment detect comparably but recover very different gap shares", (
-            Part("|kNN − alignment| AUROC (structural)",
-                 lambda m: np.abs(m("auroc", st, "knn") - m("auroc", st, "alignment")),
-                 "<", COMPARABLE_AUROC),
-            Part("|kNN − alignment| share of the gap recovered (structural)",
-                 lambda m: np.abs(gap_recovered(m, st, "knn") - gap_recovered(m, st, "alignment")),
-                 ">", DIFFERENT_SHARE),
-        )),
-        Claim("C10", "length AUROC is the paper's value on subtle and on structural", (
-            Part("length AUROC (subtle)", _auroc(s, "length"), "≈",
-                 length_s.mean if length_s else np.nan, EXACT_TOL),
-            Part("length AUROC (structural)", _auroc(st, "length"), "≈",
-                 length_st.mean if length_st else np.nan, EXACT_TOL),
-        )),
+        Claim(
+            "C1",
+            "subtle: isolation forest has the best AUROC, kNN the second best",
+            (
+                Part(
+                    "iforest − best other detector (AUROC, subtle)",
+                    lambda m: m("auroc", s, "iforest") - _best(m, "auroc", s, others),
+                    ">",
+                    0.0,
+                ),
+                Part(
+                    "kNN − best detector other than iforest, kNN (AUROC, subtle)",
+                    lambda m: m("auroc", s, "knn") - _best(m, "auroc", s, rest),
+                    ">",
+                    0.0,
+                ),
+            ),
+        ),
+        Claim(
+            "C2",
+            "structural: isolation forest near chance; kNN and alignment the only clear detectors",
+            (
+                Part("iforest AUROC (structural)", _auroc(st, "iforest"), "≈", 0.5, CHANCE_BAND),
+                Part("kNN AUROC (structural)", _auroc(st, "knn"), ">", CLEAR_DETECTOR),
+                Part("alignment AUROC (structural)", _auroc(st, "alignment"), ">", CLEAR_DETECTOR),
+                Part(
+                    "best action-only AUROC (structural)",
+                    lambda m: _best(m, "auroc", st, ACTION_ONLY),
+                    "<",
+                    CLEAR_DETECTOR,
+                ),
+            ),
+        ),
+        Claim(
+            "C3",
+            "structural: smoothness and entropy score below chance",
+            (
+                Part("smoothness AUROC (structural)", _auroc(st, "smoothness"), "<", 0.5),
+                Part("entropy AUROC (structural)", _auroc(st, "entropy"), "<", 0.5),
+            ),
+        ),
+        Claim(
+            "C4",
+            "subtle: entropy is inverted and the ensemble inherits the inversion",
+            (
+                Part("entropy AUROC (subtle)", _auroc(s, "entropy"), "<", INVERTED),
+                Part("ensemble AUROC (subtle)", _auroc(s, "ensemble"), "<", INVERTED),
+            ),
+        ),
+        Claim(
+            "C5",
+            "subtle: a clear oracle-vs-contaminated gap that isolation forest mostly closes",
+            (
+                Part("oracle − none success gap, points (subtle)", _gap(s), ">", MIN_EFFECT),
+                Part(
+                    "iforest share of the gap recovered (subtle)",
+                    lambda m: gap_recovered(m, s, "iforest"),
+                    ">",
+                    MOST_OF_GAP,
+                ),
+            ),
+        ),
+        Claim(
+            "C6",
+            "structural: the oracle-vs-contaminated gap is larger than on subtle",
+            (Part("gap structural − gap subtle, points", lambda m: _gap(st)(m) - _gap(s)(m), ">", 0.0),),
+        ),
+        Claim(
+            "C7",
+            "structural: kNN recovers part of the gap; no action-only metric improves on no curation",
+            (
+                Part("kNN − none success, points (structural)", _lift(st, "knn"), ">", MIN_EFFECT),
+                Part(
+                    "oracle − kNN success, points (structural)",
+                    lambda m: m("success", st, "oracle") - m("success", st, "knn"),
+                    ">",
+                    0.0,
+                ),
+                Part(
+                    "best action-only − none success, points (structural)",
+                    lambda m: _best(m, "success", st, ACTION_ONLY) - m("success", st, "none"),
+                    "<",
+                    MIN_EFFECT,
+                ),
+            ),
+        ),
+        Claim(
+            "C8",
+            f"structural: the inverted action-only metrics ({', '.join(inverted)}) sit at or "
+            "below no curation",
+            (
+                Part(
+                    "best inverted − none success, points (structural)",
+                    lambda m: _best(m, "success", st, inverted) - m("success", st, "none"),
+                    "<",
+                    AT_TOLERANCE,
+                ),
+            ),
+        ),
+        Claim(
+            "C9",
+            "structural: kNN and alignment detect comparably but recover very different gap shares",
+            (
+                Part(
+                    "|kNN − alignment| AUROC (structural)",
+                    lambda m: np.abs(m("auroc", st, "knn") - m("auroc", st, "alignment")),
+                    "<",
+                    COMPARABLE_AUROC,
+                ),
+                Part(
+                    "|kNN − alignment| share of the gap recovered (structural)",
+                    lambda m: np.abs(gap_recovered(m, st, "knn") - gap_recovered(m, st, "alignment")),
+                    ">",
+                    DIFFERENT_SHARE,
+                ),
+            ),
+        ),
+        Claim(
+            "C10",
+            "length AUROC is the paper's value on subtle and on structural",
+            (
+                Part(
+                    "length AUROC (subtle)",
+                    _auroc(s, "length"),
+                    "≈",
+                    length_s.mean if length_s else np.nan,
+                    EXACT_TOL,
+                ),
+                Part(
+                    "length AUROC (structural)",
+                    _auroc(st, "length"),
+                    "≈",
+                    length_st.mean if length_st else np.nan,
+                    EXACT_TOL,
+                ),
+            ),
+        ),
     )
 
 
@@ -509,12 +628,19 @@ def check_claim_parts(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = B
             value, margin = float(part.value(point)[0]), float(part.margin(point)[0])
             lo, hi = _ci(part.value(boot))
             m_lo, m_hi = _ci(part.margin(boot))
-            rows.append({
-                "claim": claim.cid, "condition": part.label, "rule": part.rule,
-                "paper": float(part.value(paper)[0]), "ours": value, "ci_low": lo, "ci_high": hi,
-                "holds": verdict(margin, m_lo, m_hi, n_seeds),
-                "paper_holds": bool(part.margin(paper)[0] > 0),
-            })
+            rows.append(
+                {
+                    "claim": claim.cid,
+                    "condition": part.label,
+                    "rule": part.rule,
+                    "paper": float(part.value(paper)[0]),
+                    "ours": value,
+                    "ci_low": lo,
+                    "ci_high": hi,
+                    "holds": verdict(margin, m_lo, m_hi, n_seeds),
+                    "paper_holds": bool(part.margin(paper)[0] > 0),
+                }
+            )
     return pd.DataFrame(rows)
 
 
@@ -534,14 +660,22 @@ def check_claims(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
         lo, hi = _ci(np.min(boot_parts, axis=0))  # resamples lacking a condition drop out
         detail = "; ".join(
             f"{p.label}: {_fmt(float(p.value(point)[0]))} (paper {_fmt(float(p.value(paper)[0]))}), "
-            f"needs {p.rule}" for p in claim.parts
+            f"needs {p.rule}"
+            for p in claim.parts
         )
-        rows.append({
-            "claim": claim.cid, "statement": claim.statement,
-            "paper": float(np.min(np.vstack([p.margin(paper) for p in claim.parts]))),
-            "ours": ours, "ci_low": lo, "ci_high": hi, "holds": verdict(ours, lo, hi, n_seeds),
-            "n_seeds": n_seeds, "detail": detail,
-        })
+        rows.append(
+            {
+                "claim": claim.cid,
+                "statement": claim.statement,
+                "paper": float(np.min(np.vstack([p.margin(paper) for p in claim.parts]))),
+                "ours": ours,
+                "ci_low": lo,
+                "ci_high": hi,
+                "holds": verdict(ours, lo, hi, n_seeds),
+                "n_seeds": n_seeds,
+                "detail": detail,
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -552,8 +686,10 @@ def claim_sentence(row: pd.Series) -> str:
         "no": "does not reproduce: the 95% CI of its margin lies at or below 0",
         "inconclusive": "is inconclusive: the CI straddles 0, or there are too few seeds to tell",
     }[row["holds"]]
-    return f"**{row['claim']}** ({row['statement']}) {tail} (margin {_fmt(row['ours'])}, "\
+    return (
+        f"**{row['claim']}** ({row['statement']}) {tail} (margin {_fmt(row['ours'])}, "
         f"CI [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}], paper {_fmt(row['paper'])})."
+    )
 
 
 # ---------------------------------------------------------------- saved per-job data and figures
@@ -615,8 +751,11 @@ def note_figure(ax, text: str) -> None:  # noqa: ANN001 - a matplotlib Axes
 
 def run_info(outputs: Path, results: pd.DataFrame) -> dict[str, object]:
     """Scale, seeds and sizes of the sweep, read from its result table and one result.json."""
-    info: dict[str, object] = {"scale": sorted(results["scale"].dropna().unique().tolist()),
-                               "seeds": seeds_of(results), "jobs": len(results)}
+    info: dict[str, object] = {
+        "scale": sorted(results["scale"].dropna().unique().tolist()),
+        "seeds": seeds_of(results),
+        "jobs": len(results),
+    }
     for column in ("pool_size", "n_train_demos", "n_rollouts", "keep_fraction"):
         if column in results and results[column].notna().any():
             info[column] = sorted(results[column].dropna().unique().tolist())

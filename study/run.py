@@ -33,7 +33,15 @@ register()
 
 
 # The code a job's numbers come from: editing any of it means finished jobs are redone.
-JOB_CODE = (*DATASET_CODE, "metrics/*.py", "detection.py", "curation.py", "policy.py", "rollouts.py", "job.py")
+JOB_CODE = (
+    *DATASET_CODE,
+    "metrics/*.py",
+    "detection.py",
+    "curation.py",
+    "policy.py",
+    "rollouts.py",
+    "job.py",
+)
 
 
 def job_hash(cfg: DictConfig) -> str:

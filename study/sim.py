@@ -84,9 +84,7 @@ class SimState:
 
     def physical(self) -> np.ndarray:
         """(B, STATE_DIM) configuration a robot log would record: no grasp flag."""
-        return np.concatenate(
-            [self.ee_pos, self.ee_rot, self.gripper[:, None], self.object_pos], axis=1
-        )
+        return np.concatenate([self.ee_pos, self.ee_rot, self.gripper[:, None], self.object_pos], axis=1)
 
 
 class PickPlaceEnv:
@@ -100,9 +98,7 @@ class PickPlaceEnv:
     def sample_objects(self, rng: np.random.Generator, batch: int) -> np.ndarray:
         """(B, 2) random block start positions on the table."""
         c = self.config
-        return np.stack(
-            [rng.uniform(*c.object_x, size=batch), rng.uniform(*c.object_y, size=batch)], axis=1
-        )
+        return np.stack([rng.uniform(*c.object_x, size=batch), rng.uniform(*c.object_y, size=batch)], axis=1)
 
     def sample_noise(self, rng: np.random.Generator, batch: int) -> np.ndarray:
         """(B, T, 3) perception noise on the object estimate, one draw per step."""
@@ -126,9 +122,7 @@ class PickPlaceEnv:
         """(B, OBS_DIM) policy observation; `noise` (B, 3) is this step's perception error."""
         noisy_obj = state.object_pos + noise
         time = np.full((state.batch, 1), state.t / self.config.horizon)
-        return np.concatenate(
-            [state.ee_pos, state.ee_rot, state.gripper[:, None], noisy_obj, time], axis=1
-        )
+        return np.concatenate([state.ee_pos, state.ee_rot, state.gripper[:, None], noisy_obj, time], axis=1)
 
     def clip_action(self, action: np.ndarray) -> np.ndarray:
         c = self.config

@@ -17,7 +17,9 @@ from .conftest import STRUCTURAL, SUBTLE
 
 def _episodes(injector: str, n: int = 100, seed: int = 5):
     config = SimConfig()
-    plan, record = make_plan(np.array([injector] * n, dtype=object), DefectParams(), config, np.random.default_rng(seed))
+    plan, record = make_plan(
+        np.array([injector] * n, dtype=object), DefectParams(), config, np.random.default_rng(seed)
+    )
     return run_expert(PickPlaceEnv(config), np.random.default_rng(seed + 1), plan), record
 
 
@@ -90,7 +92,9 @@ def test_early_release_is_systematic_in_state_space() -> None:
     at_release = ep.states[np.arange(len(ep.success)), ep.release_step]
     params = DefectParams()
     # every defective demo lets go in the same strip of the workspace, carrying, gripper closed
-    assert np.all(np.abs(at_release[:, 0] - params.release_x) <= params.release_jitter + SimConfig().max_translation)
+    assert np.all(
+        np.abs(at_release[:, 0] - params.release_x) <= params.release_jitter + SimConfig().max_translation
+    )
     assert np.all(at_release[:, 6] == 1.0) and np.all(at_release[:, 9] > 0.1)
 
 

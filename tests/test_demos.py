@@ -34,7 +34,11 @@ def test_a_view_exposes_states_and_actions_only() -> None:
 def test_demos_carry_no_label_and_views_of_any_shape_are_valid(subtle_pool: Dataset) -> None:
     assert not any("label" in f.name or "defect" in f.name for f in dataclasses.fields(subtle_pool.demos[0]))
     assert DemoView(np.zeros((1, 17)), np.zeros((1, 1))).length == 1
-    for bad in [(np.zeros((5, 3)), np.zeros((4, 2))), (np.zeros(5), np.zeros((5, 2))), (np.zeros((0, 3)), np.zeros((0, 2)))]:
+    for bad in [
+        (np.zeros((5, 3)), np.zeros((4, 2))),
+        (np.zeros(5), np.zeros((5, 2))),
+        (np.zeros((0, 3)), np.zeros((0, 2))),
+    ]:
         with pytest.raises(ValueError):
             DemoView(*bad)
 
@@ -42,7 +46,9 @@ def test_demos_carry_no_label_and_views_of_any_shape_are_valid(subtle_pool: Data
 def test_labels_are_keyed_by_id_not_position(subtle_pool: Dataset) -> None:
     ids = subtle_pool.ids
     reversed_ids = ids[::-1]
-    np.testing.assert_array_equal(subtle_pool.labels.is_clean(reversed_ids), subtle_pool.labels.is_clean(ids)[::-1])
+    np.testing.assert_array_equal(
+        subtle_pool.labels.is_clean(reversed_ids), subtle_pool.labels.is_clean(ids)[::-1]
+    )
     with pytest.raises(KeyError, match="no label for demo id 'nope'"):
         subtle_pool.labels["nope"]
 
@@ -90,5 +96,9 @@ def test_shuffling_demo_order_changes_nothing_downstream(tmp_path: Path, monkeyp
     monkeypatch.setattr(job_module, "load_pool", lambda spec: shuffled)
     again = run_job(_spec(tmp_path / "b", metric))
     timing = {k for k in plain if k.endswith("seconds") or k.endswith("per_second")}
-    assert {k: v for k, v in plain.items() if k not in timing} == {k: v for k, v in again.items() if k not in timing}
-    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "a/scores.csv"), pd.read_csv(tmp_path / "b/scores.csv"))
+    assert {k: v for k, v in plain.items() if k not in timing} == {
+        k: v for k, v in again.items() if k not in timing
+    }
+    pd.testing.assert_frame_equal(
+        pd.read_csv(tmp_path / "a/scores.csv"), pd.read_csv(tmp_path / "b/scores.csv")
+    )

@@ -33,8 +33,17 @@ def _env() -> dict[str, str]:
 def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """One real smoke sweep of the paper grid (about a minute on two cores), shared by this module."""
     out = tmp_path_factory.mktemp("sweep")
-    cmd = [sys.executable, "-m", "study.run", "-m", "+experiment=paper", "scale=smoke", "rerun=off",
-           f"paths.outputs={out}", "hydra.launcher.n_jobs=2"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "study.run",
+        "-m",
+        "+experiment=paper",
+        "scale=smoke",
+        "rerun=off",
+        f"paths.outputs={out}",
+        "hydra.launcher.n_jobs=2",
+    ]
     run = subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
     if run.returncode != 0:  # some job failed: the notebooks must still report on the rest
         warnings.warn(f"smoke sweep exited {run.returncode}: {run.stderr[-400:]}", stacklevel=1)
@@ -54,8 +63,14 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
 
 
 def test_every_notebook_executes_and_exports(sweep: Path) -> None:
-    run = subprocess.run([sys.executable, "-m", "study.paper", "--outputs", str(sweep)],
-                         cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=900)
+    run = subprocess.run(
+        [sys.executable, "-m", "study.paper", "--outputs", str(sweep)],
+        cwd=PROJECT_ROOT,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert run.returncode == 0, run.stdout + run.stderr[-3000:]
     assert len(SOURCES) == 6
     for stem in SOURCES:

@@ -15,9 +15,7 @@ SEEDS = (42, 0, 7)
 OFFSETS = {42: -1.0, 0: 0.0, 7: 1.0}  # a symmetric per-seed wobble, so seed means equal the centre
 
 
-def synthetic(
-    auroc_wobble: float = 0.005, success_wobble: float = 0.5, scale: str = "paper"
-) -> pd.DataFrame:
+def synthetic(auroc_wobble: float = 0.005, success_wobble: float = 0.5, scale: str = "paper") -> pd.DataFrame:
     """A full results table centred on the paper's numbers (60% subtle success where the paper has none)."""
     rows = []
     for regime in report.REGIMES:
@@ -27,12 +25,19 @@ def synthetic(
             s = ref.reference("success", regime, metric)
             for seed in SEEDS:
                 auroc = 1.0 if metric == "oracle" else (a.mean if a else np.nan)
-                rows.append({
-                    "regime": regime, "metric": metric, "seed": seed, "scale": scale, "status": "ok",
-                    "auroc": np.nan if metric == "none" else auroc + sign * auroc_wobble * OFFSETS[seed],
-                    "success_rate": ((s.mean if s else 60.0) + sign * success_wobble * OFFSETS[seed]) / 100,
-                    "path": f"runs/{regime}/{metric}/seed={seed}",
-                })
+                rows.append(
+                    {
+                        "regime": regime,
+                        "metric": metric,
+                        "seed": seed,
+                        "scale": scale,
+                        "status": "ok",
+                        "auroc": np.nan if metric == "none" else auroc + sign * auroc_wobble * OFFSETS[seed],
+                        "success_rate": ((s.mean if s else 60.0) + sign * success_wobble * OFFSETS[seed])
+                        / 100,
+                        "path": f"runs/{regime}/{metric}/seed={seed}",
+                    }
+                )
     return pd.DataFrame(rows)
 
 
@@ -116,7 +121,10 @@ def test_missing_jobs_lists_the_holes_of_the_grid(tmp_path: Path) -> None:
     missing = report.missing_jobs(table, tmp_path)
     assert len(missing) == 4
     assert set(zip(missing["regime"], missing["metric"], missing["seed"], strict=True)) == {
-        ("structural", "knn", 0), ("subtle", "oracle", 42), ("subtle", "oracle", 0), ("subtle", "oracle", 7),
+        ("structural", "knn", 0),
+        ("subtle", "oracle", 42),
+        ("subtle", "oracle", 0),
+        ("subtle", "oracle", 7),
     }
     assert missing.set_index(["metric", "seed"]).loc[("knn", 0), "status"] == "failed"
     note = report.missing_note(table, tmp_path)
@@ -180,13 +188,16 @@ def test_swapping_iforest_and_knn_flips_c1(results: pd.DataFrame) -> None:
     assert v["C2"] == "yes"  # the structural claims are untouched
 
 
-@pytest.mark.parametrize(("claim", "regime", "metric", "value"), [
-    ("C2", "structural", "iforest", 0.80),  # iforest no longer near chance
-    ("C3", "structural", "entropy", 0.70),
-    ("C4", "subtle", "ensemble", 0.90),
-    ("C9", "structural", "alignment", 0.40),  # AUROCs no longer comparable
-    ("C10", "subtle", "length", 0.70),
-])
+@pytest.mark.parametrize(
+    ("claim", "regime", "metric", "value"),
+    [
+        ("C2", "structural", "iforest", 0.80),  # iforest no longer near chance
+        ("C3", "structural", "entropy", 0.70),
+        ("C4", "subtle", "ensemble", 0.90),
+        ("C9", "structural", "alignment", 0.40),  # AUROCs no longer comparable
+        ("C10", "subtle", "length", 0.70),
+    ],
+)
 def test_detection_claims_flip_when_the_data_flips(
     results: pd.DataFrame, claim: str, regime: str, metric: str, value: float
 ) -> None:

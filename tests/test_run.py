@@ -57,7 +57,9 @@ def test_the_nine_conditions_exist() -> None:
 
 @pytest.mark.parametrize("metric", METRICS)
 @pytest.mark.parametrize("regime", ["subtle", "structural"])
-def test_every_metric_and_regime_composes_into_a_typed_job(compose_cfg, tmp_path: Path, regime: str, metric: str):
+def test_every_metric_and_regime_composes_into_a_typed_job(
+    compose_cfg, tmp_path: Path, regime: str, metric: str
+):
     cfg = compose_cfg(f"regime={regime}", f"metric={metric}", "scale=smoke")
     spec = build_spec(cfg, tmp_path)
     assert spec.regime.name == regime and spec.metric_name == metric
@@ -65,7 +67,9 @@ def test_every_metric_and_regime_composes_into_a_typed_job(compose_cfg, tmp_path
     assert spec.scale.name == "smoke" and spec.policy.steps == 60
 
 
-@pytest.mark.parametrize("group", ["rerun=off", "rerun=save", "rerun=spawn", "scale=paper", "+experiment=paper"])
+@pytest.mark.parametrize(
+    "group", ["rerun=off", "rerun=save", "rerun=spawn", "scale=paper", "+experiment=paper"]
+)
 def test_other_groups_compose(compose_cfg, tmp_path: Path, group: str) -> None:
     spec = build_spec(compose_cfg(group), tmp_path)
     assert spec.seed == 42
@@ -129,15 +133,34 @@ def test_rerun_skips_finished_jobs(two_job_sweep) -> None:
 
 def test_a_changed_config_is_not_skipped(two_job_sweep) -> None:
     outputs, _ = two_job_sweep
-    done = cli("metric=knn", "regime=structural", "scale=smoke", "rerun=off", "policy.lr=1e-4", f"paths.outputs={outputs}")
+    done = cli(
+        "metric=knn",
+        "regime=structural",
+        "scale=smoke",
+        "rerun=off",
+        "policy.lr=1e-4",
+        f"paths.outputs={outputs}",
+    )
     assert done.returncode == 0, done.stderr
     assert "skipped" not in done.stdout + done.stderr
 
 
 def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
-    args = ["metric=length", "regime=subtle", "scale=smoke", "policy.steps=4000", "rerun=off", f"paths.outputs={tmp_path}"]
-    proc = subprocess.Popen([sys.executable, "-m", "study.run", *args], cwd=PROJECT_ROOT, env=ENV,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args = [
+        "metric=length",
+        "regime=subtle",
+        "scale=smoke",
+        "policy.steps=4000",
+        "rerun=off",
+        f"paths.outputs={tmp_path}",
+    ]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "study.run", *args],
+        cwd=PROJECT_ROOT,
+        env=ENV,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     folder = job_dir(tmp_path, "subtle", "length")
     deadline = time.time() + 60
     while not any((tmp_path / "cache").glob("datasets/*.npz")) and time.time() < deadline:
@@ -154,7 +177,14 @@ def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
 
 def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
     # n_train=30 fits the 40-demo pool under `none` but not the 24 demos `oracle` keeps.
-    done = cli("-m", "metric=oracle,none", "scale=smoke", "scale.n_train=30", "rerun=off", f"paths.outputs={tmp_path}")
+    done = cli(
+        "-m",
+        "metric=oracle,none",
+        "scale=smoke",
+        "scale.n_train=30",
+        "rerun=off",
+        f"paths.outputs={tmp_path}",
+    )
     assert done.returncode != 0
     failed = job_dir(tmp_path, "subtle", "oracle")
     assert not (failed / "result.json").exists()
@@ -176,7 +206,9 @@ def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None
         ("curation.keep_fraction=0", "curation.keep_fraction=0"),
     ],
 )
-def test_bad_overrides_fail_clearly_and_leave_no_job_folder(tmp_path: Path, override: str, message: str) -> None:
+def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
+    tmp_path: Path, override: str, message: str
+) -> None:
     done = cli(override, "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
     assert done.returncode != 0
     assert message in done.stderr
@@ -196,21 +228,39 @@ def test_help_and_cfg_job_work() -> None:
 
 def test_aggregate_on_demand_lists_results(two_job_sweep) -> None:
     outputs, _ = two_job_sweep
-    done = subprocess.run([sys.executable, "-m", "study.aggregate", "--outputs", str(outputs)],
-                          cwd=PROJECT_ROOT, env=ENV, capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "study.aggregate", "--outputs", str(outputs)],
+        cwd=PROJECT_ROOT,
+        env=ENV,
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr
     assert len(pd.read_csv(outputs / "results.csv")) == len(list(outputs.glob("runs/*/*/seed=*/result.json")))
 
 
 def test_submitit_local_launcher_runs_the_jobs(tmp_path: Path) -> None:
-    done = cli("-m", "metric=oracle,none", "hydra/launcher=local", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
+    done = cli(
+        "-m",
+        "metric=oracle,none",
+        "hydra/launcher=local",
+        "scale=smoke",
+        "rerun=off",
+        f"paths.outputs={tmp_path}",
+    )
     assert done.returncode == 0, done.stderr
     assert sorted(pd.read_csv(tmp_path / "results.csv")["metric"]) == ["none", "oracle"]
 
 
 def test_a_single_job_whose_loss_turns_nan_is_recorded_as_failed(tmp_path: Path) -> None:
-    done = cli("metric=none", "scale=smoke", "policy.lr=1e12", "policy.warmup_steps=1", "rerun=off",
-               f"paths.outputs={tmp_path}")
+    done = cli(
+        "metric=none",
+        "scale=smoke",
+        "policy.lr=1e12",
+        "policy.warmup_steps=1",
+        "rerun=off",
+        f"paths.outputs={tmp_path}",
+    )
     assert done.returncode != 0 and "policy.lr" in done.stderr
     folder = job_dir(tmp_path, "subtle", "none")
     assert "policy.lr" in json.loads((folder / "failure.json").read_text())["error"]
