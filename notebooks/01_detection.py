@@ -146,3 +146,27 @@ plt.show()
 
 # %% [markdown]
 # The detection claims (C1–C4, C10) are checked with confidence intervals in notebook 5.
+
+
+# %% [markdown]
+# ## Reading the two action-only surprises
+# Two mechanisms in this testbed, read off the definitions rather than tuned:
+#
+# * **Entropy** averages the spread of all seven action channels, the gripper command included.
+#   An early release opens the gripper partway through the carry, so the defective demo holds the
+#   block for a shorter part of the episode and its gripper channel spreads less. Entropy therefore
+#   scores those demos as *worse*, which makes it a good structural detector here, by way of a
+#   channel the paper's argument treats as invisible to action statistics. The gripper command is
+#   an action: a structural error made with the gripper is not hidden from action-only metrics.
+# * **Smoothness** (SPARC) is made for one reaching movement. The expert's speed profile is a
+#   sequence of reaches with pauses; tremor and noise fill the pauses, which raises the spectrum's
+#   low-frequency peak and shortens the adaptive cut-off, so SPARC calls the perturbed demos
+#   *smoother*. Truncation removes sub-movements and scores as smoother too.
+
+# %% [markdown]
+# ## Does it reproduce here?
+# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
+# The sentences are built from the computed verdicts, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ['C1', 'C2', 'C3', 'C4', 'C10'])))

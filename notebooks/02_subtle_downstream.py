@@ -76,3 +76,12 @@ else:
 fig.tight_layout()
 report.save_figure(fig, OUTPUTS, "subtle_success")
 plt.show()
+
+
+# %% [markdown]
+# ## Does it reproduce here?
+# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
+# The sentences are built from the computed verdicts, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ['C5'])))

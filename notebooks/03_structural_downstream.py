@@ -69,3 +69,12 @@ plt.show()
 
 # %%
 report.lift_table(results, "structural").round(1)
+
+
+# %% [markdown]
+# ## Does it reproduce here?
+# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
+# The sentences are built from the computed verdicts, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ['C6', 'C7', 'C8'])))

@@ -104,3 +104,12 @@ if len(both) >= 3 and both["mean_auroc"].nunique() > 1 and both["mean_success"].
     )
 else:
     display(Markdown("_Too few metrics (or constant values) to compute a rank correlation._"))
+
+
+# %% [markdown]
+# ## Does it reproduce here?
+# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
+# The sentences are built from the computed verdicts, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ['C9'])))

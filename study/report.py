@@ -692,6 +692,13 @@ def claim_sentence(row: pd.Series) -> str:
     )
 
 
+def verdict_note(results: pd.DataFrame, ids: Sequence[str]) -> str:
+    """Markdown: the computed verdict of the named claims, one sentence each."""
+    checked = check_claims(results)
+    rows = checked[checked["claim"].isin(ids)]
+    return "\n".join(f"- {claim_sentence(row)}" for _, row in rows.iterrows())
+
+
 # ---------------------------------------------------------------- saved per-job data and figures
 
 
