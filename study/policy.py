@@ -21,7 +21,7 @@ class PolicyConfig:
     hidden: int = 256
     lr: float = 3e-4
     weight_decay: float = 0.0
-    batch_size: int = 256
+    batch_size: int = 512
     steps: int = 3000
     warmup_steps: int = 100
     std_floor: float = 1e-3
