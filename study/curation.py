@@ -30,10 +30,14 @@ def rank_demos(demo_ids: Sequence[str], scores: np.ndarray) -> pd.DataFrame:
     return table.reset_index(drop=True)
 
 
+def n_kept(keep_fraction: float, pool_size: int) -> int:
+    """How many demos a keep fraction keeps: round(keep_fraction * n), at least one."""
+    return max(1, int(round(keep_fraction * pool_size)))
+
+
 def keep_top(ranked: pd.DataFrame, keep_fraction: float) -> pd.DataFrame:
-    """Add a `kept` column: True for the best round(keep_fraction * n) demos."""
-    n_keep = max(1, int(round(keep_fraction * len(ranked))))
-    return ranked.assign(kept=ranked["rank"] <= n_keep)
+    """Add a `kept` column: True for the best n_kept(keep_fraction, n) demos."""
+    return ranked.assign(kept=ranked["rank"] <= n_kept(keep_fraction, len(ranked)))
 
 
 def oracle_scores(demo_ids: Sequence[str], labels: LabelTable) -> np.ndarray:

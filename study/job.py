@@ -21,7 +21,14 @@ from threadpoolctl import threadpool_limits
 
 from study.cache import cached_dataset, write_atomic
 from study.config import CurationConfig, RerunConfig, ScaleConfig
-from study.curation import keep_top, oracle_scores, rank_demos, resolve_keep_fraction, sample_training
+from study.curation import (
+    keep_top,
+    n_kept,
+    oracle_scores,
+    rank_demos,
+    resolve_keep_fraction,
+    sample_training,
+)
 from study.defects import DefectParams, RegimeConfig, make_dataset
 from study.demos import Dataset
 from study.detection import auroc, per_defect_auroc
@@ -55,6 +62,22 @@ class JobSpec:
     cache_dir: Path
     config_hash: str
     threads: int = 1
+
+    def __post_init__(self) -> None:
+        """Reject a pool too small for N before any work is done."""
+        n_keep = n_kept(self.keep_fraction, self.scale.pool_size)
+        if self.scale.n_train > n_keep:
+            raise ValueError(
+                f"scale.n_train={self.scale.n_train} is larger than the kept pool ({n_keep} of "
+                f"scale.pool_size={self.scale.pool_size} demos at keep fraction {self.keep_fraction:g}); "
+                "raise scale.pool_size or curation.keep_fraction, or lower scale.n_train"
+            )
+
+    @property
+    def keep_fraction(self) -> float:
+        if self.metric_name == "none":
+            return 1.0
+        return resolve_keep_fraction(self.curation.keep_fraction, self.regime.contamination)
 
 
 def dataset_key(spec: JobSpec) -> dict[str, Any]:
@@ -101,11 +124,7 @@ def run_job(spec: JobSpec) -> dict[str, Any]:
 
 def _run_job(spec: JobSpec) -> dict[str, Any]:
     started = time.perf_counter()
-    keep_fraction = (
-        1.0
-        if spec.metric_name == "none"
-        else resolve_keep_fraction(spec.curation.keep_fraction, spec.regime.contamination)
-    )
+    keep_fraction = spec.keep_fraction
     dataset = load_pool(spec)
     t0 = time.perf_counter()
     scores = score_pool(spec, dataset)

@@ -204,6 +204,7 @@ def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None
         ("seed=abc", "seed"),
         ("regime.contamination=1.5", "regime.contamination=1.5 is out of range"),
         ("curation.keep_fraction=0", "curation.keep_fraction=0"),
+        ("scale.n_train=500", "scale.n_train=500 is larger than the kept pool"),
     ],
 )
 def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
@@ -213,7 +214,7 @@ def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
     assert done.returncode != 0
     assert message in done.stderr
     assert not list(tmp_path.glob("runs/*/*/seed=*/result.json"))
-    if override.startswith(("metric=", "regime=", "seed=", "regime.")):
+    if override.startswith(("metric=", "regime=", "seed=", "regime.", "scale.")):
         assert not list(tmp_path.glob("runs/*/*/seed=*"))
 
 
