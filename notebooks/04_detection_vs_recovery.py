@@ -37,7 +37,7 @@ if both.empty:
     report.note_figure(ax, "no structural jobs with both AUROC and success")
 else:
     palette = dict(zip(report.DETECTORS, sns.color_palette("tab10"), strict=False))
-    for metric, row in both.iterrows():
+    for i, (metric, row) in enumerate(both.sort_values("mean_auroc").iterrows()):
         ax.errorbar(
             row["mean_auroc"],
             row["mean_success"],
@@ -51,7 +51,7 @@ else:
             report.LABELS[metric],
             (row["mean_auroc"], row["mean_success"]),
             textcoords="offset points",
-            xytext=(6, 4),
+            xytext=(6, 4 + 11 * (i % 3)),  # staggered: points at equal success do not overprint
             fontsize=9,
         )
         a, s = (report.ref.reference(q, "structural", metric) for q in ("auroc", "success"))
