@@ -648,7 +648,8 @@ def check_claims(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
     """One row per claim C1..C10; the number is the claim's smallest condition margin (> 0: holds).
 
     A claim is a conjunction, so its margin is the minimum of its conditions' margins,
-    recomputed in each bootstrap resample; `holds` is 'yes' if that CI is above 0.
+    recomputed in each bootstrap resample; `holds` is 'yes' if that CI is above 0, and
+    'no' as soon as one condition clearly fails, even if another cannot be evaluated.
     """
     point, boot = resampled_means(results, n_boot, seed)
     paper, n_seeds = Means.paper(), len(seeds_of(results))
@@ -658,6 +659,10 @@ def check_claims(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
         boot_parts = np.vstack([p.margin(boot) for p in claim.parts])
         ours = float(np.min(ours_parts))  # NaN if any condition cannot be evaluated
         lo, hi = _ci(np.min(boot_parts, axis=0))  # resamples lacking a condition drop out
+        part_verdicts = [
+            verdict(float(m[0]), *_ci(b), n_seeds) for m, b in zip(ours_parts, boot_parts, strict=True)
+        ]
+        holds = "no" if "no" in part_verdicts else verdict(ours, lo, hi, n_seeds)
         detail = "; ".join(
             f"{p.label}: {_fmt(float(p.value(point)[0]))} (paper {_fmt(float(p.value(paper)[0]))}), "
             f"needs {p.rule}"
@@ -671,7 +676,7 @@ def check_claims(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
                 "ours": ours,
                 "ci_low": lo,
                 "ci_high": hi,
-                "holds": verdict(ours, lo, hi, n_seeds),
+                "holds": holds,
                 "n_seeds": n_seeds,
                 "detail": detail,
             }
