@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 import torch
 from threadpoolctl import threadpool_limits
 
@@ -114,6 +116,23 @@ def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
     return scores
 
 
+def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: float) -> pd.DataFrame:
+    """The per-demo table: rank, kept, defect (joined by id after scoring), trained."""
+    table = keep_top(rank_demos(dataset.ids, scores), keep_fraction)
+    table["defect"] = dataset.labels.defects(list(table["demo_id"]))
+    kept = list(table.loc[table["kept"], "demo_id"])
+    rng = np.random.default_rng(np.random.SeedSequence([spec.seed, CURATION_SEED_TAG]))
+    table["trained"] = table["demo_id"].isin(sample_training(kept, spec.scale.n_train, rng))
+    return table
+
+
+def save_atomic(state: dict[str, torch.Tensor], path: Path) -> None:
+    """torch.save via a temporary file and a rename, like every other output."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
 def run_job(spec: JobSpec) -> dict[str, Any]:
     """Run one job and write its outputs into `spec.out_dir`; returns result.json's dict."""
     # One thread each for torch and BLAS/OpenMP: parallel jobs then never oversubscribe the cores.
@@ -132,13 +151,11 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
 
     is_clean = dataset.labels.is_clean(dataset.ids)
     defects = dataset.labels.defects(dataset.ids)
-    detect = spec.metric_name != "none"
-    table = keep_top(rank_demos(dataset.ids, scores), keep_fraction)
-    table["defect"] = dataset.labels.defects(list(table["demo_id"]))  # joined by id, after scoring
+    # AUROC needs both classes; `none` scores nothing, so it has none to report.
+    detect = spec.metric_name != "none" and is_clean.any() and not is_clean.all()
+    table = curate(spec, dataset, scores, keep_fraction)
     kept = list(table.loc[table["kept"], "demo_id"])
-    rng = np.random.default_rng(np.random.SeedSequence([spec.seed, CURATION_SEED_TAG]))
-    train_ids = sample_training(kept, spec.scale.n_train, rng)
-    table["trained"] = table["demo_id"].isin(train_ids)
+    train_ids = sorted(table.loc[table["trained"], "demo_id"])  # canonical order for training
 
     bar = progress(total=spec.policy.steps, desc=f"train {spec.regime.name}/{spec.metric_name}/{spec.seed}")
     trained = train_policy(dataset.by_id(train_ids), spec.policy, spec.seed, on_step=lambda *_: bar.update())
@@ -150,7 +167,7 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
 
     spec.out_dir.mkdir(parents=True, exist_ok=True)
     write_atomic(spec.out_dir / "scores.csv", table.to_csv(index=False))
-    torch.save(trained.policy.state_dict(), spec.out_dir / "policy.pt")
+    save_atomic(trained.policy.state_dict(), spec.out_dir / "policy.pt")
     t0 = time.perf_counter()
     if spec.rerun.mode != "off":
         write_recording(
@@ -173,9 +190,7 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
         "scale": spec.scale.name,
         "status": "ok",
         "auroc": auroc(scores, is_clean) if detect else None,
-        "auroc_by_defect": per_defect_auroc(scores, defects)
-        if detect and spec.regime.contamination > 0
-        else {},
+        "auroc_by_defect": per_defect_auroc(scores, defects) if detect else {},
         "success_rate": rollouts.success_rate,
         "rollout_success": [bool(s) for s in rollouts.success],
         "n_train_demos": len(train_ids),

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from study.curation import keep_top, oracle_scores, rank_demos, resolve_keep_fraction, sample_training
+from study.defects import RegimeConfig
 from study.demos import Dataset
 from study.job import run_job
 
@@ -60,3 +61,11 @@ def test_oracle_job_trains_on_no_defective_demo_and_none_on_the_whole_pool(tmp_p
     result = json.loads(json.dumps(run_job(spec)))
     assert result["auroc"] is None and result["n_kept"] == 60
     assert 0 < result["train_defect_share"] < 1
+
+
+def test_a_clean_pool_runs_and_reports_no_auroc(tmp_path: Path) -> None:
+    spec = _spec(tmp_path, "knn")
+    spec.regime = RegimeConfig("clean", [], contamination=0.0)
+    result = run_job(spec)
+    assert result["auroc"] is None and result["auroc_by_defect"] == {}
+    assert result["train_defect_share"] == 0.0 and result["n_kept"] == 60
