@@ -12,9 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -23,6 +21,7 @@ import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
+from study.atomic import atomic_path
 from study.config import project_path
 
 log = logging.getLogger("study")
@@ -54,21 +53,19 @@ def collect(outputs: Path) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     return table, problems
 
 
-def _write_atomic_frame(table: pd.DataFrame, path: Path) -> None:
-    with tempfile.NamedTemporaryFile(dir=path.parent, suffix=path.suffix, delete=False) as tmp:
-        pass
-    if path.suffix == ".parquet":
-        table.to_parquet(tmp.name, index=False)
-    else:
-        table.to_csv(tmp.name, index=False)
-    os.replace(tmp.name, path)
+def _write_frame(table: pd.DataFrame, path: Path) -> None:
+    with atomic_path(path) as tmp:
+        if path.suffix == ".parquet":
+            table.to_parquet(tmp, index=False)
+        else:
+            table.to_csv(tmp, index=False)
 
 
 def aggregate(outputs: Path) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     table, problems = collect(outputs)
     outputs.mkdir(parents=True, exist_ok=True)
     for suffix in (".parquet", ".csv"):
-        _write_atomic_frame(table, outputs / f"results{suffix}")
+        _write_frame(table, outputs / f"results{suffix}")
     log.info("results: %d finished jobs -> %s", len(table), outputs / "results.parquet")
     for p in problems:
         log.warning("job %s: %s %s", p["path"], p.get("status"), p.get("error", ""))

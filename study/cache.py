@@ -13,12 +13,11 @@ import functools
 import hashlib
 import json
 import logging
-import os
-import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+from study.atomic import atomic_path, write_text
 from study.demos import Dataset
 
 PACKAGE = Path(__file__).resolve().parent
@@ -60,17 +59,7 @@ def cached_dataset(
         except Exception as err:  # any unreadable entry is rebuilt
             log.warning("dataset cache entry %s is corrupt (%s); rebuilding it", path.name, err)
     dataset = build()
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(dir=cache_dir, suffix=".npz", delete=False) as tmp:
-        dataset.save(Path(tmp.name))
-    write_atomic(checksum, file_digest(Path(tmp.name)))
-    os.replace(tmp.name, path)
+    with atomic_path(path) as tmp:
+        dataset.save(tmp)
+        write_text(checksum, file_digest(tmp))
     return dataset
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write via a temporary file and rename: a reader never sees half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, prefix=f".{path.name}.", delete=False) as tmp:
-        tmp.write(text)
-    os.replace(tmp.name, path)

@@ -147,21 +147,22 @@ class Dataset:
         return [index[i] for i in demo_ids]
 
     def save(self, path: Path) -> None:
-        """Write one .npz (ragged arrays concatenated, with offsets)."""
+        """Write one .npz (ragged arrays concatenated, with offsets) to exactly `path`."""
         lengths = np.array([d.length for d in self.demos])
         labels = [self.labels[i] for i in self.ids]
-        np.savez(
-            path,
-            ids=np.array(self.ids),
-            lengths=lengths,
-            states=np.concatenate([d.states for d in self.demos]),
-            observations=np.concatenate([d.observations for d in self.demos]),
-            actions=np.concatenate([d.actions for d in self.demos]),
-            defect=np.array([lab.defect for lab in labels]),
-            start=np.array([lab.start for lab in labels]),
-            stop=np.array([lab.stop for lab in labels]),
-            params=np.array([repr(dict(lab.params)) for lab in labels]),
-        )
+        with open(path, "wb") as file:  # a file object: np.savez appends no ".npz" to the name
+            np.savez(
+                file,
+                ids=np.array(self.ids),
+                lengths=lengths,
+                states=np.concatenate([d.states for d in self.demos]),
+                observations=np.concatenate([d.observations for d in self.demos]),
+                actions=np.concatenate([d.actions for d in self.demos]),
+                defect=np.array([lab.defect for lab in labels]),
+                start=np.array([lab.start for lab in labels]),
+                stop=np.array([lab.stop for lab in labels]),
+                params=np.array([repr(dict(lab.params)) for lab in labels]),
+            )
 
     @classmethod
     def load(cls, path: Path) -> Dataset:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -21,7 +20,8 @@ import pandas as pd
 import torch
 from threadpoolctl import threadpool_limits
 
-from study.cache import cached_dataset, write_atomic
+from study.atomic import atomic_path, write_text
+from study.cache import cached_dataset
 from study.config import CurationConfig, RerunConfig, ScaleConfig
 from study.curation import (
     keep_top,
@@ -126,13 +126,6 @@ def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: f
     return table
 
 
-def save_atomic(state: dict[str, torch.Tensor], path: Path) -> None:
-    """torch.save via a temporary file and a rename, like every other output."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
-
-
 def run_job(spec: JobSpec) -> dict[str, Any]:
     """Run one job and write its outputs into `spec.out_dir`; returns result.json's dict."""
     # One thread each for torch and BLAS/OpenMP: parallel jobs then never oversubscribe the cores.
@@ -166,8 +159,9 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
     eval_seconds = time.perf_counter() - t0
 
     spec.out_dir.mkdir(parents=True, exist_ok=True)
-    write_atomic(spec.out_dir / "scores.csv", table.to_csv(index=False))
-    save_atomic(trained.policy.state_dict(), spec.out_dir / "policy.pt")
+    write_text(spec.out_dir / "scores.csv", table.to_csv(index=False))
+    with atomic_path(spec.out_dir / "policy.pt") as tmp:
+        torch.save(trained.policy.state_dict(), tmp)
     t0 = time.perf_counter()
     if spec.rerun.mode != "off":
         write_recording(
@@ -209,7 +203,7 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
         "total_seconds": time.perf_counter() - started,
         "config_hash": spec.config_hash,
     }
-    write_atomic(spec.out_dir / RESULT, json.dumps(result, indent=2))
+    write_text(spec.out_dir / RESULT, json.dumps(result, indent=2))
     return result
 
 

@@ -28,7 +28,6 @@ import logging
 import os
 import subprocess
 import sys
-import uuid
 import warnings
 from pathlib import Path
 
@@ -38,6 +37,7 @@ import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
 
+from study.atomic import atomic_path
 from study.config import RerunConfig
 from study.demos import Dataset, DefectLabel
 from study.rollouts import Rollouts
@@ -97,25 +97,22 @@ def write_recording(
     shown = [d.demo_id for d in dataset.demos[: max(0, caps.max_demos)]]
     n_rollouts = min(max(0, caps.max_rollouts), len(rollouts.success))
 
-    # A unique sibling, created by the file sink with the usual permissions, moved onto `path` at the end.
-    tmp = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.part")
     rec = rr.RecordingStream(application_id(job), recording_id=job, send_properties=True)
-    try:
-        rec.save(tmp, default_blueprint=_blueprint(shown, curation, dataset, n_rollouts))
-        rec.send_recording_name(job)
-        _log_scene(rec, sim)
-        _log_demos(rec, dataset, curation, shown)
-        _log_curation(rec, job, curation, rollouts)
-        _log_training(rec, losses)
-        _log_rollouts(rec, rollouts, n_rollouts)
-        rec.flush()
-        rec.disconnect()
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(Exception):
-            rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp:
+        try:
+            rec.save(tmp, default_blueprint=_blueprint(shown, curation, dataset, n_rollouts))
+            rec.send_recording_name(job)
+            _log_scene(rec, sim)
+            _log_demos(rec, dataset, curation, shown)
+            _log_curation(rec, job, curation, rollouts)
+            _log_training(rec, losses)
+            _log_rollouts(rec, rollouts, n_rollouts)
+            rec.flush()
+        except BaseException:
+            with contextlib.suppress(Exception):
+                rec.disconnect()
+            raise
+        rec.disconnect()  # closes the file sink, so the rename sees a complete file
     if caps.mode == "spawn":
         open_viewer(path)
 

@@ -21,7 +21,8 @@ from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from study.cache import DATASET_CODE, config_hash, source_digest, write_atomic
+from study.atomic import write_text
+from study.cache import DATASET_CODE, config_hash, source_digest
 from study.config import outputs_dir, register
 from study.job import RESULT, JobSpec, finished, run_job
 
@@ -91,7 +92,7 @@ def _discard_if_empty(out_dir: Path) -> None:
 
 def _record_failure(out_dir: Path, cfg: DictConfig, err: BaseException) -> None:
     (out_dir / RESULT).unlink(missing_ok=True)
-    write_atomic(out_dir / "traceback.txt", traceback.format_exc())
+    write_text(out_dir / "traceback.txt", traceback.format_exc())
     failure = {
         "regime": cfg.regime.name,
         "metric": cfg.metric.name,
@@ -100,7 +101,7 @@ def _record_failure(out_dir: Path, cfg: DictConfig, err: BaseException) -> None:
         "error": f"{type(err).__name__}: {err}",
         "time": time.time(),
     }
-    write_atomic(out_dir / FAILURE, json.dumps(failure, indent=2))
+    write_text(out_dir / FAILURE, json.dumps(failure, indent=2))
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")

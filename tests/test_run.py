@@ -169,7 +169,7 @@ def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not (folder / "result.json").exists()
-    assert not list(folder.glob(".*.tmp*")) and not (folder / "scores.csv").exists()
+    assert not list(folder.glob(".*.part")) and not (folder / "scores.csv").exists()
     redo = cli(*args)
     assert redo.returncode == 0, redo.stderr
     assert json.loads((folder / "result.json").read_text())["status"] == "ok"
