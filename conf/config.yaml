@@ -27,5 +27,5 @@ hydra:
     chdir: false
   callbacks:
     aggregate:
-      _target_: study.aggregate.AggregateOnMultirunEnd
+      _target_: study.pipeline.aggregate.AggregateOnMultirunEnd
       outputs: ${project_path:${paths.outputs}}

@@ -16,8 +16,8 @@ import seaborn as sns
 from IPython.display import Markdown, display
 
 from study import report
-from study.demos import Dataset
-from study.sim import SimConfig
+from study.data import CLEAN, Dataset
+from study.sim import EE_POSITION, GRIPPER, GRIPPER_TARGET, OBJECT_POSITION, SimConfig
 
 sns.set_theme(style="whitegrid", context="notebook")
 OUTPUTS = report.resolve_outputs(OUTPUTS)
@@ -93,19 +93,20 @@ def pick_examples(outputs):
         if path is None:
             continue
         pool = Dataset.load(path)
-        wanted = (["clean"] if not picks else []) + list(report.DEFECTS[regime])
+        wanted = ([CLEAN] if not picks else []) + list(report.DEFECTS[regime])
         for name in wanted:
             demo = next((d for d in pool.demos if pool.labels[d.demo_id].defect == name), None)
             if demo is not None:
                 picks.append(
-                    (f"{name} ({regime})" if name != "clean" else "clean", demo, pool.labels[demo.demo_id])
+                    (f"{name} ({regime})" if name != CLEAN else CLEAN, demo, pool.labels[demo.demo_id])
                 )
     return picks
 
 
 def draw_demo(axes, title, demo, label, sim):
     """Three panels for one demo; the affected span is highlighted, clipped to the recorded steps."""
-    xy, obj = demo.states[:, 0:2], demo.states[:, 7:9]
+    ee, obj = demo.states[:, EE_POSITION], demo.states[:, OBJECT_POSITION]
+    xy = ee[:, :2]
     t = np.arange(demo.length) * sim.dt
     lo, hi = label.start, min(label.stop, demo.length)
     ax = axes[0]
@@ -120,11 +121,11 @@ def draw_demo(axes, title, demo, label, sim):
     ax.set_title(title, fontsize=10)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    axes[1].plot(t, demo.states[:, 2], label="gripper z")
-    axes[1].plot(t, demo.states[:, 9], label="block z")
+    axes[1].plot(t, ee[:, 2], label="gripper z")
+    axes[1].plot(t, obj[:, 2], label="block z")
     axes[1].set_ylabel("height (m)")
-    axes[2].plot(t, demo.states[:, 6], label="closure")
-    axes[2].plot(t, demo.actions[:, 6], ls="--", label="target")
+    axes[2].plot(t, demo.states[:, GRIPPER], label="closure")
+    axes[2].plot(t, demo.actions[:, GRIPPER_TARGET], ls="--", label="target")
     axes[2].set_ylabel("gripper")
     for ax in axes[1:]:
         ax.set_xlim(0, sim.horizon * sim.dt)

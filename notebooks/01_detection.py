@@ -169,4 +169,4 @@ plt.show()
 # The sentences are built from the computed verdicts, never typed.
 
 # %%
-display(Markdown(report.verdict_note(results, ['C1', 'C2', 'C3', 'C4', 'C10'])))
+display(Markdown(report.verdict_note(results, ["C1", "C2", "C3", "C4", "C10"])))

@@ -56,7 +56,7 @@ if data.empty:
     report.note_figure(ax, "no subtle-regime jobs in this sweep")
 else:
     data["label"] = data["metric"].map(report.LABELS)
-    order = [report.LABELS[m] for m in report.METRICS if m in set(data["metric"])]
+    order = [report.LABELS[m] for m in report.CONDITIONS if m in set(data["metric"])]
     sns.stripplot(data=data, x="label", y="success", order=order, ax=ax, size=6, color="tab:blue")
     sns.pointplot(
         data=data,
@@ -84,4 +84,4 @@ plt.show()
 # The sentences are built from the computed verdicts, never typed.
 
 # %%
-display(Markdown(report.verdict_note(results, ['C5'])))
+display(Markdown(report.verdict_note(results, ["C5"])))

@@ -77,4 +77,4 @@ report.lift_table(results, "structural").round(1)
 # The sentences are built from the computed verdicts, never typed.
 
 # %%
-display(Markdown(report.verdict_note(results, ['C6', 'C7', 'C8'])))
+display(Markdown(report.verdict_note(results, ["C6", "C7", "C8"])))

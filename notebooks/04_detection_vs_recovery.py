@@ -112,4 +112,4 @@ else:
 # The sentences are built from the computed verdicts, never typed.
 
 # %%
-display(Markdown(report.verdict_note(results, ['C9'])))
+display(Markdown(report.verdict_note(results, ["C9"])))

@@ -8,9 +8,9 @@ import pytest
 
 os.environ.setdefault("RERUN_ANALYTICS", "0")
 
-from study.defects import DefectParams, RegimeConfig, make_dataset  # noqa: E402
-from study.demos import Dataset  # noqa: E402
-from study.sim import SimConfig  # noqa: E402
+from study.data.defects import DefectParams, RegimeConfig, make_dataset  # noqa: E402
+from study.data.demos import Dataset  # noqa: E402
+from study.sim.env import SimConfig  # noqa: E402
 
 SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
 STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)

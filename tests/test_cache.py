@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from study.cache import cached_dataset
-from study.defects import DefectParams, make_dataset
-from study.sim import SimConfig
+from study.data.cache import cached_dataset
+from study.data.defects import DefectParams, make_dataset
+from study.sim.env import SimConfig
 
 from .conftest import SUBTLE
 

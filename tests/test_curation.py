@@ -9,10 +9,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from study.curation import keep_top, oracle_scores, rank_demos, resolve_keep_fraction, sample_training
-from study.defects import RegimeConfig
-from study.demos import Dataset
-from study.job import run_job
+from study.data.defects import RegimeConfig
+from study.data.demos import Dataset
+from study.learn.curation import keep_top, oracle_scores, rank_demos, resolve_keep_fraction, sample_training
+from study.pipeline.job import run_job
 
 from .test_demos import _spec
 

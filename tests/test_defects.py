@@ -8,9 +8,9 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from study.defects import DefectParams, RegimeConfig, make_dataset, make_plan, run_expert
-from study.demos import CLEAN, Dataset
-from study.sim import PickPlaceEnv, SimConfig
+from study.data.defects import DefectParams, RegimeConfig, make_dataset, make_plan, run_expert
+from study.data.demos import CLEAN, Dataset
+from study.sim.env import PickPlaceEnv, SimConfig
 
 from .conftest import STRUCTURAL, SUBTLE
 

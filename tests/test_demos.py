@@ -9,14 +9,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import study.job as job_module
-from study.config import CurationConfig, RerunConfig, ScaleConfig
-from study.defects import DefectParams
-from study.demos import Dataset, DemoView, LabelTable
-from study.job import JobSpec, run_job
+import study.pipeline.job as job_module
+from study.data.defects import DefectParams
+from study.data.demos import Dataset, DemoView, LabelTable
+from study.learn.curation import CurationConfig
+from study.learn.policy import PolicyConfig
 from study.metrics import METRICS
-from study.policy import PolicyConfig
-from study.sim import SimConfig
+from study.pipeline.config import ScaleConfig
+from study.pipeline.job import JobSpec, run_job
+from study.recording import RerunConfig
+from study.sim.env import SimConfig
 
 from .conftest import SUBTLE
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from study.detection import auroc, per_defect_auroc, roc_curve
+from study.metrics.detection import auroc, per_defect_auroc, roc_curve
 
 
 def pair_count_auroc(scores: np.ndarray, is_clean: np.ndarray) -> float:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 from study.metrics import METRICS, build_metric, features
 from study.metrics.base import MetricError, checked_scores
 from study.metrics.ensemble import Ensemble, rank_normalise

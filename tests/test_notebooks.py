@@ -1,4 +1,4 @@
-"""End to end: a real smoke sweep through the CLI, then every notebook executed on it by `study.paper`."""
+"""End to end: a real smoke sweep through the CLI, then every notebook executed on it."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ import nbformat
 import pandas as pd
 import pytest
 
-from study import paper
-from study.aggregate import aggregate
-from study.config import PROJECT_ROOT
+from study.pipeline.aggregate import aggregate
+from study.pipeline.config import PROJECT_ROOT
+from study.report import book as paper
 
 pytestmark = pytest.mark.slow
 NOTEBOOKS = PROJECT_ROOT / "notebooks"
@@ -36,7 +36,7 @@ def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
     cmd = [
         sys.executable,
         "-m",
-        "study.run",
+        "study.pipeline.run",
         "-m",
         "+experiment=paper",
         "scale=smoke",
@@ -64,7 +64,7 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
 
 def test_every_notebook_executes_and_exports(sweep: Path) -> None:
     run = subprocess.run(
-        [sys.executable, "-m", "study.paper", "--outputs", str(sweep)],
+        [sys.executable, "-m", "study.report.book", "--outputs", str(sweep)],
         cwd=PROJECT_ROOT,
         env=_env(),
         capture_output=True,

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from study.defects import DefectParams, make_dataset
-from study.demos import Dataset
-from study.policy import PolicyConfig, train_policy
-from study.rollouts import eval_episodes, evaluate
-from study.sim import PickPlaceEnv, SimConfig
+from study.data.defects import DefectParams, make_dataset
+from study.data.demos import Dataset
+from study.learn.policy import PolicyConfig, train_policy
+from study.learn.rollouts import eval_episodes, evaluate
+from study.sim.env import PickPlaceEnv, SimConfig
 
 from .conftest import STRUCTURAL
 

@@ -13,12 +13,13 @@ import pandas as pd
 import pytest
 from rerun.chunk import RrdReader
 
-import study.recording as recording
-from study.config import RerunConfig
-from study.defects import DefectParams, RegimeConfig, make_dataset
-from study.demos import Dataset
-from study.rollouts import Rollouts, eval_episodes, evaluate
-from study.sim import ACTION_DIM, PickPlaceEnv, SimConfig
+import study.recording.stream as recording
+import study.recording.viewer as viewer
+from study.data.defects import DefectParams, RegimeConfig, make_dataset
+from study.data.demos import Dataset
+from study.learn.rollouts import Rollouts, eval_episodes, evaluate
+from study.recording import RerunConfig
+from study.sim.env import ACTION_DIM, PickPlaceEnv, SimConfig
 
 SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
 STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)
@@ -284,7 +285,7 @@ def test_spawn_without_display_warns_and_still_saves(
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     started = []
-    monkeypatch.setattr(recording.subprocess, "Popen", lambda *a, **k: started.append(a))
+    monkeypatch.setattr(viewer.subprocess, "Popen", lambda *a, **k: started.append(a))
     path = tmp_path / "recording.rrd"
     with pytest.warns(UserWarning, match="no display"):
         recording.write_recording(path, caps=RerunConfig("spawn", 3, 1), **job_inputs)

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from study import headline, report
-from study import reference as ref
+from study import report
+from study.pipeline import layout
+from study.report import headline
+from study.report import reference as ref
 
 SEEDS = (42, 0, 7)
 OFFSETS = {42: -1.0, 0: 0.0, 7: 1.0}  # a symmetric per-seed wobble, so seed means equal the centre
@@ -19,7 +22,7 @@ def synthetic(auroc_wobble: float = 0.005, success_wobble: float = 0.5, scale: s
     """A full results table centred on the paper's numbers (60% subtle success where the paper has none)."""
     rows = []
     for regime in report.REGIMES:
-        for k, metric in enumerate(report.METRICS):
+        for k, metric in enumerate(report.CONDITIONS):
             sign = 1.0 if k % 2 else -1.0  # metrics wobble in opposite directions: differences vary by seed
             a = ref.reference("auroc", regime, metric)
             s = ref.reference("success", regime, metric)
@@ -114,9 +117,9 @@ def test_missing_jobs_lists_the_holes_of_the_grid(tmp_path: Path) -> None:
     full = synthetic()
     holes = (full["regime"] == "structural") & (full["metric"] == "knn") & (full["seed"] == 0)
     holes |= (full["regime"] == "subtle") & (full["metric"] == "oracle")
-    failed = tmp_path / "runs" / "structural" / "knn" / "seed=0"
+    failed = layout.job_dir(tmp_path, "paper", "structural", "knn", 0)
     failed.mkdir(parents=True)
-    (failed / "failure.json").write_text("{}")
+    (failed / layout.FAILURE).write_text(json.dumps({"regime": "structural", "metric": "knn", "seed": 0}))
     table = as_loaded(full[~holes], tmp_path)
     missing = report.missing_jobs(table, tmp_path)
     assert len(missing) == 4
@@ -141,15 +144,6 @@ def test_a_claim_needing_a_missing_metric_is_inconclusive(tmp_path: Path) -> Non
 
 
 # ---------------------------------------------------------------- bootstrap and gap
-
-
-def test_bootstrap_ci_covers_the_mean_and_is_deterministic() -> None:
-    values = [0.2, 0.5, 0.9, 0.4]
-    lo, hi = report.bootstrap_ci(values, n_boot=1000, seed=3)
-    assert lo <= np.mean(values) <= hi and lo < hi
-    assert report.bootstrap_ci(values, n_boot=1000, seed=3) == (lo, hi)
-    assert report.bootstrap_ci([0.7, 0.7, 0.7]) == (pytest.approx(0.7), pytest.approx(0.7))
-    assert np.isnan(report.bootstrap_ci([np.nan])[0])
 
 
 def test_claim_table_is_deterministic(results: pd.DataFrame) -> None:

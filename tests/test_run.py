@@ -15,8 +15,8 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from study.config import PROJECT_ROOT, register
-from study.run import build_spec
+from study.pipeline.config import PROJECT_ROOT, register
+from study.pipeline.run import build_spec
 
 CONF = PROJECT_ROOT / "conf"
 METRICS = sorted(p.stem for p in (CONF / "metric").glob("*.yaml"))
@@ -25,7 +25,7 @@ ENV = os.environ | {"RERUN_ANALYTICS": "0", "HYDRA_FULL_ERROR": "0"}
 
 def cli(*overrides: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "study.run", *overrides],
+        [sys.executable, "-m", "study.pipeline.run", *overrides],
         cwd=PROJECT_ROOT,
         env=ENV,
         capture_output=True,
@@ -155,7 +155,7 @@ def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
         f"paths.outputs={tmp_path}",
     ]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "study.run", *args],
+        [sys.executable, "-m", "study.pipeline.run", *args],
         cwd=PROJECT_ROOT,
         env=ENV,
         stdout=subprocess.DEVNULL,
@@ -230,7 +230,7 @@ def test_help_and_cfg_job_work() -> None:
 def test_aggregate_on_demand_lists_results(two_job_sweep) -> None:
     outputs, _ = two_job_sweep
     done = subprocess.run(
-        [sys.executable, "-m", "study.aggregate", "--outputs", str(outputs)],
+        [sys.executable, "-m", "study.pipeline.aggregate", "--outputs", str(outputs)],
         cwd=PROJECT_ROOT,
         env=ENV,
         capture_output=True,

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from study.defects import Plan, run_expert
-from study.sim import ACTION_DIM, OBS_DIM, STATE_DIM, PickPlaceEnv, SimConfig
+from study.data.defects import Plan, run_expert
+from study.sim.env import ACTION_DIM, OBS_DIM, STATE_DIM, PickPlaceEnv, SimConfig
 
 
 def test_expert_succeeds_on_1000_episodes() -> None:

@@ -15,10 +15,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require_int
 
@@ -28,6 +29,8 @@ class Alignment:
     """Minus the mean over normalised time of the distance to the pool's mean state trajectory."""
 
     name: str = "alignment"
+    label: ClassVar[str] = "trajectory alignment"
+    family: ClassVar[str] = "state-aware"
     n_points: int = 50
 
     def __post_init__(self) -> None:

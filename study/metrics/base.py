@@ -12,7 +12,8 @@ from typing import Protocol
 
 import numpy as np
 
-from study.demos import DemoView
+from study import checks
+from study.data.demos import DemoView
 
 
 class Metric(Protocol):
@@ -47,13 +48,9 @@ def checked_scores(metric: Metric, views: Sequence[DemoView], demo_ids: Sequence
 
 def require(ok: bool, param: str, value: object, allowed: str) -> None:
     """Reject a metric parameter, naming its config key `metric.<param>` and the allowed range."""
-    if not ok:
-        raise ValueError(f"metric.{param}={value!r} is out of range: allowed {allowed}")
+    checks.require(ok, f"metric.{param}", value, allowed)
 
 
 def require_int(param: str, value: object, low: int, high: int | None = None) -> int:
     """`value` as an int if it is integral and in [low, high], else the `require` error."""
-    allowed = f"integers >= {low}" if high is None else f"integers {low}..{high}"
-    integral = isinstance(value, (int, float, np.integer, np.floating)) and float(value).is_integer()
-    require(integral and low <= value and (high is None or value <= high), param, value, allowed)
-    return int(value)
+    return checks.require_int(f"metric.{param}", value, low, high)

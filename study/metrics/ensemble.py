@@ -15,11 +15,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from scipy.stats import rankdata
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 from study.metrics.base import Metric, require, require_int
 from study.metrics.entropy import Entropy
 from study.metrics.iforest import IForest
@@ -46,6 +47,8 @@ class Ensemble:
     """Mean of the members' rank-normalised scores; higher = better on average."""
 
     name: str = "ensemble"
+    label: ClassVar[str] = "ensemble"
+    family: ClassVar[str] = "action-only"
     members: Sequence[str] = ("smoothness", "entropy", "length", "iforest")
     rate_hz: float = 20.0
     seed: int = 0

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 from study.metrics import features
 
 
@@ -26,6 +27,8 @@ class Entropy:
     """Mean over action dimensions of the per-dimension std over time; higher = more spread."""
 
     name: str = "entropy"
+    label: ClassVar[str] = "entropy"
+    family: ClassVar[str] = "action-only"
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         return features.per_chunk(views, lambda part: features.std(features.actions(part)).mean(axis=1))

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 
 CHUNK = 2048  # demos per chunk: ~16 MB of (100, 10) float64 states
 

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from sklearn.ensemble import IsolationForest
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require_int
 
@@ -27,6 +28,8 @@ class IForest:
     """`IsolationForest.score_samples` of each demo's action summary, fitted on the pool itself."""
 
     name: str = "iforest"
+    label: ClassVar[str] = "isolation forest"
+    family: ClassVar[str] = "action-only"
     n_estimators: int = 200
     seed: int = 0
 

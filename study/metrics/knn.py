@@ -23,12 +23,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from sklearn.neighbors import NearestNeighbors
 from sklearn.preprocessing import StandardScaler
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require_int
 
@@ -60,6 +61,8 @@ class KNN:
     """Minus the mean distance to the k nearest demos in standardised trajectory-feature space."""
 
     name: str = "knn"
+    label: ClassVar[str] = "kNN"
+    family: ClassVar[str] = "state-aware"
     k: int = 5
     n_points: int = 10
     max_reference: int = 10000

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 
 
 @dataclass
@@ -20,6 +21,8 @@ class Length:
     """Score = T, the number of recorded steps."""
 
     name: str = "length"
+    label: ClassVar[str] = "length"
+    family: ClassVar[str] = "action-only"
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         return np.array([v.length for v in views], dtype=np.float64)

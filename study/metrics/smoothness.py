@@ -23,10 +23,11 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_int
 
@@ -71,6 +72,8 @@ class Smoothness:
     """SPARC of the end-effector speed |d p / dt|, p = states[:, ee_columns]; higher = smoother."""
 
     name: str = "smoothness"
+    label: ClassVar[str] = "smoothness"
+    family: ClassVar[str] = "action-only"
     rate_hz: float = 20.0
     padlevel: int = 4
     fc: float = 10.0

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study.sim import ACTION_DIM, STATE_DIM, PickPlaceEnv
+from study.sim.env import ACTION_DIM, STATE_DIM, PickPlaceEnv
 
 # Evaluation episodes draw their initial states from seeds offset by this much
 # from the job seed's demo stream, so no evaluation episode replays a demo.

@@ -1,6 +1,6 @@
 """Rewrite the README's headline table from a sweep's results, beside the paper's numbers.
 
-    python -m study.headline --outputs DIR --readme README.md [--allow-smoke]
+    python -m study.report.headline --outputs DIR --readme README.md [--allow-smoke]
 
 Replaces the text between `<!-- headline:start -->` and `<!-- headline:end -->`.
 A smoke-scale sweep is refused (exit 2) unless --allow-smoke: smoke numbers are
@@ -16,9 +16,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from study import reference as ref
-from study.config import project_path
-from study.report import DETECTORS, LABELS, METRICS, fmt_mean_sd, load_results, seeds_of, summary
+from study.metrics import CONDITIONS, DETECTORS, LABELS
+from study.pipeline.config import project_path
+from study.report import reference as ref
+from study.report.results import load_results, seeds_of
+from study.report.tables import fmt_mean_sd, summary
 
 START, END = "<!-- headline:start -->", "<!-- headline:end -->"
 
@@ -58,7 +60,7 @@ def headline_block(results: pd.DataFrame, date: str) -> str:
         "| success structural % (ours) | paper |",
         "|---|---|---|---|---|---|---|",
     ]
-    for metric in METRICS:
+    for metric in CONDITIONS:
         det = metric in DETECTORS
         cells = [
             _cell(auroc, "subtle", metric, 3) if det else "—",

@@ -3,11 +3,22 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
-from study.demos import LabelTable
+from study.checks import require
+from study.data.demos import LabelTable
+
+
+@dataclass
+class CurationConfig:
+    keep_fraction: float | None = None  # None: 1 - contamination, so oracle keeps exactly the clean demos
+
+    def __post_init__(self) -> None:
+        if self.keep_fraction is not None:
+            require(0.0 < self.keep_fraction <= 1.0, "curation.keep_fraction", self.keep_fraction, "(0, 1]")
 
 
 def resolve_keep_fraction(keep_fraction: float | None, contamination: float) -> float:

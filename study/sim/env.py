@@ -19,9 +19,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from study.checks import require_all
+
 ACTION_DIM = 7
 OBS_DIM = 11
 STATE_DIM = 10  # ee position (3), ee orientation (3), gripper (1), object position (3)
+
+# Column layout of a state (and of the first STATE_DIM columns of an observation), and of an action.
+EE_POSITION = slice(0, 3)
+EE_ORIENTATION = slice(3, 6)
+GRIPPER = 6
+OBJECT_POSITION = slice(7, 10)
+GRIPPER_TARGET = 6  # action column of the commanded closure
+ACTION_NAMES = ("d_x", "d_y", "d_z", "d_roll", "d_pitch", "d_yaw", "gripper_target")
 
 
 @dataclass
@@ -57,13 +67,7 @@ class SimConfig:
             "contact_closure": (0 < self.contact_closure < 1, "in (0, 1)"),
             "goal_radius": (self.goal_radius > 0, "> 0"),
         }
-        for key, (ok, allowed) in checks.items():
-            if not ok:
-                raise ValueError(f"sim.{key}={getattr(self, key)!r} is invalid: must be {allowed}")
-
-    @property
-    def rate_hz(self) -> float:
-        return 1.0 / self.dt
+        require_all("sim", self, checks)
 
 
 @dataclass

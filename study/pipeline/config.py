@@ -15,11 +15,17 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from study.defects import DefectParams, RegimeConfig
-from study.policy import PolicyConfig
-from study.sim import SimConfig
+from study.checks import require_all, require_int
+from study.data.defects import DefectParams, RegimeConfig
+from study.learn.curation import CurationConfig
+from study.learn.policy import PolicyConfig
+from study.recording.stream import RerunConfig
+from study.sim.env import SimConfig
 
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
+PROJECT_ROOT = Path(__file__).resolve().parents[2]
+
+
+MAX_SEED = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
 
 
 @dataclass
@@ -31,17 +37,12 @@ class ScaleConfig:
     n_train: int = 150
     n_rollouts: int = 50
 
-
-@dataclass
-class CurationConfig:
-    keep_fraction: float | None = None  # None: 1 - contamination, so oracle keeps exactly the clean demos
-
-
-@dataclass
-class RerunConfig:
-    mode: str = "save"  # off | save | spawn
-    max_demos: int = 400  # demos whose paths are logged
-    max_rollouts: int = 50  # rollouts logged in full (the first k)
+    def __post_init__(self) -> None:
+        require_all(
+            "scale",
+            self,
+            {k: (getattr(self, k) >= 1, ">= 1") for k in ("pool_size", "n_train", "n_rollouts")},
+        )
 
 
 @dataclass
@@ -62,6 +63,10 @@ class StudyConfig:
     scale: ScaleConfig = field(default_factory=ScaleConfig)
     curation: CurationConfig = field(default_factory=CurationConfig)
     rerun: RerunConfig = field(default_factory=RerunConfig)
+
+    def __post_init__(self) -> None:
+        require_int("seed", self.seed, 0, MAX_SEED)
+        require_int("threads", self.threads, 1)
 
 
 def register() -> None:

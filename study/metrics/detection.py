@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 from sklearn import metrics
 
-from study.demos import CLEAN
+from study.data.demos import CLEAN
 
 
 def _checked(scores: np.ndarray, is_clean: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

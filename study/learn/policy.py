@@ -11,7 +11,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from study.demos import Demo
+from study.checks import require_all
+from study.data.demos import Demo
 
 
 @dataclass
@@ -27,11 +28,14 @@ class PolicyConfig:
     std_floor: float = 1e-3
 
     def __post_init__(self) -> None:
-        for key in ("hidden", "batch_size", "steps"):
-            if getattr(self, key) < 1:
-                raise ValueError(f"policy.{key}={getattr(self, key)!r} is invalid: must be >= 1")
-        if not self.lr > 0:
-            raise ValueError(f"policy.lr={self.lr!r} is invalid: must be > 0")
+        rules = {key: (getattr(self, key) >= 1, ">= 1") for key in ("hidden", "batch_size", "steps")}
+        rules |= {
+            "lr": (self.lr > 0, "> 0"),
+            "weight_decay": (self.weight_decay >= 0, ">= 0"),
+            "warmup_steps": (self.warmup_steps >= 0, ">= 0"),
+            "std_floor": (self.std_floor > 0, "> 0 (it divides by the larger of it and each channel's std)"),
+        }
+        require_all("policy", self, rules)
 
 
 class Normalizer(nn.Module):

@@ -1,6 +1,6 @@
 """Execute the executable paper's notebooks on one sweep and export them to HTML.
 
-    python -m study.paper --outputs DIR [--notebooks notebooks] [--only 01_detection]
+    python -m study.report.book --outputs DIR [--notebooks notebooks] [--only 01_detection]
 
 Each `notebooks/NN_*.py` (jupytext py:percent, the source of truth) is turned into a
 notebook, executed by a kernel running *this* interpreter (a throwaway kernelspec in a
@@ -28,8 +28,8 @@ from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError
 from nbconvert import HTMLExporter
 
-from study.config import PROJECT_ROOT, project_path
-from study.report import OUTPUTS_ENV
+from study.pipeline.config import PROJECT_ROOT, project_path
+from study.report.results import OUTPUTS_ENV
 
 KERNEL_NAME = "demo-audit-python"
 CELL_TIMEOUT = 600

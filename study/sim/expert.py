@@ -12,7 +12,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from study.sim import ACTION_DIM, SimConfig, SimState
+from study.sim.env import ACTION_DIM, SimConfig, SimState
 
 
 class Phase(IntEnum):

@@ -9,35 +9,18 @@ never used.
 
 from __future__ import annotations
 
-import functools
 import hashlib
-import json
 import logging
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from study.atomic import atomic_path, write_text
-from study.demos import Dataset
+from study.data.demos import Dataset
+from study.provenance import code_digest, config_hash
 
-PACKAGE = Path(__file__).resolve().parent
-DATASET_CODE = ("sim.py", "expert.py", "demos.py", "defects.py")
+POOL_CODE = "study.data.defects"  # make_dataset: the simulator, expert, demo model and injectors it imports
 log = logging.getLogger(__name__)
-
-
-@functools.cache
-def source_digest(*files: str) -> str:
-    """Hash of the given `study/` source files (globs allowed), in name order."""
-    h = hashlib.sha256()
-    for pattern in files:
-        for path in sorted(PACKAGE.glob(pattern)):
-            h.update(path.name.encode() + path.read_bytes())
-    return h.hexdigest()[:16]
-
-
-def config_hash(values: Mapping[str, Any]) -> str:
-    text = json.dumps(values, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def file_digest(path: Path) -> str:
@@ -48,7 +31,7 @@ def cached_dataset(
     cache_dir: Path, name: str, key: Mapping[str, Any], build: Callable[[], Dataset]
 ) -> Dataset:
     """Load the dataset for `key`, or build it and store it atomically."""
-    digest = config_hash({"code": source_digest(*DATASET_CODE), **key})
+    digest = config_hash({"code": code_digest(POOL_CODE), **key})
     path = cache_dir / f"{name}-{digest}.npz"
     checksum = path.with_suffix(".sha256")
     if path.exists():

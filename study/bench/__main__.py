@@ -20,16 +20,19 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from study.bench_metrics import bench as bench_metrics
-from study.config import CurationConfig, RerunConfig, ScaleConfig, project_path
-from study.defects import DefectParams, Plan, RegimeConfig, make_dataset, run_expert
-from study.job import JobSpec, run_job
+from study.bench.metrics import bench as bench_metrics
+from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
+from study.learn.curation import CurationConfig
+from study.learn.policy import MLPPolicy, PolicyConfig, train_policy
 from study.metrics import METRICS
-from study.policy import MLPPolicy, PolicyConfig, train_policy
-from study.sim import PickPlaceEnv, SimConfig
+from study.pipeline.config import ScaleConfig, project_path
+from study.pipeline.job import JobSpec, run_job
+from study.pipeline.layout import RECORDING
+from study.recording import RerunConfig
+from study.sim.env import PickPlaceEnv, SimConfig
 
-SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
-STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)
+SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
+STRUCTURAL = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
 
 
 def median_seconds(fn: Callable[[], object], repeats: int) -> float:
@@ -107,7 +110,7 @@ def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
                 config_hash=f"bench{r}",
             )
             result = run_job(spec)
-            result["recording_mb"] = (spec.out_dir / "recording.rrd").stat().st_size / 1e6
+            result["recording_mb"] = (spec.out_dir / RECORDING).stat().st_size / 1e6
             results.append(result)
 
     def med(key: str) -> float:

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from study.demos import DemoView
+from study.data.demos import DemoView
 from study.metrics import METRICS, build_metric
 
 STEPS, STATE_DIM, ACTION_DIM = 100, 10, 7

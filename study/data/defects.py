@@ -12,11 +12,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from study.demos import CLEAN, Dataset, DefectLabel, Demo, LabelTable
-from study.expert import Phase, ScriptedExpert
-from study.sim import ACTION_DIM, OBS_DIM, STATE_DIM, PickPlaceEnv, SimConfig
+from study.checks import require
+from study.data.demos import CLEAN, Dataset, DefectLabel, Demo, LabelTable
+from study.sim.env import ACTION_DIM, OBS_DIM, STATE_DIM, PickPlaceEnv, SimConfig
+from study.sim.expert import Phase, ScriptedExpert
 
 INJECTORS = ("action_noise", "tremor", "truncation", "detour", "early_release")
+# The paper's two regimes: which injectors each one mixes (conf/regime/*.yaml compose them).
+PAPER_REGIMES: dict[str, tuple[str, ...]] = {
+    "subtle": ("action_noise", "tremor", "truncation", "detour"),
+    "structural": ("early_release",),
+}
 MAX_CLEAN_RETRIES = 20
 
 
@@ -36,14 +42,14 @@ class DefectParams:
     release_jitter: float = 0.01
 
     def __post_init__(self) -> None:
-        _require(0 <= self.noise_phi < 1, "defects.noise_phi", self.noise_phi, "[0, 1)")
+        require(0 <= self.noise_phi < 1, "defects.noise_phi", self.noise_phi, "[0, 1)")
         for key in ("noise_sigma_translation", "noise_sigma_rotation", "tremor_amplitude", "release_jitter"):
-            _require(getattr(self, key) >= 0, f"defects.{key}", getattr(self, key), ">= 0")
-        _require(self.tremor_hz > 0, "defects.tremor_hz", self.tremor_hz, "> 0")
+            require(getattr(self, key) >= 0, f"defects.{key}", getattr(self, key), ">= 0")
+        require(self.tremor_hz > 0, "defects.tremor_hz", self.tremor_hz, "> 0")
         lo, hi = self.truncation_keep
-        _require(0 < lo <= hi < 1, "defects.truncation_keep", self.truncation_keep, "0 < lo <= hi < 1")
-        _require(0 < self.detour_at < 1, "defects.detour_at", self.detour_at, "(0, 1)")
-        _require(self.detour_steps >= 1, "defects.detour_steps", self.detour_steps, ">= 1")
+        require(0 < lo <= hi < 1, "defects.truncation_keep", self.truncation_keep, "0 < lo <= hi < 1")
+        require(0 < self.detour_at < 1, "defects.detour_at", self.detour_at, "(0, 1)")
+        require(self.detour_steps >= 1, "defects.detour_steps", self.detour_steps, ">= 1")
 
 
 @dataclass
@@ -51,11 +57,11 @@ class RegimeConfig:
     """Which injectors contaminate the pool, and how much of it."""
 
     name: str = "subtle"
-    injectors: list[str] = field(default_factory=lambda: ["action_noise", "tremor", "truncation", "detour"])
+    injectors: list[str] = field(default_factory=lambda: list(PAPER_REGIMES["subtle"]))
     contamination: float = 0.4
 
     def __post_init__(self) -> None:
-        _require(0 <= self.contamination <= 1, "regime.contamination", self.contamination, "[0, 1]")
+        require(0 <= self.contamination <= 1, "regime.contamination", self.contamination, "[0, 1]")
         unknown = [i for i in self.injectors if i not in INJECTORS]
         if unknown:
             raise ValueError(
@@ -66,11 +72,6 @@ class RegimeConfig:
 
     def n_defective(self, pool_size: int) -> int:
         return int(round(self.contamination * pool_size))
-
-
-def _require(ok: bool, key: str, value: object, allowed: str) -> None:
-    if not ok:
-        raise ValueError(f"{key}={value!r} is out of range: allowed {allowed}")
 
 
 @dataclass

@@ -69,8 +69,6 @@ SUCCESS: dict[str, dict[str, Ref | None]] = {
 }
 
 TABLES: dict[str, dict[str, dict[str, Ref | None]]] = {"auroc": AUROC, "success": SUCCESS}
-PAPER_SEEDS: tuple[int, ...] = (42, 0, 7)
-PAPER_SCALE = {"pool_size": 400, "n_train": 150, "n_rollouts": 50, "contamination": 0.4}
 
 
 def reference(quantity: str, regime: str, metric: str) -> Ref | None:

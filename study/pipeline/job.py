@@ -21,9 +21,11 @@ import torch
 from threadpoolctl import threadpool_limits
 
 from study.atomic import atomic_path, write_text
-from study.cache import cached_dataset
-from study.config import CurationConfig, RerunConfig, ScaleConfig
-from study.curation import (
+from study.data.cache import cached_dataset
+from study.data.defects import DefectParams, RegimeConfig, make_dataset
+from study.data.demos import Dataset
+from study.learn.curation import (
+    CurationConfig,
     keep_top,
     n_kept,
     oracle_scores,
@@ -31,18 +33,18 @@ from study.curation import (
     resolve_keep_fraction,
     sample_training,
 )
-from study.defects import DefectParams, RegimeConfig, make_dataset
-from study.demos import Dataset
-from study.detection import auroc, per_defect_auroc
+from study.learn.policy import PolicyConfig, train_policy
+from study.learn.rollouts import eval_episodes, evaluate
 from study.metrics.base import Metric, checked_scores
-from study.policy import PolicyConfig, train_policy
+from study.metrics.detection import auroc, per_defect_auroc
+from study.pipeline.config import ScaleConfig
+from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
 from study.progress import progress
-from study.recording import write_recording
-from study.rollouts import eval_episodes, evaluate
-from study.sim import PickPlaceEnv, SimConfig
+from study.recording import RerunConfig
+from study.recording.stream import write_recording
+from study.sim.env import PickPlaceEnv, SimConfig
 
 log = logging.getLogger(__name__)
-RESULT = "result.json"
 CURATION_SEED_TAG = 7_919  # separates the N-sample stream from the data and eval streams
 
 
@@ -159,13 +161,13 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
     eval_seconds = time.perf_counter() - t0
 
     spec.out_dir.mkdir(parents=True, exist_ok=True)
-    write_text(spec.out_dir / "scores.csv", table.to_csv(index=False))
-    with atomic_path(spec.out_dir / "policy.pt") as tmp:
+    write_text(spec.out_dir / SCORES, table.to_csv(index=False))
+    with atomic_path(spec.out_dir / POLICY) as tmp:
         torch.save(trained.policy.state_dict(), tmp)
     t0 = time.perf_counter()
     if spec.rerun.mode != "off":
         write_recording(
-            spec.out_dir / "recording.rrd",
+            spec.out_dir / RECORDING,
             job=f"{spec.regime.name}_{spec.metric_name}_seed{spec.seed}",
             sim=spec.sim,
             dataset=dataset,

@@ -25,53 +25,57 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import os
-import subprocess
-import sys
-import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pyarrow as pa
 import rerun as rr
-import rerun.blueprint as rrb
 
 from study.atomic import atomic_path
-from study.config import RerunConfig
-from study.demos import Dataset, DefectLabel
-from study.rollouts import Rollouts
-from study.sim import SimConfig
+from study.checks import require, require_all
+from study.data.demos import CLEAN, Dataset, DefectLabel
+from study.learn.rollouts import Rollouts
+from study.recording.blueprint import blueprint
+from study.recording.style import (
+    ACTION_COLORS,
+    APP_PREFIX,
+    DEFECT,
+    DOT_RADIUS,
+    DROPPED,
+    EE_RADIUS,
+    FAILURE,
+    KEPT,
+    MARK_RADIUS,
+    MAX_DOTS,
+    OBJECT_RADIUS,
+    SUCCESS,
+    TRAINED,
+)
+from study.recording.viewer import open_viewer
+from study.sim.env import ACTION_NAMES, EE_POSITION, GRIPPER, OBJECT_POSITION, SimConfig
 
 log = logging.getLogger(__name__)
 
-APP_PREFIX = "demo-audit"
-ACTION_NAMES = ["d_x", "d_y", "d_z", "d_roll", "d_pitch", "d_yaw", "gripper_target"]
-ACTION_COLORS = [
-    [230, 80, 80],
-    [80, 200, 80],
-    [80, 120, 240],
-    [240, 170, 60],
-    [170, 90, 220],
-    [60, 200, 200],
-    [40, 40, 40],
-]
+MODES = ("off", "save", "spawn")
 
-# Curation colours: trained (kept and sampled), kept but not sampled, dropped.
-TRAINED = np.array([30, 190, 80, 255], dtype=np.uint8)
-KEPT = np.array([150, 215, 165, 200], dtype=np.uint8)
-DROPPED = np.array([200, 95, 95, 150], dtype=np.uint8)
-DEFECT = np.array([255, 150, 0, 255], dtype=np.uint8)
-SUCCESS = np.array([40, 200, 90, 255], dtype=np.uint8)
-FAILURE = np.array([230, 50, 50, 255], dtype=np.uint8)
 
-EE_RADIUS = 0.0009
-OBJECT_RADIUS = 0.0006
-MARK_RADIUS = 0.0045  # defect onset
-DOT_RADIUS = 0.0018  # affected steps after the onset
-MAX_DOTS = 25
-TABLE_COLUMNS = ["demo_id", "score", "kept", "trained", "label"]
-EYE = rrb.EyeControls3D(position=(-0.12, -0.56, 0.30), look_target=(-0.02, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))
+@dataclass
+class RerunConfig:
+    """What a job records; `conf/rerun/*.yaml` are its modes."""
+
+    mode: str = "save"  # off | save | spawn
+    max_demos: int = 400  # demos whose paths are logged
+    max_rollouts: int = 50  # rollouts logged in full (the first k)
+
+    def __post_init__(self) -> None:
+        require(self.mode in MODES, "rerun.mode", self.mode, " | ".join(MODES))
+        require_all(
+            "rerun",
+            self,
+            {"max_demos": (self.max_demos >= 0, ">= 0"), "max_rollouts": (self.max_rollouts >= 0, ">= 0")},
+        )
 
 
 def application_id(job: str) -> str:
@@ -100,7 +104,7 @@ def write_recording(
     rec = rr.RecordingStream(application_id(job), recording_id=job, send_properties=True)
     with atomic_path(path) as tmp:
         try:
-            rec.save(tmp, default_blueprint=_blueprint(shown, curation, dataset, n_rollouts))
+            rec.save(tmp, default_blueprint=blueprint(shown, curation, dataset, n_rollouts))
             rec.send_recording_name(job)
             _log_scene(rec, sim)
             _log_demos(rec, dataset, curation, shown)
@@ -115,9 +119,6 @@ def write_recording(
         rec.disconnect()  # closes the file sink, so the rename sees a complete file
     if caps.mode == "spawn":
         open_viewer(path)
-
-
-# --- pieces -------------------------------------------------------------------------------------------
 
 
 def _curation_frame(table: pd.DataFrame, dataset: Dataset) -> pd.DataFrame:
@@ -210,7 +211,7 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
         demo, row, label = demos[demo_id], rows[demo_id], dataset.labels[demo_id]
         status = (bool(row["kept"]), bool(row["trained"]))
         states = demo.states.astype(np.float32)
-        ee, obj = states[:, 0:3], states[:, 7:10]
+        ee, obj = states[:, EE_POSITION], states[:, OBJECT_POSITION]
         base = f"demos/{demo_id}"
         what = "trained" if status[1] else "kept" if status[0] else "dropped"
         # The curation facts ride on the ee path itself: selecting the path in the viewer shows them.
@@ -237,7 +238,7 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
         step_col = step_cols[demo.length]
         rec.log(f"{base}/gripper", grip_style[status], static=True)
         rec.send_columns(
-            f"{base}/gripper", indexes=[step_col], columns=rr.Scalars.columns(scalars=states[:, 6])
+            f"{base}/gripper", indexes=[step_col], columns=rr.Scalars.columns(scalars=states[:, GRIPPER])
         )
         rec.log(f"{base}/action", action_style, static=True)
         rec.send_columns(
@@ -261,12 +262,12 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
         rec.send_columns(
             f"{base}/defect/steps",
             indexes=[rr.TimeColumn("step", sequence=hit)],
-            columns=rr.Scalars.columns(scalars=states[hit, 6]),
+            columns=rr.Scalars.columns(scalars=states[hit, GRIPPER]),
         )
 
 
 def _steps_text(defect: str, start: int, stop: int) -> str:
-    return defect if defect == "clean" else f"{defect} [{start}, {stop})"
+    return defect if defect == CLEAN else f"{defect} [{start}, {stop})"
 
 
 def _markdown_table(curation: pd.DataFrame) -> str:
@@ -308,7 +309,7 @@ def _log_curation(rec: rr.RecordingStream, job: str, curation: pd.DataFrame, rol
     kept, trained = curation[curation["kept"]], curation[curation["trained"]]
 
     def share(part: pd.DataFrame) -> str:
-        return f"{float((part['defect'] != 'clean').mean()) if len(part) else 0.0:.1%}"
+        return f"{float((part['defect'] != CLEAN).mean()) if len(part) else 0.0:.1%}"
 
     success = np.asarray(rollouts.success, dtype=bool)
     summary = "\n".join(
@@ -352,128 +353,20 @@ def _log_rollouts(rec: rr.RecordingStream, rollouts: Rollouts, n_full: int) -> N
         base = f"rollouts/{i}"
         rec.log(base, rr.AnyValues(success=ok, rollout_index=i), static=True)
         rec.log(
-            f"{base}/ee", rr.LineStrips3D([states[i, :, 0:3]], colors=[color], radii=EE_RADIUS), static=True
+            f"{base}/ee",
+            rr.LineStrips3D([states[i, :, EE_POSITION]], colors=[color], radii=EE_RADIUS),
+            static=True,
         )
         rec.log(
             f"{base}/object",
-            rr.LineStrips3D([states[i, :, 7:10]], colors=[color[:3].tolist() + [110]], radii=OBJECT_RADIUS),
+            rr.LineStrips3D(
+                [states[i, :, OBJECT_POSITION]], colors=[color[:3].tolist() + [110]], radii=OBJECT_RADIUS
+            ),
             static=True,
         )
         rec.log(f"{base}/gripper", rr.SeriesLines(colors=[color], names=[f"rollout {i}"]), static=True)
         rec.send_columns(
             f"{base}/gripper",
             indexes=[rr.TimeColumn("step", sequence=np.arange(states.shape[1], dtype=np.int64))],
-            columns=rr.Scalars.columns(scalars=states[i, :, 6]),
-        )
-
-
-def _highlight(curation: pd.DataFrame, shown: list[str]) -> str | None:
-    """The best-ranked defective demo among those logged (the one the metric missed most), else the best."""
-    logged = curation[curation["demo_id"].isin(shown)]
-    if logged.empty:
-        return None
-    defective = logged[logged["defect"] != "clean"]
-    return str((defective if len(defective) else logged).iloc[0]["demo_id"])
-
-
-def _is_local(label: DefectLabel, length: int) -> bool:
-    """A defect confined to part of the episode (not noise or tremor over all of it)."""
-    return not label.is_clean and not (label.start <= 0 and label.stop >= length)
-
-
-def _blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rollouts: int) -> rrb.Blueprint:
-    highlight = _highlight(curation, shown)
-    # Marks of defects that span the whole episode (noise, tremor) would cover that plot: only local ones.
-    lengths = {d.demo_id: d.length for d in dataset.demos}
-    local = [i for i in shown if _is_local(dataset.labels[i], lengths[i])]
-    gripper = [f"+ demos/{i}/gripper" for i in shown] + [f"+ demos/{i}/defect/steps" for i in local]
-    scene = rrb.Spatial3DView(
-        name="dataset (green = trained, pale = kept, red = dropped, orange = defect)",
-        origin="/",
-        contents=["+ scene/**", "+ demos/**"],
-        eye_controls=EYE,
-    )
-    evaluation = rrb.Spatial3DView(
-        name="rollouts (green = success, red = failure)",
-        origin="/",
-        contents=["+ scene/**", "+ rollouts/**"],
-        eye_controls=EYE,
-    )
-    series = [
-        rrb.TimeSeriesView(
-            name="gripper closure, all demos",
-            contents=gripper or ["- /**"],
-            plot_legend=rrb.PlotLegend(visible=False),
-        ),
-        rrb.TimeSeriesView(
-            name="training loss (timeline train_step)", origin="train", contents=["+ $origin/**"]
-        ),
-    ]
-    if highlight is not None:
-        label = dataset.labels[highlight]
-        # The deltas are ~0.02 and the gripper target 0..1: hide the target here so the deltas are readable.
-        deltas = rr.SeriesLines.from_fields(visible_series=[True] * 6 + [False])
-        series.insert(
-            0,
-            rrb.TimeSeriesView(
-                name=f"actions of {highlight} ({label.defect}, steps {label.start}-{label.stop})",
-                contents=[f"+ demos/{highlight}/action"],
-                overrides={f"/demos/{highlight}/action": deltas},
-                plot_legend=rrb.PlotLegend(corner="RightBottom"),
-            ),
-        )
-    if n_rollouts:
-        series.append(
-            rrb.TimeSeriesView(name="rollout gripper", origin="rollouts", contents=["+ $origin/**"])
-        )
-    tables = rrb.Tabs(
-        rrb.TextDocumentView(name="score table", origin="curation/table"),
-        rrb.DataframeView(
-            name="scores by rank",
-            origin="curation/scores",
-            contents=["+ $origin"],
-            query=rrb.archetypes.DataframeQuery(
-                timeline="rank",
-                select=["rank", *(f"/curation/scores:{c}" for c in TABLE_COLUMNS)],
-            ),
-        ),
-        rrb.TextDocumentView(name="summary", origin="curation/summary"),
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Tabs(scene, evaluation),
-            rrb.Vertical(rrb.Tabs(*series), tables, row_shares=[1, 1]),
-            column_shares=[3, 2],
-        ),
-        rrb.TimePanel(state="collapsed", timeline="step", play_state="paused"),
-        collapse_panels=True,
-    )
-
-
-def _has_display() -> bool:
-    if sys.platform != "linux":
-        return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-
-
-def open_viewer(path: Path) -> None:
-    """Open a Rerun viewer on the finished file; warn instead of failing when that is impossible."""
-    if not _has_display():
-        warnings.warn(
-            f"rerun=spawn: no display, not opening a viewer; the recording is at {path}", stacklevel=2
-        )
-        return
-    cli = Path(sys.executable).parent / "rerun"
-    cmd = [str(cli)] if cli.exists() else [sys.executable, "-m", "rerun"]
-    try:
-        subprocess.Popen(
-            [*cmd, str(path)],
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            start_new_session=True,
-        )
-    except OSError as error:
-        warnings.warn(
-            f"rerun=spawn: could not start a viewer ({error}); the recording is at {path}", stacklevel=2
+            columns=rr.Scalars.columns(scalars=states[i, :, GRIPPER]),
         )

@@ -1,0 +1,58 @@
+"""The output layout: every path under an outputs folder, owned here and nowhere else.
+
+<outputs>/runs/<scale>/<regime>/<metric>/[<variant>/]seed=<seed>/   one job's folder
+    result.json  scores.csv  policy.pt  recording.rrd  config.yaml  (failure.json, traceback.txt)
+<outputs>/results.parquet, results.csv                         every finished job, one row each
+<outputs>/cache/datasets/                                      contaminated pools, keyed by hash
+<outputs>/figures/                                             the notebooks' figures
+<outputs>/paper/                                               the executed notebooks (the book)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+RUNS = "runs"
+RESULT = "result.json"
+FAILURE = "failure.json"
+TRACEBACK = "traceback.txt"
+SCORES = "scores.csv"
+POLICY = "policy.pt"
+RECORDING = "recording.rrd"
+CONFIG = "config.yaml"
+RESULTS_TABLE = "results"  # .parquet and .csv
+JOB_MARKERS = (RESULT, FAILURE, CONFIG)  # a folder holding one of these is a job's
+
+
+def runs_dir(outputs: Path) -> Path:
+    return Path(outputs) / RUNS
+
+
+def job_dir(outputs: Path, scale: str, regime: str, metric: str, seed: int, variant: str = "") -> Path:
+    """A job's folder: readable, and different for any two jobs whose results can differ."""
+    base = runs_dir(outputs) / scale / regime / metric
+    return (base / variant if variant else base) / f"seed={seed}"
+
+
+def job_folders(outputs: Path) -> Iterator[Path]:
+    """Every job folder under `outputs` (finished, failed or started), in path order."""
+    runs = runs_dir(outputs)
+    found = {p.parent for marker in JOB_MARKERS for p in runs.rglob(marker)} if runs.is_dir() else set()
+    yield from sorted(found)
+
+
+def results_path(outputs: Path, suffix: str = ".parquet") -> Path:
+    return Path(outputs) / f"{RESULTS_TABLE}{suffix}"
+
+
+def cache_dir(outputs: Path) -> Path:
+    return Path(outputs) / "cache" / "datasets"
+
+
+def figures_dir(outputs: Path) -> Path:
+    return Path(outputs) / "figures"
+
+
+def paper_dir(outputs: Path) -> Path:
+    return Path(outputs) / "paper"

@@ -1,0 +1,94 @@
+"""A job's variant: what sets it apart from the defaults, as a readable folder name.
+
+The folder of a job is `runs/<scale>/<regime>/<metric>/[<variant>/]seed=<seed>`.
+The variant lists every group choice and every value that differs from what the
+defaults list composes for the same (scale, regime, metric) choices, so two jobs
+whose results can differ never share a folder, and a default job has none:
+
+    policy=chunked,sim.gripper=rigid,regime.contamination=0.2
+
+Values that are interpolations (`metric.seed: ${seed}`) follow other values
+already compared, and are not listed twice.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Iterator
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from omegaconf import DictConfig, ListConfig, OmegaConf
+
+CONF = Path(__file__).resolve().parents[2] / "conf"
+SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale")  # what shapes the numbers
+IN_PATH = {"regime.name", "metric.name", "scale.name"}  # already folder names
+NAMED = ("sim", "defects", "policy")  # groups whose non-default choice is named in the variant
+MAX_LENGTH = 120  # longer variants keep their start and end in a hash
+
+
+@cache
+def default_choices() -> dict[str, str]:
+    """The option each group takes in `conf/config.yaml`'s defaults list."""
+    defaults = OmegaConf.load(CONF / "config.yaml").defaults
+    return {k: str(v) for item in defaults if isinstance(item, DictConfig) for k, v in item.items()}
+
+
+def _group_file(group: str, choice: str) -> DictConfig:
+    """A group option's YAML, placed where it lands (at the root for `# @package _global_` files)."""
+    path = CONF / group / f"{choice}.yaml"
+    node = OmegaConf.load(path)
+    return node if path.read_text().lstrip().startswith("# @package _global_") else OmegaConf.create({group: node})
+
+
+def baseline(root: DictConfig, schema: type) -> DictConfig:
+    """What the defaults compose for this job's own choices of every group (and its seed)."""
+    choices = root.hydra.runtime.choices
+    base = OmegaConf.structured(schema)
+    layers = [_group_file(g, choices[g]) for g in default_choices() if g in choices and choices[g]]
+    return OmegaConf.merge(base, *layers, {"seed": root.seed, "paths": root.paths})
+
+
+def _leaves(node: Any, prefix: str) -> Iterator[tuple[str, Any, bool]]:
+    """(dotted key, resolved value, is an interpolation) for every leaf under `node`."""
+    if isinstance(node, DictConfig):
+        for key in node:
+            child = node._get_node(key)
+            if isinstance(child, DictConfig | ListConfig):
+                yield from _leaves(child, f"{prefix}.{key}")
+            else:
+                yield f"{prefix}.{key}", node[key], OmegaConf.is_interpolation(node, key)
+    else:
+        yield prefix, OmegaConf.to_container(node, resolve=True), False
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, list | tuple):
+        return "[" + ",".join(_text(v) for v in value) + "]"
+    return format(value, "g") if isinstance(value, float) else str(value)
+
+
+def differences(root: DictConfig, schema: type) -> list[str]:
+    """`group=choice` for non-default options, then `key=value` for values unlike the baseline."""
+    choices, defaults = root.hydra.runtime.choices, default_choices()
+    named = [f"{g}={choices[g]}" for g in NAMED if g in choices and choices[g] != defaults.get(g)]
+    base = baseline(root, schema)
+    changed = []
+    for section in SECTIONS:
+        reference = dict((k, v) for k, v, _ in _leaves(base[section], section))
+        for key, value, derived in _leaves(root[section], section):
+            if key in IN_PATH or derived:
+                continue
+            if key not in reference or _text(reference[key]) != _text(value):
+                changed.append(f"{key}={_text(value)}")
+    return named + changed
+
+
+def variant_name(parts: list[str]) -> str:
+    """The folder segment for `differences`: readable, '/'-free, and bounded in length."""
+    text = ",".join(parts).replace("/", "_").replace(" ", "")
+    if len(text) <= MAX_LENGTH:
+        return text
+    digest = hashlib.sha256(text.encode()).hexdigest()[:10]
+    return f"{text[: MAX_LENGTH - 12]}~{digest}"

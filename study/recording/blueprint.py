@@ -1,0 +1,93 @@
+"""The default viewer layout of a job's recording: the 3-D scene, time series and the score table."""
+
+from __future__ import annotations
+
+import pandas as pd
+import rerun as rr
+import rerun.blueprint as rrb
+
+from study.data.demos import CLEAN, Dataset, DefectLabel
+from study.recording.style import EYE, TABLE_COLUMNS
+
+
+def _highlight(curation: pd.DataFrame, shown: list[str]) -> str | None:
+    """The best-ranked defective demo among those logged (the one the metric missed most), else the best."""
+    logged = curation[curation["demo_id"].isin(shown)]
+    if logged.empty:
+        return None
+    defective = logged[logged["defect"] != CLEAN]
+    return str((defective if len(defective) else logged).iloc[0]["demo_id"])
+
+
+def _is_local(label: DefectLabel, length: int) -> bool:
+    """A defect confined to part of the episode (not noise or tremor over all of it)."""
+    return not label.is_clean and not (label.start <= 0 and label.stop >= length)
+
+
+def blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rollouts: int) -> rrb.Blueprint:
+    highlight = _highlight(curation, shown)
+    # Marks of defects that span the whole episode (noise, tremor) would cover that plot: only local ones.
+    lengths = {d.demo_id: d.length for d in dataset.demos}
+    local = [i for i in shown if _is_local(dataset.labels[i], lengths[i])]
+    gripper = [f"+ demos/{i}/gripper" for i in shown] + [f"+ demos/{i}/defect/steps" for i in local]
+    scene = rrb.Spatial3DView(
+        name="dataset (green = trained, pale = kept, red = dropped, orange = defect)",
+        origin="/",
+        contents=["+ scene/**", "+ demos/**"],
+        eye_controls=EYE,
+    )
+    evaluation = rrb.Spatial3DView(
+        name="rollouts (green = success, red = failure)",
+        origin="/",
+        contents=["+ scene/**", "+ rollouts/**"],
+        eye_controls=EYE,
+    )
+    series = [
+        rrb.TimeSeriesView(
+            name="gripper closure, all demos",
+            contents=gripper or ["- /**"],
+            plot_legend=rrb.PlotLegend(visible=False),
+        ),
+        rrb.TimeSeriesView(
+            name="training loss (timeline train_step)", origin="train", contents=["+ $origin/**"]
+        ),
+    ]
+    if highlight is not None:
+        label = dataset.labels[highlight]
+        # The deltas are ~0.02 and the gripper target 0..1: hide the target here so the deltas are readable.
+        deltas = rr.SeriesLines.from_fields(visible_series=[True] * 6 + [False])
+        series.insert(
+            0,
+            rrb.TimeSeriesView(
+                name=f"actions of {highlight} ({label.defect}, steps {label.start}-{label.stop})",
+                contents=[f"+ demos/{highlight}/action"],
+                overrides={f"/demos/{highlight}/action": deltas},
+                plot_legend=rrb.PlotLegend(corner="RightBottom"),
+            ),
+        )
+    if n_rollouts:
+        series.append(
+            rrb.TimeSeriesView(name="rollout gripper", origin="rollouts", contents=["+ $origin/**"])
+        )
+    tables = rrb.Tabs(
+        rrb.TextDocumentView(name="score table", origin="curation/table"),
+        rrb.DataframeView(
+            name="scores by rank",
+            origin="curation/scores",
+            contents=["+ $origin"],
+            query=rrb.archetypes.DataframeQuery(
+                timeline="rank",
+                select=["rank", *(f"/curation/scores:{c}" for c in TABLE_COLUMNS)],
+            ),
+        ),
+        rrb.TextDocumentView(name="summary", origin="curation/summary"),
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Tabs(scene, evaluation),
+            rrb.Vertical(rrb.Tabs(*series), tables, row_shares=[1, 1]),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(state="collapsed", timeline="step", play_state="paused"),
+        collapse_panels=True,
+    )

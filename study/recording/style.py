@@ -1,0 +1,33 @@
+"""Colours, sizes and the 3-D eye shared by the recording's entities and its blueprint."""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun.blueprint as rrb
+
+APP_PREFIX = "demo-audit"
+ACTION_COLORS = [
+    [230, 80, 80],
+    [80, 200, 80],
+    [80, 120, 240],
+    [240, 170, 60],
+    [170, 90, 220],
+    [60, 200, 200],
+    [40, 40, 40],
+]
+
+# Curation colours: trained (kept and sampled), kept but not sampled, dropped.
+TRAINED = np.array([30, 190, 80, 255], dtype=np.uint8)
+KEPT = np.array([150, 215, 165, 200], dtype=np.uint8)
+DROPPED = np.array([200, 95, 95, 150], dtype=np.uint8)
+DEFECT = np.array([255, 150, 0, 255], dtype=np.uint8)
+SUCCESS = np.array([40, 200, 90, 255], dtype=np.uint8)
+FAILURE = np.array([230, 50, 50, 255], dtype=np.uint8)
+
+EE_RADIUS = 0.0009
+OBJECT_RADIUS = 0.0006
+MARK_RADIUS = 0.0045  # defect onset
+DOT_RADIUS = 0.0018  # affected steps after the onset
+MAX_DOTS = 25
+TABLE_COLUMNS = ["demo_id", "score", "kept", "trained", "label"]
+EYE = rrb.EyeControls3D(position=(-0.12, -0.56, 0.30), look_target=(-0.02, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))

@@ -1,0 +1,51 @@
+"""Figures of the executable paper: ROC curves from saved scores, saving, empty-panel notes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from study.data.demos import CLEAN
+from study.metrics import DETECTORS, LABELS, roc_curve
+from study.pipeline import layout
+from study.report.results import load_scores, seeds_of
+
+
+def roc_table(outputs: Path, results: pd.DataFrame, regime: str) -> pd.DataFrame:
+    """Long table (metric, seed, fpr, tpr) of ROC curves, clean = positive, for the jobs that exist."""
+    frames = []
+    for metric in DETECTORS:
+        for seed in seeds_of(results[(results["regime"] == regime) & (results["metric"] == metric)]):
+            scores = load_scores(outputs, results, regime, metric, seed)
+            if scores is None:
+                continue
+            is_clean = (scores["defect"] == CLEAN).to_numpy()
+            if is_clean.all() or not is_clean.any():
+                continue
+            fpr, tpr = roc_curve(scores["score"].to_numpy(), is_clean)
+            frames.append(pd.DataFrame({"metric": LABELS[metric], "seed": seed, "fpr": fpr, "tpr": tpr}))
+    if not frames:
+        return pd.DataFrame(columns=["metric", "seed", "fpr", "tpr"])
+    return pd.concat(frames, ignore_index=True)
+
+
+def figures_dir(outputs: Path) -> Path:
+    path = layout.figures_dir(outputs)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def save_figure(fig, outputs: Path, name: str) -> list[Path]:  # noqa: ANN001 - a matplotlib Figure
+    """Save a figure as PNG and PDF under <outputs>/figures/ (the paper's figures are both)."""
+    paths = [figures_dir(outputs) / f"{name}.{ext}" for ext in ("png", "pdf")]
+    for path in paths:
+        fig.savefig(path, bbox_inches="tight", dpi=150)
+    return paths
+
+
+def note_figure(ax, text: str) -> None:  # noqa: ANN001 - a matplotlib Axes
+    """Mark an empty panel so a missing job shows up as a note, not as a blank or a crash."""
+    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=10, color="0.4")
+    ax.set_xticks([])
+    ax.set_yticks([])

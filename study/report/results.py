@@ -1,0 +1,148 @@
+"""Loading a sweep's saved outputs: the results table, which jobs are missing, per-job files.
+
+Nothing here simulates or trains; it reads what `study.pipeline` wrote, where
+`study.pipeline.layout` says it is.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pandas as pd
+
+from study.data.defects import PAPER_REGIMES
+from study.metrics import CONDITIONS
+from study.pipeline import layout
+
+REGIMES: tuple[str, ...] = tuple(PAPER_REGIMES)
+OUTPUTS_ENV = "DEMO_AUDIT_OUTPUTS"
+KEYS = ["regime", "metric", "seed"]
+
+
+def resolve_outputs(default: str | Path) -> Path:
+    """The outputs folder to report on: $DEMO_AUDIT_OUTPUTS wins over the notebook's parameter."""
+    return Path(os.environ.get(OUTPUTS_ENV) or default).expanduser().resolve()
+
+
+def load_results(outputs: Path) -> pd.DataFrame:
+    """Finished jobs of a sweep (one row each), from results.parquet, results.csv, or the job folders.
+
+    Always returns a frame with at least the key columns, `auroc` and `success`, so an empty or
+    partial sweep never raises downstream.
+    """
+    outputs = Path(outputs)
+    table: pd.DataFrame | None = None
+    for suffix, reader in ((".parquet", pd.read_parquet), (".csv", pd.read_csv)):
+        if layout.results_path(outputs, suffix).exists():
+            table = reader(layout.results_path(outputs, suffix))
+            break
+    if table is None and layout.runs_dir(outputs).is_dir():
+        from study.pipeline.aggregate import collect  # reads saved result.json files only
+
+        table, _ = collect(outputs)
+    if table is None:
+        table = pd.DataFrame()
+    for column in ["regime", "metric", "scale", "status"]:
+        if column not in table:
+            table[column] = pd.Series(dtype=object)
+    for column in ["seed", "auroc", "success_rate"]:
+        if column not in table:
+            table[column] = pd.Series(dtype=float)
+    table = table[table["status"].isna() | (table["status"] == "ok")].copy()
+    table["seed"] = pd.to_numeric(table["seed"], errors="coerce").astype("Int64")
+    table["auroc"] = pd.to_numeric(table["auroc"], errors="coerce")
+    table["success"] = 100.0 * pd.to_numeric(table["success_rate"], errors="coerce")
+    return table.reset_index(drop=True)
+
+
+def with_success(results: pd.DataFrame) -> pd.DataFrame:
+    """The table with `success` in percent, for tables that did not come through `load_results`."""
+    if "success" in results or "success_rate" not in results:
+        return results
+    return results.assign(success=100.0 * pd.to_numeric(results["success_rate"], errors="coerce"))
+
+
+def seeds_of(results: pd.DataFrame) -> list[int]:
+    """Seeds that appear anywhere in the table, sorted."""
+    return sorted(int(s) for s in results["seed"].dropna().unique())
+
+
+def expected_grid(results: pd.DataFrame) -> pd.DataFrame:
+    """All (regime, metric, seed) a complete sweep would hold: both regimes x 9 metrics x seeds present."""
+    rows = [(r, m, s) for r in REGIMES for m in CONDITIONS for s in seeds_of(results)]
+    return pd.DataFrame(rows, columns=KEYS)
+
+
+def _failed_jobs(outputs: Path) -> set[tuple[str, str, float]]:
+    """(regime, metric, seed) of every job folder holding a failure record."""
+    keys = set()
+    for folder in layout.job_folders(outputs):
+        try:
+            failure = json.loads((folder / layout.FAILURE).read_text())
+            keys.add((failure["regime"], failure["metric"], float(failure["seed"])))
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+    return keys
+
+
+def missing_jobs(results: pd.DataFrame, outputs: Path | None = None) -> pd.DataFrame:
+    """Jobs of the expected grid without a finished row; status 'failed' if a failure.json exists."""
+    have = set(zip(results["regime"], results["metric"], results["seed"].astype(float), strict=True))
+    failed = _failed_jobs(outputs) if outputs is not None else set()
+    rows = []
+    for r, m, s in expected_grid(results).itertuples(index=False):
+        if (r, m, float(s)) in have:
+            continue
+        rows.append((r, m, s, "failed" if (r, m, float(s)) in failed else "missing"))
+    return pd.DataFrame(rows, columns=[*KEYS, "status"])
+
+
+def missing_note(results: pd.DataFrame, outputs: Path | None = None) -> str:
+    """One markdown paragraph saying what the sweep holds and which jobs are missing."""
+    if results.empty:
+        return f"**No finished jobs** found in `{outputs}`: every table below is empty."
+    seeds = seeds_of(results)
+    scales = ", ".join(sorted(str(s) for s in results["scale"].dropna().unique())) or "unknown"
+    head = f"{len(results)} finished jobs, scale `{scales}`, seeds {seeds}."
+    missing = missing_jobs(results, outputs)
+    if missing.empty:
+        return head + " The grid (2 regimes x 9 metrics x these seeds) is complete."
+    listed = ", ".join(f"{r}/{m}/seed={s} ({st})" for r, m, s, st in missing.itertuples(index=False))
+    return head + f" **{len(missing)} job(s) missing** — the report covers what is there: {listed}."
+
+
+def run_info(outputs: Path, results: pd.DataFrame) -> dict[str, object]:
+    """Scale, seeds and sizes of the sweep, read from its result table and one result.json."""
+    info: dict[str, object] = {
+        "scale": sorted(results["scale"].dropna().unique().tolist()),
+        "seeds": seeds_of(results),
+        "jobs": len(results),
+    }
+    for column in ("pool_size", "n_train_demos", "n_rollouts", "keep_fraction"):
+        if column in results and results[column].notna().any():
+            info[column] = sorted(results[column].dropna().unique().tolist())
+    if "path" in results and len(results):
+        result = Path(outputs) / str(results["path"].iloc[0]) / layout.RESULT
+        if result.exists():
+            info["example_job"] = json.loads(result.read_text()).get("config_hash")
+    return info
+
+
+def load_scores(
+    outputs: Path, results: pd.DataFrame, regime: str, metric: str, seed: int
+) -> pd.DataFrame | None:
+    """The per-demo scores.csv of the job (regime, metric, seed) in `results`, or None if it has none."""
+    rows = results[(results["regime"] == regime) & (results["metric"] == metric) & (results["seed"] == seed)]
+    if rows.empty or "path" not in rows:
+        return None
+    path = Path(outputs) / str(rows["path"].iloc[0]) / layout.SCORES
+    return pd.read_csv(path) if path.exists() else None
+
+
+def find_pool(outputs: Path, regime: str, seed: int | None = None) -> Path | None:
+    """The newest cached demo pool of a regime (of `seed` if given), or None."""
+    pattern = f"{regime}-seed{seed}-*.npz" if seed is not None else f"{regime}-seed*-*.npz"
+    paths = sorted(layout.cache_dir(outputs).glob(pattern), key=lambda p: p.stat().st_mtime)
+    return paths[-1] if paths else None
