@@ -7,8 +7,8 @@ defaults:
   - regime: subtle
   - metric: knn
   - policy: mlp
-  - scale: paper
   - rerun: save
+  - scale: paper   # after rerun: a scale sets its own recording caps (smoke logs 40 demos, not 400)
   - _self_
 
 seed: 42
@@ -18,11 +18,14 @@ paths:
   outputs: outputs
 
 hydra:
+  # A job's folder is derived from every choice that changes its result (study/pipeline/variant.py):
+  #   runs/<scale>/<regime>/<metric>/[<variant>/]seed=<seed>, so different jobs never share one.
   run:
-    dir: ${project_path:${paths.outputs}}/runs/${regime.name}/${metric.name}/seed=${seed}
+    dir: ${project_path:${paths.outputs}}/${job_subdir:}
   sweep:
-    dir: ${project_path:${paths.outputs}}/runs
-    subdir: ${regime.name}/${metric.name}/seed=${seed}
+    dir: ${project_path:${paths.outputs}}
+    subdir: ${job_subdir:}
+  output_subdir: null   # the job writes its own config.yaml once the config is accepted, never before
   job:
     chdir: false
   callbacks:

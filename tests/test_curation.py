@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -54,18 +53,18 @@ def test_oracle_job_trains_on_no_defective_demo_and_none_on_the_whole_pool(tmp_p
     result = run_job(spec)
     scores = pd.read_csv(tmp_path / "oracle/scores.csv")
     assert (scores.loc[scores["trained"], "defect"] == "clean").all()
-    assert scores["trained"].sum() == result["n_train_demos"] == 20
-    assert result["train_defect_share"] == 0.0 and result["auroc"] == 1.0
+    assert scores["trained"].sum() == result.n_train_demos == 20
+    assert result.train_defect_share == 0.0 and result.auroc == 1.0
     spec = _spec(tmp_path / "none", "knn")
     spec.metric_name, spec.metric = "none", None
-    result = json.loads(json.dumps(run_job(spec)))
-    assert result["auroc"] is None and result["n_kept"] == 60
-    assert 0 < result["train_defect_share"] < 1
+    result = run_job(spec)
+    assert result.auroc is None and result.n_kept == 60
+    assert 0 < result.train_defect_share < 1
 
 
 def test_a_clean_pool_runs_and_reports_no_auroc(tmp_path: Path) -> None:
     spec = _spec(tmp_path, "knn")
     spec.regime = RegimeConfig("clean", [], contamination=0.0)
     result = run_job(spec)
-    assert result["auroc"] is None and result["auroc_by_defect"] == {}
-    assert result["train_defect_share"] == 0.0 and result["n_kept"] == 60
+    assert result.auroc is None and result.auroc_by_defect == {}
+    assert result.train_defect_share == 0.0 and result.n_kept == 60

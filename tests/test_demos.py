@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -97,6 +98,7 @@ def test_shuffling_demo_order_changes_nothing_downstream(tmp_path: Path, monkeyp
     shuffled = Dataset(tuple(pool.demos[i] for i in order), pool.labels)
     monkeypatch.setattr(job_module, "load_pool", lambda spec: shuffled)
     again = run_job(_spec(tmp_path / "b", metric))
+    plain, again = asdict(plain), asdict(again)
     timing = {k for k in plain if k.endswith("seconds") or k.endswith("per_second")}
     assert {k: v for k, v in plain.items() if k not in timing} == {
         k: v for k, v in again.items() if k not in timing

@@ -149,18 +149,21 @@ def test_every_metric_scores_mixed_lengths_and_arbitrary_dims(name: str) -> None
     assert scores.shape == (15,) and np.isfinite(scores).all()
 
 
-@pytest.mark.parametrize("name", sorted(METRICS))
-def test_scores_follow_the_views_when_the_pool_is_shuffled(name: str) -> None:
+ORDER_CASES = [(name, {}) for name in sorted(METRICS)] + [("knn", {"max_reference": 40})]
+
+
+@pytest.mark.parametrize(
+    ("name", "params"), ORDER_CASES, ids=[f"{n}{'-subset' if p else ''}" for n, p in ORDER_CASES]
+)
+def test_scores_follow_the_views_when_the_pool_is_shuffled(name: str, params: dict) -> None:
+    """Each metric is order-invariant by itself: above 256 demos an isolation forest subsamples rows,
+    and above max_reference kNN searches a random subset; both must pick the same demos in any order."""
     rng = np.random.default_rng(7)
-    views = random_views(10, rng, steps=60) + random_views(10, rng, steps=35)
+    views = random_views(150, rng, steps=60) + random_views(150, rng, steps=35)
     order = rng.permutation(len(views))
-    metric = build_metric(name)
+    metric = build_metric(name, **params)
     before, after = metric.score(views), metric.score([views[i] for i in order])
-    if name in ("iforest", "ensemble"):
-        # Random split order depends on row order; the ranking must still be close.
-        assert np.corrcoef(before[order], after)[0, 1] > 0.9
-    else:
-        assert np.allclose(before[order], after)
+    assert np.allclose(before[order], after, rtol=1e-9, atol=1e-12)
 
 
 def test_views_expose_no_labels() -> None:

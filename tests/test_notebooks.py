@@ -101,8 +101,8 @@ def test_a_notebook_reports_missing_jobs_instead_of_failing(sweep: Path, tmp_pat
     shutil.copytree(sweep, partial, ignore=shutil.ignore_patterns("paper", "figures", "policy.pt"))
     gone = ["structural/knn/seed=0", "subtle/oracle/seed=42", "structural/none/seed=7"]
     for job in gone:
-        shutil.rmtree(partial / "runs" / job, ignore_errors=True)
-    shutil.rmtree(partial / "runs" / "structural" / "alignment", ignore_errors=True)  # a whole metric
+        shutil.rmtree(partial / "runs" / "smoke" / job, ignore_errors=True)
+    shutil.rmtree(partial / "runs" / "smoke" / "structural" / "alignment", ignore_errors=True)  # a metric
     aggregate(partial)
     failed = paper.run_notebooks(partial, NOTEBOOKS, only=["01", "03", "05"])
     assert failed == []

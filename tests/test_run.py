@@ -15,6 +15,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT, register
 from study.pipeline.run import build_spec
 
@@ -25,7 +26,7 @@ ENV = os.environ | {"RERUN_ANALYTICS": "0", "HYDRA_FULL_ERROR": "0"}
 
 def cli(*overrides: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "study.pipeline.run", *overrides],
+        [sys.executable, "-m", "study.run", *overrides],
         cwd=PROJECT_ROOT,
         env=ENV,
         capture_output=True,
@@ -34,8 +35,8 @@ def cli(*overrides: str, timeout: float = 300) -> subprocess.CompletedProcess[st
     )
 
 
-def job_dir(outputs: Path, regime: str, metric: str, seed: int = 42) -> Path:
-    return outputs / "runs" / regime / metric / f"seed={seed}"
+def job_dir(outputs: Path, regime: str, metric: str, seed: int = 42, variant: str = "") -> Path:
+    return layout.job_dir(outputs, "smoke", regime, metric, seed, variant)
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +113,9 @@ def test_the_users_two_job_multirun(two_job_sweep) -> None:
         folder = job_dir(outputs, "structural", metric)
         result = json.loads((folder / "result.json").read_text())
         assert result["metric"] == metric and result["status"] == "ok"
-        assert {"scores.csv", "policy.pt", "recording.rrd", ".hydra"} <= {p.name for p in folder.iterdir()}
+        assert {"scores.csv", "policy.pt", "recording.rrd", "config.yaml"} <= {
+            p.name for p in folder.iterdir()
+        }
         scores = pd.read_csv(folder / "scores.csv")
         assert list(scores.columns[:5]) == ["demo_id", "score", "rank", "kept", "defect"]
         assert f"structural/{metric}/seed=42: AUROC" in done.stdout + done.stderr
@@ -155,13 +158,13 @@ def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
         f"paths.outputs={tmp_path}",
     ]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "study.pipeline.run", *args],
+        [sys.executable, "-m", "study.run", *args],
         cwd=PROJECT_ROOT,
         env=ENV,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    folder = job_dir(tmp_path, "subtle", "length")
+    folder = job_dir(tmp_path, "subtle", "length", variant="policy.steps=4000")
     deadline = time.time() + 60
     while not any((tmp_path / "cache").glob("datasets/*.npz")) and time.time() < deadline:
         time.sleep(0.1)
@@ -186,12 +189,12 @@ def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None
         f"paths.outputs={tmp_path}",
     )
     assert done.returncode != 0
-    failed = job_dir(tmp_path, "subtle", "oracle")
+    failed = job_dir(tmp_path, "subtle", "oracle", variant="scale.n_train=30")
     assert not (failed / "result.json").exists()
     failure = json.loads((failed / "failure.json").read_text())
-    assert failure["status"] == "failed" and "scale.n_train=30" in failure["error"]
+    assert failure["status"] == "rejected" and "scale.n_train=30" in failure["error"]
     assert "Traceback" in (failed / "traceback.txt").read_text()
-    assert (job_dir(tmp_path, "subtle", "none") / "result.json").exists()
+    assert (job_dir(tmp_path, "subtle", "none", variant="scale.n_train=30") / "result.json").exists()
     table = pd.read_csv(tmp_path / "results.csv")
     assert list(table["metric"]) == ["none"]
 
@@ -205,6 +208,20 @@ def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None
         ("regime.contamination=1.5", "regime.contamination=1.5 is out of range"),
         ("curation.keep_fraction=0", "curation.keep_fraction=0"),
         ("scale.n_train=500", "scale.n_train=500 is larger than the kept pool"),
+        ("scale.n_train=0", "scale.n_train=0 is out of range"),
+        ("scale.n_train=-1", "scale.n_train=-1 is out of range"),
+        ("scale.n_rollouts=0", "scale.n_rollouts=0 is out of range"),
+        ("scale.pool_size=0", "scale.pool_size=0 is out of range"),
+        ("policy.std_floor=0", "policy.std_floor=0.0 is out of range"),
+        ("policy.weight_decay=-1", "policy.weight_decay=-1.0 is out of range"),
+        ("policy.warmup_steps=-5", "policy.warmup_steps=-5 is out of range"),
+        ("threads=0", "threads=0 is out of range"),
+        ("seed=-1", "seed=-1 is out of range"),
+        ("seed=1e20", "seed"),
+        ("rerun.mode=bogus", "rerun.mode='bogus' is out of range"),
+        ("rerun.max_demos=-1", "rerun.max_demos=-1 is out of range"),
+        ("+policy.lrr=1", "policy.lrr (did you mean policy.lr?)"),
+        ("+foo=1", "unknown config key(s): foo"),
     ],
 )
 def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
@@ -213,9 +230,8 @@ def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
     done = cli(override, "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
     assert done.returncode != 0
     assert message in done.stderr
-    assert not list(tmp_path.glob("runs/*/*/seed=*/result.json"))
-    if override.startswith(("metric=", "regime=", "seed=", "regime.", "scale.")):
-        assert not list(tmp_path.glob("runs/*/*/seed=*"))
+    assert "Traceback" not in done.stderr  # a config error is a message, not a crash
+    assert not (tmp_path / "runs").exists() or not list((tmp_path / "runs").rglob("*")), "no folder left"
 
 
 def test_help_and_cfg_job_work() -> None:
@@ -230,14 +246,14 @@ def test_help_and_cfg_job_work() -> None:
 def test_aggregate_on_demand_lists_results(two_job_sweep) -> None:
     outputs, _ = two_job_sweep
     done = subprocess.run(
-        [sys.executable, "-m", "study.pipeline.aggregate", "--outputs", str(outputs)],
+        [sys.executable, "-m", "study.aggregate", "--outputs", str(outputs)],
         cwd=PROJECT_ROOT,
         env=ENV,
         capture_output=True,
         text=True,
     )
     assert done.returncode == 0, done.stderr
-    assert len(pd.read_csv(outputs / "results.csv")) == len(list(outputs.glob("runs/*/*/seed=*/result.json")))
+    assert len(pd.read_csv(outputs / "results.csv")) == len(list(outputs.glob("runs/**/result.json")))
 
 
 def test_submitit_local_launcher_runs_the_jobs(tmp_path: Path) -> None:
@@ -263,6 +279,6 @@ def test_a_single_job_whose_loss_turns_nan_is_recorded_as_failed(tmp_path: Path)
         f"paths.outputs={tmp_path}",
     )
     assert done.returncode != 0 and "policy.lr" in done.stderr
-    folder = job_dir(tmp_path, "subtle", "none")
+    folder = job_dir(tmp_path, "subtle", "none", variant="policy.lr=1e+12,policy.warmup_steps=1")
     assert "policy.lr" in json.loads((folder / "failure.json").read_text())["error"]
     assert not (folder / "result.json").exists()

@@ -163,3 +163,9 @@ def padded(r: Ragged, rows: np.ndarray, width: int) -> np.ndarray:
     col = np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
     out[row, col] = r.data[np.repeat(starts, lengths) + col, 0]
     return out
+
+
+def canonical_order(x: np.ndarray) -> np.ndarray:
+    """Row indices that sort the rows of `x` by content, so whatever draws a random subset of rows
+    (an isolation forest's subsamples, a reference set) draws the same demos in any input order."""
+    return np.lexsort(x.T[::-1])

@@ -40,4 +40,5 @@ class IForest:
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         x = features.action_summary(views)
         forest = IsolationForest(n_estimators=self.n_estimators, random_state=self.seed)
-        return forest.fit(x).score_samples(x)
+        # Fitted on content-sorted rows: its 256-row subsamples then do not depend on the pool's order.
+        return forest.fit(x[features.canonical_order(x)]).score_samples(x)

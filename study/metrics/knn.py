@@ -81,5 +81,6 @@ class KNN:
         reference = None
         if len(views) > self.max_reference:
             rng = np.random.default_rng(self.seed)
-            reference = np.sort(rng.choice(len(views), self.max_reference, replace=False))
+            picks = rng.choice(len(views), self.max_reference, replace=False)
+            reference = np.sort(features.canonical_order(z)[picks])  # the same demos in any input order
         return -mean_neighbour_distance(z, min(self.k, len(views) - 1), reference)

@@ -22,31 +22,42 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
 from study.atomic import atomic_path
+from study.pipeline import layout
 from study.pipeline.config import project_path
+from study.pipeline.result import CorruptResult, JobResult
 
 log = logging.getLogger("study")
-KEYS = ["regime", "metric", "seed", "scale"]
+KEYS = ["scale", "regime", "metric", "variant", "seed"]
+FAILED = ("failed", "rejected")
 
 
-def _row(result: dict[str, Any]) -> dict[str, Any]:
-    row = {k: v for k, v in result.items() if not isinstance(v, (list, dict))}
-    for defect, value in result.get("auroc_by_defect", {}).items():
-        row[f"auroc_{defect}"] = value
-    return row
+def _failure(job: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads((job / layout.FAILURE).read_text()) | {"path": str(job)}
+    except (OSError, ValueError, TypeError):
+        return None
 
 
 def collect(outputs: Path) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
-    """(results table, problems): a problem is a failed or unfinished job folder."""
-    runs = outputs / "runs"
+    """(results table, problems): a problem is a failed, rejected, corrupt or unfinished job folder.
+
+    A result.json that does not parse counts as unfinished: it is warned about, and the rest aggregate.
+    """
     rows, problems = [], []
-    for job in sorted(p.parent for p in runs.glob("*/*/seed=*/.hydra")):
-        result, failure = job / "result.json", job / "failure.json"
-        if result.exists():
-            rows.append(_row(json.loads(result.read_text())) | {"path": str(job.relative_to(outputs))})
-        elif failure.exists():
-            problems.append(json.loads(failure.read_text()) | {"path": str(job)})
-        else:
-            problems.append({"path": str(job), "status": "unfinished"})
+    for job in layout.job_folders(outputs):
+        failure = _failure(job)
+        if failure is not None:
+            problems.append(failure)
+        if not (job / layout.RESULT).exists():
+            if failure is None:
+                problems.append({"path": str(job), "status": "unfinished"})
+            continue
+        try:
+            result = JobResult.load(job / layout.RESULT)
+        except CorruptResult as err:
+            problems.append({"path": str(job), "status": "corrupt", "error": str(err)})
+            continue
+        rows.append(result.row() | {"path": str(job.relative_to(outputs))})
     table = pd.DataFrame(rows)
     if len(table):
         table = table.sort_values(KEYS, kind="mergesort").reset_index(drop=True)
@@ -65,8 +76,8 @@ def aggregate(outputs: Path) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     table, problems = collect(outputs)
     outputs.mkdir(parents=True, exist_ok=True)
     for suffix in (".parquet", ".csv"):
-        _write_frame(table, outputs / f"results{suffix}")
-    log.info("results: %d finished jobs -> %s", len(table), outputs / "results.parquet")
+        _write_frame(table, layout.results_path(outputs, suffix))
+    log.info("results: %d finished jobs -> %s", len(table), layout.results_path(outputs))
     for p in problems:
         log.warning("job %s: %s %s", p["path"], p.get("status"), p.get("error", ""))
     return table, problems
@@ -84,7 +95,7 @@ class AggregateOnMultirunEnd(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         _, problems = aggregate(self.outputs)
-        failed = [p for p in problems if p.get("status") == "failed" and p.get("time", 0) >= self.started]
+        failed = [p for p in problems if p.get("status") in FAILED and p.get("time", 0) >= self.started]
         if failed:
             log.error("%d job(s) of this sweep failed; see their traceback.txt", len(failed))
             raise SystemExit(1)
@@ -100,11 +111,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     outputs = Path(project_path(args.outputs))
-    if not (outputs / "runs").is_dir():
+    if not layout.runs_dir(outputs).is_dir():
         log.error("no runs under %s: run `python -m study.run -m ...` first, or pass --outputs", outputs)
         return 2
     _, problems = aggregate(outputs)
-    return 1 if any(p.get("status") == "failed" for p in problems) else 0
+    return 1 if any(p.get("status") in FAILED for p in problems) else 0
 
 
 if __name__ == "__main__":

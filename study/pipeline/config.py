@@ -8,6 +8,7 @@ typed objects, before any work starts.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,8 @@ from study.checks import require_all, require_int
 from study.data.defects import DefectParams, RegimeConfig
 from study.learn.curation import CurationConfig
 from study.learn.policy import PolicyConfig
+from study.pipeline import layout
+from study.pipeline.variant import choices_of, differences, variant_name
 from study.recording.stream import RerunConfig
 from study.sim.env import SimConfig
 
@@ -74,6 +77,8 @@ def register() -> None:
     store.store(name="study_schema", node=StudyConfig)
     if not OmegaConf.has_resolver("project_path"):
         OmegaConf.register_new_resolver("project_path", project_path)
+    if not OmegaConf.has_resolver("job_subdir"):
+        OmegaConf.register_new_resolver("job_subdir", job_subdir)
     if not OmegaConf.has_resolver("reciprocal"):  # a sample rate from a period: rate_hz = 1 / sim.dt
         OmegaConf.register_new_resolver("reciprocal", lambda x: 1.0 / float(x))
 
@@ -86,3 +91,22 @@ def project_path(path: str) -> str:
 
 def outputs_dir(cfg: DictConfig) -> Path:
     return Path(project_path(cfg.paths.outputs))
+
+
+def job_variant(cfg: DictConfig, runtime_choices: Mapping[str, Any] | None = None) -> dict[str, str]:
+    """What sets this job apart from the defaults (see `study.pipeline.variant`)."""
+    return differences(cfg, choices_of(cfg, runtime_choices), StudyConfig)
+
+
+def job_subdir(*, _root_: DictConfig) -> str:
+    """Resolver for Hydra's run and sweep dirs: the job folder, relative to `paths.outputs`."""
+    choices = _root_.hydra.runtime.choices if "hydra" in _root_ else None
+    folder = layout.job_dir(
+        Path("."),
+        str(_root_.scale.name),
+        str(_root_.regime.name),
+        str(_root_.metric.name),
+        int(_root_.seed),
+        variant_name(job_variant(_root_, choices)),
+    )
+    return folder.as_posix()

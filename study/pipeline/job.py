@@ -8,10 +8,9 @@ finished, so its presence is what "done" means.
 
 from __future__ import annotations
 
-import json
 import logging
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -35,10 +34,12 @@ from study.learn.curation import (
 )
 from study.learn.policy import PolicyConfig, train_policy
 from study.learn.rollouts import eval_episodes, evaluate
+from study.metrics import NO_CURATION, ORACLE
 from study.metrics.base import Metric, checked_scores
 from study.metrics.detection import auroc, per_defect_auroc
 from study.pipeline.config import ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
+from study.pipeline.result import CorruptResult, JobResult
 from study.progress import progress
 from study.recording import RerunConfig
 from study.recording.stream import write_recording
@@ -66,6 +67,8 @@ class JobSpec:
     cache_dir: Path
     config_hash: str
     threads: int = 1
+    variant: str = ""  # the job folder's variant segment; "" for the defaults
+    variant_values: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         """Reject a pool too small for N before any work is done."""
@@ -79,7 +82,7 @@ class JobSpec:
 
     @property
     def keep_fraction(self) -> float:
-        if self.metric_name == "none":
+        if self.metric_name == NO_CURATION:
             return 1.0
         return resolve_keep_fraction(self.curation.keep_fraction, self.regime.contamination)
 
@@ -104,18 +107,11 @@ def load_pool(spec: JobSpec) -> Dataset:
 
 def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
     """Scores through the metric interface (views only); oracle and none apart."""
-    if spec.metric_name == "oracle":
+    if spec.metric_name == ORACLE:
         return oracle_scores(dataset.ids, dataset.labels)
     if spec.metric is None:
         return np.zeros(len(dataset.ids))
-    # Score in demo-id order, whatever order the pool arrived in: a metric that
-    # depends on row order (a random forest) then still gives the same numbers.
-    order = np.argsort(dataset.ids, kind="stable")
-    views = dataset.views()
-    ids = [dataset.ids[i] for i in order]
-    scores = np.empty(len(order))
-    scores[order] = checked_scores(spec.metric, [views[i] for i in order], ids)
-    return scores
+    return checked_scores(spec.metric, dataset.views(), dataset.ids)  # every metric is order-invariant
 
 
 def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: float) -> pd.DataFrame:
@@ -128,15 +124,15 @@ def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: f
     return table
 
 
-def run_job(spec: JobSpec) -> dict[str, Any]:
-    """Run one job and write its outputs into `spec.out_dir`; returns result.json's dict."""
+def run_job(spec: JobSpec) -> JobResult:
+    """Run one job and write its outputs into `spec.out_dir`; returns what result.json holds."""
     # One thread each for torch and BLAS/OpenMP: parallel jobs then never oversubscribe the cores.
     torch.set_num_threads(spec.threads)
     with threadpool_limits(spec.threads):
         return _run_job(spec)
 
 
-def _run_job(spec: JobSpec) -> dict[str, Any]:
+def _run_job(spec: JobSpec) -> JobResult:
     started = time.perf_counter()
     keep_fraction = spec.keep_fraction
     dataset = load_pool(spec)
@@ -147,7 +143,7 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
     is_clean = dataset.labels.is_clean(dataset.ids)
     defects = dataset.labels.defects(dataset.ids)
     # AUROC needs both classes; `none` scores nothing, so it has none to report.
-    detect = spec.metric_name != "none" and is_clean.any() and not is_clean.all()
+    detect = spec.metric_name != NO_CURATION and is_clean.any() and not is_clean.all()
     table = curate(spec, dataset, scores, keep_fraction)
     kept = list(table.loc[table["kept"], "demo_id"])
     train_ids = sorted(table.loc[table["trained"], "demo_id"])  # canonical order for training
@@ -179,40 +175,41 @@ def _run_job(spec: JobSpec) -> dict[str, Any]:
     record_seconds = time.perf_counter() - t0
 
     defective_trained = int(sum(not dataset.labels[i].is_clean for i in train_ids))
-    result = {
-        "regime": spec.regime.name,
-        "metric": spec.metric_name,
-        "seed": spec.seed,
-        "scale": spec.scale.name,
-        "status": "ok",
-        "auroc": auroc(scores, is_clean) if detect else None,
-        "auroc_by_defect": per_defect_auroc(scores, defects) if detect else {},
-        "success_rate": rollouts.success_rate,
-        "rollout_success": [bool(s) for s in rollouts.success],
-        "n_train_demos": len(train_ids),
-        "n_rollouts": spec.scale.n_rollouts,
-        "n_kept": len(kept),
-        "pool_size": len(dataset.ids),
-        "keep_fraction": keep_fraction,
-        "train_defect_share": defective_trained / len(train_ids),
-        "kept_defect_share": float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
-        "final_loss": float(trained.losses[-50:].mean()),
-        "train_samples_per_second": trained.samples / trained.seconds,
-        "score_seconds": score_seconds,
-        "train_seconds": trained.seconds,
-        "eval_seconds": eval_seconds,
-        "record_seconds": record_seconds,
-        "total_seconds": time.perf_counter() - started,
-        "config_hash": spec.config_hash,
-    }
-    write_text(spec.out_dir / RESULT, json.dumps(result, indent=2))
+    result = JobResult(
+        regime=spec.regime.name,
+        metric=spec.metric_name,
+        seed=spec.seed,
+        scale=spec.scale.name,
+        variant=spec.variant,
+        variant_values=spec.variant_values,
+        config_hash=spec.config_hash,
+        auroc=auroc(scores, is_clean) if detect else None,
+        auroc_by_defect=per_defect_auroc(scores, defects) if detect else {},
+        success_rate=rollouts.success_rate,
+        rollout_success=[bool(s) for s in rollouts.success],
+        n_train_demos=len(train_ids),
+        n_rollouts=spec.scale.n_rollouts,
+        n_kept=len(kept),
+        pool_size=len(dataset.ids),
+        keep_fraction=keep_fraction,
+        train_defect_share=defective_trained / len(train_ids),
+        kept_defect_share=float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
+        final_loss=float(trained.losses[-50:].mean()),
+        train_samples_per_second=trained.samples / trained.seconds,
+        score_seconds=score_seconds,
+        train_seconds=trained.seconds,
+        eval_seconds=eval_seconds,
+        record_seconds=record_seconds,
+        total_seconds=time.perf_counter() - started,
+    )
+    result.save(spec.out_dir / RESULT)
     return result
 
 
 def finished(out_dir: Path, config_hash: str) -> bool:
     """True if `out_dir` holds a complete result of this very config."""
     try:
-        result = json.loads((out_dir / RESULT).read_text())
-    except (OSError, ValueError):
+        result = JobResult.load(out_dir / RESULT)
+    except (OSError, CorruptResult):
         return False
-    return result.get("status") == "ok" and result.get("config_hash") == config_hash
+    return result.status == "ok" and result.config_hash == config_hash

@@ -1,19 +1,22 @@
 """Hydra entry point: `python -m study.run [-m] key=value ...`.
 
 The only module that knows about Hydra: it turns the composed config into a
-typed `JobSpec`, skips a job that already finished under the same config,
-and records a failure (traceback in the job folder) instead of losing it.
+typed `JobSpec` (rejecting a bad value before any work and before touching the
+job folder), skips a job that already finished under the same config, and
+records a failure (traceback in the job folder) instead of losing it.
 """
 
 from __future__ import annotations
 
+import difflib
 import json
 import logging
-import shutil
 import time
 import traceback
+from collections.abc import Mapping
+from dataclasses import is_dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, get_type_hints
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
@@ -22,13 +25,17 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from study.atomic import write_text
-from study.pipeline.config import outputs_dir, register
+from study.checks import ConfigError
+from study.pipeline import layout
+from study.pipeline.config import StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.job import JobSpec, finished, run_job
-from study.pipeline.layout import FAILURE, RESULT, TRACEBACK
+from study.pipeline.result import JobResult
+from study.pipeline.variant import CONF, variant_name
 from study.provenance import code_digest, config_hash
 
 log = logging.getLogger("study")
-HYDRA_MADE = {".hydra", "run.log"}  # what Hydra writes into a job folder before our code runs
+HYDRA_MADE = {"run.log"}  # what Hydra writes into a job folder before our code runs
+METRIC_KEYS = {"_target_", "name"}  # all that `oracle` and `none` may hold: they have no parameters
 
 register()
 
@@ -46,11 +53,32 @@ def job_hash(cfg: DictConfig) -> str:
     return config_hash({"config": values, "code": code_digest(JOB_CODE, SIDE_CHANNELS)})
 
 
-def build_spec(cfg: DictConfig, out_dir: Path) -> JobSpec:
+def unknown_keys(node: DictConfig, schema: type = StudyConfig, prefix: str = "") -> list[str]:
+    """Keys the schema does not know (a `+policy.lrr=1` typo), each with the nearest known key."""
+    hints = get_type_hints(schema)
+    problems = []
+    for key in node:
+        if key not in hints:
+            close = difflib.get_close_matches(str(key), list(hints), n=1)
+            problems.append(f"{prefix}{key}" + (f" (did you mean {prefix}{close[0]}?)" if close else ""))
+        elif is_dataclass(hints[key]) and isinstance(node[key], DictConfig):
+            problems += unknown_keys(node[key], hints[key], f"{prefix}{key}.")
+    return problems
+
+
+def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any] | None = None) -> JobSpec:
     """Typed values for the job; every range check runs here, before any work."""
+    unknown = unknown_keys(cfg)
+    if cfg.metric.get("_target_") is None:
+        unknown += [f"metric.{k}" for k in cfg.metric if k not in METRIC_KEYS]
+    if unknown:
+        raise ConfigError(
+            f"unknown config key(s): {', '.join(unknown)}; see `python -m study.run --cfg job` for the keys"
+        )
     typed = OmegaConf.to_object(cfg)
     metric_cfg = cfg.metric
     metric = None if metric_cfg.get("_target_") is None else instantiate(metric_cfg, _convert_="all")
+    variant = job_variant(cfg, runtime_choices)
     return JobSpec(
         regime=typed.regime,
         metric_name=str(metric_cfg.name),
@@ -63,66 +91,89 @@ def build_spec(cfg: DictConfig, out_dir: Path) -> JobSpec:
         curation=typed.curation,
         rerun=typed.rerun,
         out_dir=out_dir,
-        cache_dir=outputs_dir(cfg) / "cache" / "datasets",
+        cache_dir=layout.cache_dir(outputs_dir(cfg)),
         config_hash=job_hash(cfg),
         threads=typed.threads,
+        variant=variant_name(variant),
+        variant_values=variant,
     )
 
 
-def _summary(result: dict[str, Any]) -> str:
-    auroc = "  n/a" if result["auroc"] is None else f"{result['auroc']:.3f}"
+def _summary(result: JobResult) -> str:
+    auroc = "  n/a" if result.auroc is None else f"{result.auroc:.3f}"
     return (
-        f"{result['regime']}/{result['metric']}/seed={result['seed']}: AUROC {auroc}  "
-        f"success {result['success_rate']:.2f}  {result['total_seconds']:.1f} s"
+        f"{result.regime}/{result.metric}/seed={result.seed}: AUROC {auroc}  "
+        f"success {result.success_rate:.2f}  {result.total_seconds:.1f} s"
     )
 
 
-def _discard_if_empty(out_dir: Path) -> None:
-    """Remove a job folder that holds nothing but what Hydra put there."""
+def _discard_if_empty(out_dir: Path, outputs: Path) -> None:
+    """Remove a job folder that holds nothing but what Hydra put there, and its emptied parents."""
     if out_dir.is_dir() and {p.name for p in out_dir.iterdir()} <= HYDRA_MADE:
-        shutil.rmtree(out_dir, ignore_errors=True)
+        for path in out_dir.iterdir():
+            path.unlink()
+        out_dir.rmdir()
+    runs = layout.runs_dir(outputs)
+    for parent in out_dir.parents:
+        if parent == runs or runs not in parent.parents or any(parent.iterdir()):
+            break
+        parent.rmdir()
 
 
-def _record_failure(out_dir: Path, cfg: DictConfig, err: BaseException) -> None:
-    (out_dir / RESULT).unlink(missing_ok=True)
-    write_text(out_dir / TRACEBACK, traceback.format_exc())
+def _record_failure(out_dir: Path, cfg: DictConfig, err: BaseException, *, keep_result: bool) -> None:
+    """failure.json and traceback.txt; a failed run of this config also invalidates its old result."""
+    if not keep_result:
+        (out_dir / layout.RESULT).unlink(missing_ok=True)
+    write_text(out_dir / layout.TRACEBACK, traceback.format_exc())
     failure = {
         "regime": cfg.regime.name,
         "metric": cfg.metric.name,
         "seed": cfg.seed,
-        "status": "failed",
+        "status": "rejected" if keep_result else "failed",
         "error": f"{type(err).__name__}: {err}",
         "time": time.time(),
     }
-    write_text(out_dir / FAILURE, json.dumps(failure, indent=2))
+    write_text(out_dir / layout.FAILURE, json.dumps(failure, indent=2))
 
 
-@hydra.main(version_base="1.3", config_path="../../conf", config_name="config")
+def _write_config(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> None:
+    """The accepted job's resolved config and the overrides that made it (replaces Hydra's .hydra/)."""
+    write_text(out_dir / layout.CONFIG, f"# overrides: {' '.join(overrides)}\n" + OmegaConf.to_yaml(cfg))
+
+
+@hydra.main(version_base="1.3", config_path=str(CONF), config_name="config")
 def main(cfg: DictConfig) -> str:
     """Run one job. In a multirun a failure is recorded and the sweep goes on
     (the aggregate callback then exits non-zero); a single run re-raises."""
-    out_dir = Path(HydraConfig.get().runtime.output_dir)
-    multirun = HydraConfig.get().mode == RunMode.MULTIRUN
+    hydra_cfg = HydraConfig.get()
+    out_dir = Path(hydra_cfg.runtime.output_dir)
+    multirun = hydra_cfg.mode == RunMode.MULTIRUN
     name = f"{cfg.regime.name}/{cfg.metric.name}/seed={cfg.seed}"
-    started = False
     try:
-        spec = build_spec(cfg, out_dir)
-        started = True
-        if finished(out_dir, spec.config_hash):
-            log.info("%s: already finished with this config, skipped (%s)", name, out_dir / RESULT)
-            return "skipped"
-        (out_dir / RESULT).unlink(missing_ok=True)  # a result of another config is stale
+        spec = build_spec(cfg, out_dir, hydra_cfg.runtime.choices)
+    except Exception as err:
+        # Rejected before any work: never touch a finished result that lives in this folder.
+        if multirun:
+            log.error("%s: config rejected: %s", name, err)
+            _record_failure(out_dir, cfg, err, keep_result=True)
+            return "failed"
+        _discard_if_empty(out_dir, outputs_dir(cfg))
+        raise SystemExit(f"config rejected: {err}") from err
+    if finished(out_dir, spec.config_hash):
+        log.info("%s: already finished with this config, skipped (%s)", name, out_dir / layout.RESULT)
+        (out_dir / layout.FAILURE).unlink(missing_ok=True)
+        return "skipped"
+    (out_dir / layout.RESULT).unlink(missing_ok=True)  # a result of another config is stale
+    _write_config(out_dir, cfg, list(hydra_cfg.overrides.task))
+    try:
         result = run_job(spec)
     except Exception as err:
-        if not multirun and not started:
-            _discard_if_empty(out_dir)  # rejected before any work: leave nothing behind
-        if out_dir.is_dir():
-            _record_failure(out_dir, cfg, err)
+        _record_failure(out_dir, cfg, err, keep_result=False)
         log.error("%s: FAILED: %s", name, err)
         if not multirun:
             raise
         return "failed"
-    (out_dir / FAILURE).unlink(missing_ok=True)
+    (out_dir / layout.FAILURE).unlink(missing_ok=True)
     log.info(_summary(result))
     return "ok"
 

@@ -14,7 +14,7 @@ already compared, and are not listed twice.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -39,15 +39,25 @@ def _group_file(group: str, choice: str) -> DictConfig:
     """A group option's YAML, placed where it lands (at the root for `# @package _global_` files)."""
     path = CONF / group / f"{choice}.yaml"
     node = OmegaConf.load(path)
-    return node if path.read_text().lstrip().startswith("# @package _global_") else OmegaConf.create({group: node})
+    return (
+        node
+        if path.read_text().lstrip().startswith("# @package _global_")
+        else OmegaConf.create({group: node})
+    )
 
 
-def baseline(root: DictConfig, schema: type) -> DictConfig:
-    """What the defaults compose for this job's own choices of every group (and its seed)."""
-    choices = root.hydra.runtime.choices
-    base = OmegaConf.structured(schema)
-    layers = [_group_file(g, choices[g]) for g in default_choices() if g in choices and choices[g]]
-    return OmegaConf.merge(base, *layers, {"seed": root.seed, "paths": root.paths})
+def choices_of(cfg: DictConfig, runtime: Mapping[str, Any] | None = None) -> dict[str, str]:
+    """Each group's chosen option: Hydra's runtime record if given, else the defaults and the names."""
+    if runtime is not None:
+        return {g: str(runtime[g]) for g in default_choices() if runtime.get(g)}
+    named = {g: str(cfg[g].name) for g in ("regime", "metric", "scale")}
+    return default_choices() | named
+
+
+def baseline(cfg: DictConfig, choices: Mapping[str, str], schema: type) -> DictConfig:
+    """What the defaults list composes for these group choices (and this seed)."""
+    layers = [_group_file(g, choice) for g, choice in choices.items()]
+    return OmegaConf.merge(OmegaConf.structured(schema), *layers, {"seed": cfg.seed, "paths": cfg.paths})
 
 
 def _leaves(node: Any, prefix: str) -> Iterator[tuple[str, Any, bool]]:
@@ -69,25 +79,25 @@ def _text(value: Any) -> str:
     return format(value, "g") if isinstance(value, float) else str(value)
 
 
-def differences(root: DictConfig, schema: type) -> list[str]:
-    """`group=choice` for non-default options, then `key=value` for values unlike the baseline."""
-    choices, defaults = root.hydra.runtime.choices, default_choices()
-    named = [f"{g}={choices[g]}" for g in NAMED if g in choices and choices[g] != defaults.get(g)]
-    base = baseline(root, schema)
-    changed = []
+def differences(cfg: DictConfig, choices: Mapping[str, str], schema: type) -> dict[str, str]:
+    """`group: choice` for non-default options, then `key: value` for values unlike the baseline."""
+    defaults = default_choices()
+    named = {g: choices[g] for g in NAMED if g in choices and choices[g] != defaults.get(g)}
+    base = baseline(cfg, choices, schema)
+    changed = {}
     for section in SECTIONS:
-        reference = dict((k, v) for k, v, _ in _leaves(base[section], section))
-        for key, value, derived in _leaves(root[section], section):
+        reference = {k: v for k, v, _ in _leaves(base[section], section)}
+        for key, value, derived in _leaves(cfg[section], section):
             if key in IN_PATH or derived:
                 continue
             if key not in reference or _text(reference[key]) != _text(value):
-                changed.append(f"{key}={_text(value)}")
-    return named + changed
+                changed[key] = _text(value)
+    return named | changed
 
 
-def variant_name(parts: list[str]) -> str:
+def variant_name(parts: Mapping[str, str]) -> str:
     """The folder segment for `differences`: readable, '/'-free, and bounded in length."""
-    text = ",".join(parts).replace("/", "_").replace(" ", "")
+    text = ",".join(f"{k}={v}" for k, v in parts.items()).replace("/", "_").replace(" ", "")
     if len(text) <= MAX_LENGTH:
         return text
     digest = hashlib.sha256(text.encode()).hexdigest()[:10]

@@ -26,11 +26,12 @@ def resolve_outputs(default: str | Path) -> Path:
     return Path(os.environ.get(OUTPUTS_ENV) or default).expanduser().resolve()
 
 
-def load_results(outputs: Path) -> pd.DataFrame:
-    """Finished jobs of a sweep (one row each), from results.parquet, results.csv, or the job folders.
+def load_results(outputs: Path, scale: str | None = None, variant: str | None = "") -> pd.DataFrame:
+    """Finished jobs of one (scale, variant) of a sweep: results.parquet, results.csv or the job folders.
 
-    Always returns a frame with at least the key columns, `auroc` and `success`, so an empty or
-    partial sweep never raises downstream.
+    `variant` "" is the default testbed and learner, None keeps every variant; `scale` None picks
+    `paper` if the folder holds it, else the scale with the most jobs. Always returns a frame with at
+    least the key columns, `auroc` and `success`, so an empty or partial sweep never raises downstream.
     """
     outputs = Path(outputs)
     table: pd.DataFrame | None = None
@@ -44,9 +45,15 @@ def load_results(outputs: Path) -> pd.DataFrame:
         table, _ = collect(outputs)
     if table is None:
         table = pd.DataFrame()
-    for column in ["regime", "metric", "scale", "status"]:
+    for column in ["regime", "metric", "scale", "status", "variant"]:
         if column not in table:
             table[column] = pd.Series(dtype=object)
+    table["variant"] = table["variant"].fillna("")
+    if variant is not None:
+        table = table[table["variant"] == variant]
+    scale = scale if scale is not None else _main_scale(table["scale"].dropna())
+    if scale is not None:
+        table = table[table["scale"] == scale]
     for column in ["seed", "auroc", "success_rate"]:
         if column not in table:
             table[column] = pd.Series(dtype=float)
@@ -62,6 +69,12 @@ def with_success(results: pd.DataFrame) -> pd.DataFrame:
     if "success" in results or "success_rate" not in results:
         return results
     return results.assign(success=100.0 * pd.to_numeric(results["success_rate"], errors="coerce"))
+
+
+def _main_scale(scales: pd.Series) -> str | None:
+    if scales.empty:
+        return None
+    return "paper" if (scales == "paper").any() else str(scales.value_counts().index[0])
 
 
 def seeds_of(results: pd.DataFrame) -> list[int]:
