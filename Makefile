@@ -32,8 +32,9 @@ setup: .venv/.installed  ## create .venv with the pinned dependencies
 test: setup  ## run the test suite (what CI runs)
 	$(PY) -m pytest -q
 
-lint: setup  ## ruff
+lint: setup  ## ruff check and ruff format --check
 	.venv/bin/ruff check .
+	.venv/bin/ruff format --check .
 
 bench: setup  ## speed and size benchmarks (ratios and medians)
 	$(PY) -m study.bench --outputs $(OUT)/bench
@@ -47,7 +48,7 @@ aggregate: setup  ## gather results into $(OUT)/results.parquet
 
 notebooks: setup  ## execute the notebooks on $(OUT) and export HTML to $(OUT)/paper
 	@echo "== [3/3] notebooks -> $(OUT)/paper"
-	$(PY) -m study.paper --outputs $(abspath $(OUT))
+	$(PY) -m study.report.book --outputs $(abspath $(OUT))
 
 paper: sweep  ## set up, run the paper grid, aggregate, execute and export the notebooks
 	@echo "== [2/3] aggregate"
@@ -55,12 +56,12 @@ paper: sweep  ## set up, run the paper grid, aggregate, execute and export the n
 	$(MAKE) --no-print-directory notebooks OUT=$(OUT)
 	@echo "== done: open $(OUT)/paper/index.html"
 
-view: setup  ## open a job's recording: make view RUN=outputs/runs/structural/knn/seed=42
+view: setup  ## open a job's recording: make view RUN=outputs/runs/paper/structural/knn/seed=42
 	@test -n "$(RUN)" || { echo "usage: make view RUN=<job folder>"; exit 2; }
 	.venv/bin/rerun "$(RUN)/recording.rrd"
 
 headline: setup  ## rewrite the README's headline table from $(OUT)/results.parquet
-	$(PY) -m study.headline --outputs $(abspath $(OUT)) --readme README.md
+	$(PY) -m study.report.headline --outputs $(abspath $(OUT)) --readme README.md
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)
