@@ -16,7 +16,7 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from study.checks import require_all, require_int
+from study.checks import require, require_all, require_int
 from study.data.defects import DefectParams, RegimeConfig
 from study.learn.curation import CurationConfig
 from study.learn.policy import PolicyConfig
@@ -28,6 +28,8 @@ from study.sim.env import SimConfig
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 
 
+FULL, DETECT = "full", "detect"  # a job's stages: all of it, or stop after scoring
+STAGES = (FULL, DETECT)
 MAX_SEED = 2**32 - 1  # numpy's SeedSequence and torch.manual_seed both take it
 
 
@@ -57,6 +59,7 @@ class PathsConfig:
 class StudyConfig:
     seed: int = 42
     threads: int = 1
+    stage: str = "full"  # full | detect: stop after scoring, for detection sweeps
     paths: PathsConfig = field(default_factory=PathsConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     defects: DefectParams = field(default_factory=DefectParams)
@@ -70,6 +73,7 @@ class StudyConfig:
     def __post_init__(self) -> None:
         require_int("seed", self.seed, 0, MAX_SEED)
         require_int("threads", self.threads, 1)
+        require(self.stage in STAGES, "stage", self.stage, " | ".join(STAGES))
 
 
 def register() -> None:

@@ -37,7 +37,7 @@ from study.learn.rollouts import eval_episodes, evaluate
 from study.metrics import NO_CURATION, ORACLE
 from study.metrics.base import Metric, checked_scores
 from study.metrics.detection import auroc, per_defect_auroc
-from study.pipeline.config import ScaleConfig
+from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
 from study.pipeline.result import CorruptResult, JobResult
 from study.progress import progress
@@ -67,6 +67,7 @@ class JobSpec:
     cache_dir: Path
     config_hash: str
     threads: int = 1
+    stage: str = FULL  # "detect" stops after scoring: detection sweeps need no policy
     variant: str = ""  # the job folder's variant segment; "" for the defaults
     variant_values: dict[str, str] = field(default_factory=dict)
 
@@ -132,32 +133,81 @@ def run_job(spec: JobSpec) -> JobResult:
         return _run_job(spec)
 
 
-def _run_job(spec: JobSpec) -> JobResult:
-    started = time.perf_counter()
-    keep_fraction = spec.keep_fraction
+@dataclass
+class Curated:
+    """The detection stage's outputs: the pool, its scores and the per-demo curation table."""
+
+    dataset: Dataset
+    scores: np.ndarray
+    table: pd.DataFrame
+    score_seconds: float
+
+    @property
+    def train_ids(self) -> list[str]:
+        return sorted(self.table.loc[self.table["trained"], "demo_id"])  # canonical order for training
+
+
+def detection_stage(spec: JobSpec) -> Curated:
+    """Pool -> scores -> curation table (rank, kept, defect, trained); no policy involved."""
     dataset = load_pool(spec)
     t0 = time.perf_counter()
     scores = score_pool(spec, dataset)
     score_seconds = time.perf_counter() - t0
+    return Curated(dataset, scores, curate(spec, dataset, scores, spec.keep_fraction), score_seconds)
 
+
+def _detection_fields(spec: JobSpec, curated: Curated) -> dict[str, Any]:
+    dataset, table = curated.dataset, curated.table
     is_clean = dataset.labels.is_clean(dataset.ids)
-    defects = dataset.labels.defects(dataset.ids)
     # AUROC needs both classes; `none` scores nothing, so it has none to report.
     detect = spec.metric_name != NO_CURATION and is_clean.any() and not is_clean.all()
-    table = curate(spec, dataset, scores, keep_fraction)
     kept = list(table.loc[table["kept"], "demo_id"])
-    train_ids = sorted(table.loc[table["trained"], "demo_id"])  # canonical order for training
+    train_ids = curated.train_ids
+    return {
+        "regime": spec.regime.name,
+        "metric": spec.metric_name,
+        "seed": spec.seed,
+        "scale": spec.scale.name,
+        "stage": spec.stage,
+        "variant": spec.variant,
+        "variant_values": spec.variant_values,
+        "config_hash": spec.config_hash,
+        "auroc": auroc(curated.scores, is_clean) if detect else None,
+        "auroc_by_defect": per_defect_auroc(curated.scores, dataset.labels.defects(dataset.ids))
+        if detect
+        else {},
+        "n_train_demos": len(train_ids),
+        "n_kept": len(kept),
+        "pool_size": len(dataset.ids),
+        "keep_fraction": spec.keep_fraction,
+        "train_defect_share": float(np.mean([not dataset.labels[i].is_clean for i in train_ids])),
+        "kept_defect_share": float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
+        "score_seconds": curated.score_seconds,
+    }
 
+
+def _run_job(spec: JobSpec) -> JobResult:
+    started = time.perf_counter()
+    curated = detection_stage(spec)
+    spec.out_dir.mkdir(parents=True, exist_ok=True)
+    write_text(spec.out_dir / SCORES, curated.table.to_csv(index=False))
+    fields = _detection_fields(spec, curated)
+    if spec.stage == DETECT:
+        result = JobResult(**fields, total_seconds=time.perf_counter() - started)
+        result.save(spec.out_dir / RESULT)
+        return result
+
+    dataset, table = curated.dataset, curated.table
     bar = progress(total=spec.policy.steps, desc=f"train {spec.regime.name}/{spec.metric_name}/{spec.seed}")
-    trained = train_policy(dataset.by_id(train_ids), spec.policy, spec.seed, on_step=lambda *_: bar.update())
+    trained = train_policy(
+        dataset.by_id(curated.train_ids), spec.policy, spec.seed, on_step=lambda *_: bar.update()
+    )
     bar.close()
     env = PickPlaceEnv(spec.sim)
     t0 = time.perf_counter()
     rollouts = evaluate(env, trained.policy.act, *eval_episodes(env, spec.seed, spec.scale.n_rollouts))
     eval_seconds = time.perf_counter() - t0
 
-    spec.out_dir.mkdir(parents=True, exist_ok=True)
-    write_text(spec.out_dir / SCORES, table.to_csv(index=False))
     with atomic_path(spec.out_dir / POLICY) as tmp:
         torch.save(trained.policy.state_dict(), tmp)
     t0 = time.perf_counter()
@@ -174,29 +224,13 @@ def _run_job(spec: JobSpec) -> JobResult:
         )
     record_seconds = time.perf_counter() - t0
 
-    defective_trained = int(sum(not dataset.labels[i].is_clean for i in train_ids))
     result = JobResult(
-        regime=spec.regime.name,
-        metric=spec.metric_name,
-        seed=spec.seed,
-        scale=spec.scale.name,
-        variant=spec.variant,
-        variant_values=spec.variant_values,
-        config_hash=spec.config_hash,
-        auroc=auroc(scores, is_clean) if detect else None,
-        auroc_by_defect=per_defect_auroc(scores, defects) if detect else {},
+        **fields,
         success_rate=rollouts.success_rate,
         rollout_success=[bool(s) for s in rollouts.success],
-        n_train_demos=len(train_ids),
         n_rollouts=spec.scale.n_rollouts,
-        n_kept=len(kept),
-        pool_size=len(dataset.ids),
-        keep_fraction=keep_fraction,
-        train_defect_share=defective_trained / len(train_ids),
-        kept_defect_share=float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
         final_loss=float(trained.losses[-50:].mean()),
         train_samples_per_second=trained.samples / trained.seconds,
-        score_seconds=score_seconds,
         train_seconds=trained.seconds,
         eval_seconds=eval_seconds,
         record_seconds=record_seconds,

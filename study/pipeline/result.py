@@ -30,23 +30,24 @@ class JobResult:
     config_hash: str
     auroc: float | None  # clean vs defective, clean = positive; None where there is nothing to detect
     auroc_by_defect: dict[str, float]
-    success_rate: float  # the paper's protocol: share of scale.n_rollouts fresh episodes that succeed
-    rollout_success: list[bool]
-    n_train_demos: int
-    n_rollouts: int
+    n_train_demos: int  # the N demos sampled from the kept ones (trained on, unless stage is detect)
     n_kept: int
     pool_size: int
     keep_fraction: float
     train_defect_share: float
     kept_defect_share: float
-    final_loss: float
-    train_samples_per_second: float
     score_seconds: float
-    train_seconds: float
-    eval_seconds: float
-    record_seconds: float
     total_seconds: float
+    stage: str = "full"  # "detect": the job stopped after scoring, and every downstream field is None
     variant_values: dict[str, str] = field(default_factory=dict)  # the variant, one key per difference
+    success_rate: float | None = None  # the paper's protocol: share of n_rollouts fresh episodes that succeed
+    rollout_success: list[bool] = field(default_factory=list)
+    n_rollouts: int = 0
+    final_loss: float | None = None
+    train_samples_per_second: float | None = None
+    train_seconds: float = 0.0
+    eval_seconds: float = 0.0
+    record_seconds: float = 0.0
     status: str = "ok"
 
     def save(self, path: Path) -> None:

@@ -94,6 +94,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         cache_dir=layout.cache_dir(outputs_dir(cfg)),
         config_hash=job_hash(cfg),
         threads=typed.threads,
+        stage=typed.stage,
         variant=variant_name(variant),
         variant_values=variant,
     )
@@ -101,9 +102,10 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
 
 def _summary(result: JobResult) -> str:
     auroc = "  n/a" if result.auroc is None else f"{result.auroc:.3f}"
+    success = "n/a (detect only)" if result.success_rate is None else f"{result.success_rate:.2f}"
     return (
         f"{result.regime}/{result.metric}/seed={result.seed}: AUROC {auroc}  "
-        f"success {result.success_rate:.2f}  {result.total_seconds:.1f} s"
+        f"success {success}  {result.total_seconds:.1f} s"
     )
 
 

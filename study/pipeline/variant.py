@@ -23,6 +23,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale")  # what shapes the numbers
+TOP_LEVEL = ("stage",)  # top-level values that shape them too
 IN_PATH = {"regime.name", "metric.name", "scale.name"}  # already folder names
 NAMED = ("sim", "defects", "policy")  # groups whose non-default choice is named in the variant
 MAX_LENGTH = 120  # longer variants keep their start and end in a hash
@@ -84,7 +85,7 @@ def differences(cfg: DictConfig, choices: Mapping[str, str], schema: type) -> di
     defaults = default_choices()
     named = {g: choices[g] for g in NAMED if g in choices and choices[g] != defaults.get(g)}
     base = baseline(cfg, choices, schema)
-    changed = {}
+    changed = {k: _text(cfg[k]) for k in TOP_LEVEL if k in cfg and _text(cfg[k]) != _text(base[k])}
     for section in SECTIONS:
         reference = {k: v for k, v, _ in _leaves(base[section], section)}
         for key, value, derived in _leaves(cfg[section], section):

@@ -1,0 +1,7 @@
+# @package _global_
+# Severity level 0 of truncation: defects.truncation_keep = [0.25, 0.35].
+# Range: fraction of the episode kept: from cut before the grasp ends to cut just before the place.
+defaults:
+  - override /regime: truncation
+defects:
+  truncation_keep: [0.25, 0.35]

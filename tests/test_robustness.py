@@ -1,0 +1,100 @@
+"""The robustness study's tables on synthetic sweeps whose answers are known."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from study.report import robustness
+from tests.test_report import synthetic
+
+SEEDS = range(10)
+
+
+def dose_sweep(drop_from: float) -> pd.DataFrame:
+    """`none` loses 30 points from contamination `drop_from` on (per-seed noise of 2 points)."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for level in (0.0, 0.1, 0.2, 0.4, 0.6):
+        for seed in SEEDS:
+            hurt = 30.0 if level >= drop_from else 0.0
+            for metric, loss in (("none", hurt), ("oracle", 0.0)):
+                success = 70.0 - loss + rng.normal(0, 2)
+                row = {"regime": "tremor", "metric": metric, "seed": seed, "success": success, "variant": ""}
+                if level != robustness.DEFAULT_CONTAMINATION:
+                    row["regime.contamination"] = f"{level:g}"
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def test_dose_table_pairs_each_seed_with_its_clean_pool() -> None:
+    dose = robustness.dose_table(dose_sweep(0.2), n_boot=300)
+    none = dose[dose["metric"] == "none"].set_index("contamination")
+    assert none.loc[0.0, "change"] == 0.0
+    assert none.loc[0.6, "change"] < -25 and none.loc[0.6, "change_high"] < 0
+    assert none.loc[0.1, "change_low"] < 0 < none.loc[0.1, "change_high"]
+    assert (none["n_seeds"] == 10).all()
+
+
+def test_onset_of_harm_is_the_first_clearly_harmful_rate() -> None:
+    onset = robustness.onset_of_harm(robustness.dose_table(dose_sweep(0.2), n_boot=300))
+    assert onset.set_index("regime").loc["tremor", "onset"] == 0.2
+    harmless = robustness.onset_of_harm(robustness.dose_table(dose_sweep(9.0), n_boot=300))
+    assert (
+        np.isnan(harmless["onset"].iloc[0])
+        and "no clear harm up to contamination 0.6" in harmless["verdict"].iloc[0]
+    )
+
+
+def test_severity_table_reads_the_varied_parameter_and_the_default_level() -> None:
+    rows = []
+    for level, auroc in (("-0.02", 0.55), (None, 0.8), ("0.11", 0.95)):
+        for seed in SEEDS:
+            row = {
+                "regime": "early_release",
+                "metric": "entropy",
+                "seed": seed,
+                "auroc": auroc,
+                "variant": "",
+            }
+            if level is not None:
+                row["defects.release_x"] = level
+            rows.append(row)
+    table = robustness.severity_table(pd.DataFrame(rows), n_boot=200).set_index("level")
+    assert set(table.index) == {"-0.02", "0.05", "0.11"}  # 0.05: the default of defects.release_x
+    assert table.loc["0.05", "auroc"] == 0.8 and table.loc["0.11", "ci_low"] == pytest.approx(0.95)
+    assert (table["parameter"] == "defects.release_x").all()
+
+
+def test_claims_map_judges_each_full_grid_variant_on_its_own() -> None:
+    base = synthetic().assign(success=lambda d: 100 * d["success_rate"], variant="")
+    other = base.assign(variant="policy=mlp")
+    other.loc[(other["regime"] == "subtle") & (other["metric"] == "iforest"), "auroc"] = 0.3  # C1 fails
+    partial = base[base["metric"] == "none"].assign(variant="regime.contamination=0.2")
+    table = robustness.claims_map(pd.concat([base, other, partial]), n_boot=200)
+    assert list(table.columns) == ["default", "policy=mlp"], "a dose variant is not a paper grid"
+    assert len(table) == 10
+    assert table.loc["C1", "policy=mlp"].startswith("no") and not table.loc["C1", "default"].startswith("no")
+    assert table.loc["C10", "default"].endswith("(3 seeds)")
+
+
+def test_a_detect_stage_job_scores_and_stops(tmp_path) -> None:
+    from study.pipeline import layout
+    from study.pipeline.result import JobResult
+    from tests.test_run import cli
+
+    done = cli("metric=knn", "regime=structural", "stage=detect", "scale=smoke", f"paths.outputs={tmp_path}")
+    assert done.returncode == 0, done.stderr
+    folder = layout.job_dir(tmp_path, "smoke", "structural", "knn", 42, "stage=detect")
+    result = JobResult.load(folder / layout.RESULT)
+    assert result.auroc is not None and result.success_rate is None and result.train_seconds == 0
+    assert (folder / layout.SCORES).exists() and not (folder / layout.POLICY).exists()
+
+
+def test_the_severity_sweep_composes_five_levels_of_each_injector() -> None:
+    from study.pipeline.config import PROJECT_ROOT
+
+    levels = sorted(p.stem for p in (PROJECT_ROOT / "conf" / "severity").glob("*.yaml"))
+    assert len(levels) == 25
+    assert {name.rsplit("_", 1)[0] for name in levels} == set(robustness.INJECTORS)
