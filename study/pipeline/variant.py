@@ -37,14 +37,24 @@ def default_choices() -> dict[str, str]:
 
 
 def _group_file(group: str, choice: str) -> DictConfig:
-    """A group option's YAML, placed where it lands (at the root for `# @package _global_` files)."""
+    """A group option's YAML with its own defaults list applied (options of the same group it
+    extends, e.g. `policy/chunk.yaml` on `mlp`), placed where it lands: at the root for
+    `# @package _global_` files, else under the group's key."""
     path = CONF / group / f"{choice}.yaml"
     node = OmegaConf.load(path)
-    return (
-        node
-        if path.read_text().lstrip().startswith("# @package _global_")
-        else OmegaConf.create({group: node})
-    )
+    own = OmegaConf.masked_copy(node, [k for k in node if k != "defaults"])
+    layers = []
+    for entry in node.get("defaults", ["_self_"]):
+        if entry == "_self_":
+            layers.append(own)
+        elif isinstance(entry, str):
+            layers.append(_group_file(group, entry).get(group, OmegaConf.create()))
+        # entries that override other groups (`override /regime: x`) are the runtime choices' business
+    merged = OmegaConf.merge(*layers) if layers else own
+    if "_self_" not in node.get("defaults", ["_self_"]):
+        merged = OmegaConf.merge(merged, own)
+    is_global = path.read_text().lstrip().startswith("# @package _global_")
+    return merged if is_global else OmegaConf.create({group: merged})
 
 
 def choices_of(cfg: DictConfig, runtime: Mapping[str, Any] | None = None) -> dict[str, str]:
