@@ -56,3 +56,26 @@ def figures_dir(outputs: Path) -> Path:
 
 def paper_dir(outputs: Path) -> Path:
     return Path(outputs) / "paper"
+
+
+# --- dataset audits and exports (`python -m study.audit`, `python -m study.export`) ---
+# <outputs>/audit/<dataset>/<metric>/   scores.csv  keep.txt  audit.json  recording.rrd  config.yaml
+#                                       drop_episodes.json (LeRobot) | curated.hdf5 (robomimic copy)
+# <outputs>/export/<regime>-seed<seed>-n<pool>/   <pool>_lerobot/  <pool>_robomimic.hdf5  labels.csv
+AUDIT, EXPORT = "audit", "export"
+KEEP_LIST = "keep.txt"
+DROP_LIST = "drop_episodes.json"
+AUDIT_RESULT = "audit.json"
+CURATED = "curated.hdf5"
+
+
+def audit_dir(outputs: Path, dataset: str, metric: str) -> Path:
+    return Path(outputs) / AUDIT / dataset / metric
+
+
+def pool_name(regime: str, seed: int, pool_size: int) -> str:
+    return f"{regime}-seed{seed}-n{pool_size}"
+
+
+def export_dir(outputs: Path, pool: str) -> Path:
+    return Path(outputs) / EXPORT / pool

@@ -7,7 +7,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from study.data.demos import CLEAN, Dataset, DefectLabel
-from study.recording.style import EYE, TABLE_COLUMNS
+from study.recording.style import AUDIT_TABLE_COLUMNS, EYE, TABLE_COLUMNS
 
 
 def _highlight(curation: pd.DataFrame, shown: list[str]) -> str | None:
@@ -69,7 +69,12 @@ def blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_roll
         series.append(
             rrb.TimeSeriesView(name="rollout gripper", origin="rollouts", contents=["+ $origin/**"])
         )
-    tables = rrb.Tabs(
+    return layout([scene, evaluation], series, score_tables(TABLE_COLUMNS))
+
+
+def score_tables(columns: list[str]) -> rrb.Tabs:
+    """The per-demo score table (markdown), the same rows by rank (dataframe, `columns`), the summary."""
+    return rrb.Tabs(
         rrb.TextDocumentView(name="score table", origin="curation/table"),
         rrb.DataframeView(
             name="scores by rank",
@@ -77,17 +82,37 @@ def blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_roll
             contents=["+ $origin"],
             query=rrb.archetypes.DataframeQuery(
                 timeline="rank",
-                select=["rank", *(f"/curation/scores:{c}" for c in TABLE_COLUMNS)],
+                select=["rank", *(f"/curation/scores:{c}" for c in columns)],
             ),
         ),
         rrb.TextDocumentView(name="summary", origin="curation/summary"),
     )
+
+
+def layout(scenes: list[rrb.View], series: list[rrb.View], tables: rrb.Tabs) -> rrb.Blueprint:
+    """3-D tabs on the left; time series over the tables on the right; the time panel collapsed."""
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Tabs(scene, evaluation),
+            rrb.Tabs(*scenes),
             rrb.Vertical(rrb.Tabs(*series), tables, row_shares=[1, 1]),
             column_shares=[3, 2],
         ),
         rrb.TimePanel(state="collapsed", timeline="step", play_state="paused"),
         collapse_panels=True,
     )
+
+
+def audit_blueprint(worst: str, best: str) -> rrb.Blueprint:
+    """An audit's layout, the study's arrangement: episodes in 3-D, the extremes' actions, the scores."""
+    scene = rrb.Spatial3DView(
+        name="episodes coloured by score (red = lowest, green = highest)", origin="/", contents=["+ demos/**"]
+    )
+    series = [
+        rrb.TimeSeriesView(
+            name=f"actions of {label} {episode}",
+            contents=[f"+ demos/{episode}/action"],
+            plot_legend=rrb.PlotLegend(corner="RightBottom"),
+        )
+        for label, episode in (("lowest-scoring", worst), ("highest-scoring", best))
+    ]
+    return layout([scene], series, score_tables(AUDIT_TABLE_COLUMNS))

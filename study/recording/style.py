@@ -31,3 +31,17 @@ DOT_RADIUS = 0.0018  # affected steps after the onset
 MAX_DOTS = 25
 TABLE_COLUMNS = ["demo_id", "score", "kept", "trained", "label"]
 EYE = rrb.EyeControls3D(position=(-0.12, -0.56, 0.30), look_target=(-0.02, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))
+
+# Audit recordings colour each episode by its score: worst red, middling amber, best green.
+SCORE_LOW = np.array([215, 50, 40, 255], dtype=np.uint8)
+SCORE_MID = np.array([240, 190, 50, 255], dtype=np.uint8)
+SCORE_HIGH = np.array([30, 170, 80, 255], dtype=np.uint8)
+AUDIT_TABLE_COLUMNS = ["episode_id", "score", "kept", "label"]
+
+
+def score_colors(quality: np.ndarray) -> np.ndarray:
+    """(n, 4) uint8 colours for scores ranked to [0, 1] (0 = worst): red -> amber -> green."""
+    q = np.clip(np.asarray(quality, dtype=np.float64), 0.0, 1.0)[:, None]
+    low = SCORE_LOW + (SCORE_MID.astype(float) - SCORE_LOW) * (q / 0.5)
+    high = SCORE_MID + (SCORE_HIGH.astype(float) - SCORE_MID) * ((q - 0.5) / 0.5)
+    return np.where(q < 0.5, low, high).round().astype(np.uint8)

@@ -1,0 +1,47 @@
+# Audit a dataset of your own: per-episode scores, a keep-list, and the export its tools take.
+#   python -m study.audit dataset.format=lerobot dataset.path=PATH metric=knn
+#   python -m study.audit -m dataset.format=robomimic dataset.path=FILE.hdf5 metric=knn,iforest,alignment
+defaults:
+  - audit_schema
+  - metric: knn
+  - rerun: save
+  - override hydra/job_logging: stdout   # console only: a rejected dataset leaves no file behind
+  - _self_
+
+seed: 42     # iforest's trees and knn's reference subset (> 10^4 episodes) follow it; the study's default
+threads: 1   # BLAS threads per audit, so the jobs of a sweep never oversubscribe the cores
+
+paths:
+  outputs: outputs   # relative paths are taken from the project root, as for study.run
+
+dataset:
+  format: lerobot    # lerobot (a v3.0 dataset folder) | robomimic (an .hdf5 file)
+  path: ???          # relative paths are taken from the working directory
+  name: null         # the output folder's name; null: the folder or file name without its suffix
+  state: null        # feature name(s) concatenated into the state; null: observation.state | every low-dim obs/<key>
+  action: null       # feature name(s) of the action; null: action | actions
+  fps: null          # frames per second; null: the dataset's (info.json fps, env_args control_freq)
+  keep_fraction: 0.8 # keep the best 80%: a first pass that drops the worst fifth; set it to your budget
+  xyz_columns: null  # state columns drawn as 3-D paths in the recording; null: the first three
+  labels:
+    source: none     # none | filter_keys (robomimic mask/<key>) | csv (columns episode_id, label)
+    keys: [better, okay, worse]   # the filter keys that are labels: robomimic's multi-human operator grades
+    csv: null
+    positive: [better, clean]     # good demos: "better" operators (robomimic MH), "clean" (study exports)
+
+sim:
+  dt: ${reciprocal:${dataset.fps}}   # metrics read a sample rate as 1 / sim.dt: here the dataset's frame period
+
+export:
+  robomimic: copy               # mask/<filter_key> goes into a copy (curated.hdf5) | in_place | off
+  filter_key: audit_${metric.name}
+
+hydra:
+  output_subdir: null           # no .hydra folder: config.yaml is written beside the results, once they exist
+  run:
+    dir: ${project_path:${paths.outputs}}/audit/${dataset_name:${dataset.path},${dataset.name}}/${metric.name}
+  sweep:
+    dir: ${project_path:${paths.outputs}}/audit/${dataset_name:${dataset.path},${dataset.name}}
+    subdir: ${metric.name}
+  job:
+    chdir: false

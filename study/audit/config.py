@@ -1,0 +1,121 @@
+"""Structured-config schema of an audit (`conf/audit.yaml`), registered in Hydra's ConfigStore.
+
+The dataclasses are plain values with range checks in `__post_init__`; only
+`register` touches Hydra. `dataset.state` / `dataset.action` take one feature
+name or a list (concatenated in that order); null means the format's default.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, OmegaConf
+
+from study.checks import require, require_int
+from study.data.formats import FORMATS
+from study.pipeline.config import PathsConfig
+from study.pipeline.config import register as register_study
+from study.recording.stream import RerunConfig
+
+LABEL_SOURCES = ("none", "filter_keys", "csv")
+EXPORT_MODES = ("copy", "in_place", "off")
+
+
+@dataclass
+class LabelsConfig:
+    """Where real quality labels come from, and which of them mean a good demo."""
+
+    source: str = "none"  # none | filter_keys | csv
+    keys: list[str] = field(
+        default_factory=lambda: ["better", "okay", "worse"]
+    )  # filter keys that are labels
+    csv: str | None = None  # a CSV with columns episode_id, label
+    positive: list[str] = field(default_factory=lambda: ["better", "clean"])  # labels of good demos
+
+    def __post_init__(self) -> None:
+        require(self.source in LABEL_SOURCES, "dataset.labels.source", self.source, " | ".join(LABEL_SOURCES))
+        require(self.source != "csv" or bool(self.csv), "dataset.labels.csv", self.csv, "a CSV path")
+        require(
+            self.source != "filter_keys" or bool(self.keys), "dataset.labels.keys", self.keys, "filter keys"
+        )
+        require(bool(self.positive), "dataset.labels.positive", self.positive, "at least one label")
+
+
+@dataclass
+class DatasetConfig:
+    """The dataset to audit and how to read it."""
+
+    format: str = "lerobot"  # lerobot | robomimic
+    path: str = MISSING  # relative paths are taken from the working directory
+    name: str | None = None  # output folder name; null: the file or folder name without suffix
+    state: Any = None  # feature name(s); null: observation.state | every low-dim obs/<key>
+    action: Any = None  # feature name(s); null: action | actions
+    fps: float | None = None  # null: the dataset's own (LeRobot info.json fps, robomimic control_freq)
+    keep_fraction: float = 0.8
+    xyz_columns: list[int] | None = None  # state columns drawn as the 3-D path; null: the first three
+    labels: LabelsConfig = field(default_factory=LabelsConfig)
+
+    def __post_init__(self) -> None:
+        require(self.format in FORMATS, "dataset.format", self.format, " | ".join(FORMATS))
+        require(0.0 < self.keep_fraction <= 1.0, "dataset.keep_fraction", self.keep_fraction, "(0, 1]")
+        require(self.fps is None or self.fps > 0, "dataset.fps", self.fps, "> 0 or null")
+        for column in self.xyz_columns or []:
+            require_int("dataset.xyz_columns", column, 0)
+
+    @property
+    def resolved_path(self) -> Path:
+        return Path(self.path).expanduser().resolve()
+
+
+@dataclass
+class ExportConfig:
+    """The keep-list in the form the dataset's own tools take."""
+
+    robomimic: str = "copy"  # copy | in_place | off: where mask/<filter_key> is written
+    filter_key: str = "audit_keep"
+
+    def __post_init__(self) -> None:
+        require(self.robomimic in EXPORT_MODES, "export.robomimic", self.robomimic, " | ".join(EXPORT_MODES))
+        require(
+            bool(self.filter_key) and "/" not in self.filter_key,
+            "export.filter_key",
+            self.filter_key,
+            "a name without '/'",
+        )
+
+
+@dataclass
+class FramePeriod:
+    dt: float = MISSING  # the metric group reads a sample rate as 1 / sim.dt
+
+
+@dataclass
+class AuditConfig:
+    seed: int = 42
+    threads: int = 1
+    paths: PathsConfig = field(default_factory=PathsConfig)
+    dataset: DatasetConfig = field(default_factory=DatasetConfig)
+    metric: Any = MISSING
+    sim: FramePeriod = field(default_factory=FramePeriod)
+    export: ExportConfig = field(default_factory=ExportConfig)
+    rerun: RerunConfig = field(default_factory=RerunConfig)
+
+    def __post_init__(self) -> None:
+        require_int("seed", self.seed, 0)
+        require_int("threads", self.threads, 1)
+
+
+def dataset_name(path: str, name: str | None) -> str:
+    """The audit's folder name: `name`, or the dataset's file or folder name without its suffix."""
+    return str(name) if name else Path(str(path)).expanduser().resolve().stem
+
+
+def register() -> None:
+    """The schema, and the study's resolvers (project_path, reciprocal) plus dataset_name."""
+    register_study()
+    ConfigStore.instance().store(name="audit_schema", node=AuditConfig)
+    if not OmegaConf.has_resolver("dataset_name"):
+        OmegaConf.register_new_resolver("dataset_name", dataset_name)

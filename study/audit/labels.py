@@ -1,0 +1,132 @@
+"""Real quality labels of a dataset's episodes, and the detection AUROC of the scores against them.
+
+Labels come from robomimic filter keys (the multi-human datasets list their
+operators' demos under `better`, `okay` and `worse`) or from a CSV with
+columns `episode_id` and `label`. An episode id in the CSV is the format's id
+(LeRobot's episode_index, robomimic's demo_N) or the episode's integer index.
+`positive` names the labels of good demos; every other label counts as bad,
+and episodes without a label are left out of the AUROC.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from study.audit.config import LabelsConfig
+from study.data.formats import Episodes, dataset_error, filter_keys
+from study.metrics.detection import auroc
+
+
+@dataclass(frozen=True)
+class EpisodeLabels:
+    by_id: dict[str, str]  # episode id -> label
+    positive: frozenset[str]
+    source: str  # where they were read, for the report
+
+
+def read_labels(cfg: LabelsConfig, episodes: Episodes) -> EpisodeLabels | None:
+    """The labels `cfg` asks for, checked against the episodes; None for source=none."""
+    if cfg.source == "none":
+        return None
+    if cfg.source == "filter_keys":
+        if episodes.format != "robomimic":
+            raise dataset_error(
+                episodes.source,
+                "dataset.labels.source=filter_keys needs a robomimic file (LeRobot has no filter keys)",
+                "give the labels as a CSV: dataset.labels.source=csv dataset.labels.csv=<path>",
+            )
+        by_id, source = (
+            _from_filter_keys(episodes, cfg.keys),
+            f"{episodes.source} mask/{{{','.join(cfg.keys)}}}",
+        )
+    else:
+        path = Path(str(cfg.csv)).expanduser().resolve()
+        by_id, source = _from_csv(path, episodes), str(path)
+    labels = EpisodeLabels(by_id, frozenset(cfg.positive), source)
+    good = sum(v in labels.positive for v in by_id.values())
+    if good == 0 or good == len(by_id):
+        found = ", ".join(sorted(set(by_id.values())))
+        raise dataset_error(
+            source,
+            f"an AUROC needs good and bad demos, but positive={sorted(labels.positive)} marks {good} "
+            f"of the {len(by_id)} labelled episodes good (labels found: {found})",
+            "set dataset.labels.positive to the labels of good demos",
+        )
+    return labels
+
+
+def _from_filter_keys(episodes: Episodes, keys: Sequence[str]) -> dict[str, str]:
+    masks = filter_keys(episodes.source)
+    missing = [k for k in keys if k not in masks]
+    if missing:
+        raise dataset_error(
+            episodes.source,
+            f"no filter key mask/{missing[0]} (the file has: {', '.join(sorted(masks)) or 'none'})",
+            "list the label filter keys with dataset.labels.keys=[...]",
+        )
+    known, out = set(episodes.ids), {}
+    for key in keys:
+        for demo in masks[key]:
+            if demo not in known:
+                raise dataset_error(
+                    episodes.source, f"mask/{key} lists a demo the file lacks", "fix the mask", demo
+                )
+            if demo in out:
+                raise dataset_error(
+                    episodes.source,
+                    f"listed under both mask/{out[demo]} and mask/{key}",
+                    "choose label keys that do not overlap (dataset.labels.keys)",
+                    demo,
+                )
+            out[demo] = key
+    return out
+
+
+def _from_csv(path: Path, episodes: Episodes) -> dict[str, str]:
+    if not path.is_file():
+        raise dataset_error(path, "missing file", "point dataset.labels.csv at a CSV of episode_id,label")
+    table = pd.read_csv(path, dtype=str, keep_default_na=False)
+    missing = [c for c in ("episode_id", "label") if c not in table.columns]
+    if missing:
+        raise dataset_error(
+            path, f"missing column(s) {', '.join(missing)}", "give columns episode_id and label"
+        )
+    lookup = {i: i for i in episodes.ids} | {
+        str(n): i for n, i in zip(episodes.indices, episodes.ids, strict=True)
+    }
+    out: dict[str, str] = {}
+    for row, (raw, label) in enumerate(zip(table["episode_id"], table["label"], strict=True), start=2):
+        episode = lookup.get(raw.strip())
+        if episode is None:
+            raise dataset_error(path, f"line {row}: the dataset has no episode {raw!r}", "fix the episode id")
+        if episode in out:
+            raise dataset_error(path, f"line {row}: a second label for this episode", "keep one", episode)
+        out[episode] = label.strip()
+    return out
+
+
+def detection(scores: np.ndarray, ids: Sequence[str], labels: EpisodeLabels) -> dict[str, object]:
+    """AUROC of good (positive) against bad labelled episodes, and of good against each bad label."""
+    index = {i: n for n, i in enumerate(ids)}
+    labelled = [i for i in ids if i in labels.by_id]
+    values = np.array([labels.by_id[i] for i in labelled], dtype=object)
+    picked = np.asarray(scores, dtype=np.float64)[[index[i] for i in labelled]]
+    good = np.isin(values, list(labels.positive))
+    by_label = {
+        name: auroc(picked[good | (values == name)], good[good | (values == name)])
+        for name in sorted(set(values[~good].tolist()))
+    }
+    return {
+        "source": labels.source,
+        "positive": sorted(labels.positive),
+        "n_labelled": len(labelled),
+        "n_positive": int(good.sum()),
+        "counts": {str(k): int(v) for k, v in zip(*np.unique(values, return_counts=True), strict=True)},
+        "auroc": auroc(picked, good),
+        "auroc_by_label": by_label,
+    }

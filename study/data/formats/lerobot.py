@@ -1,0 +1,438 @@
+"""LeRobot v3.0 datasets, read and written with pyarrow and pandas (no `lerobot` package).
+
+The layout (LeRobotDataset v3.0, as lerobot's `datasets/utils.py` and
+`dataset_metadata.py` define it):
+
+    meta/info.json                            codebase_version "v3.0", fps, features (dtype, shape, names),
+                                              data_path template, chunks_size, total_episodes/frames/tasks
+    meta/stats.json                           per feature: min, max, mean, std, count
+    meta/tasks.parquet                        index `task` (the instruction), column `task_index`
+    meta/episodes/chunk-XXX/file-XXX.parquet  one row per episode: episode_index, tasks, length,
+                                              data/chunk_index, data/file_index, dataset_from_index,
+                                              dataset_to_index, meta/episodes/chunk_index, .../file_index,
+                                              stats/<feature>/<stat>
+    data/chunk-XXX/file-XXX.parquet           one row per frame, several episodes per file and several
+                                              files per chunk: the feature columns plus timestamp,
+                                              frame_index, episode_index, index, task_index
+
+A feature of shape (k,) is a list column of k values (a fixed-size list when
+written by `datasets`); a feature of shape (1,) is a plain scalar column.
+The reader finds each episode through meta/episodes, never through file names.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from study.data.formats.episodes import Episodes, as_columns, check_episode, dataset_error, feature_list
+
+CODEBASE_VERSION = "v3.0"
+INFO, STATS, TASKS, EPISODES_DIR = "meta/info.json", "meta/stats.json", "meta/tasks.parquet", "meta/episodes"
+CHUNK_FILE = "chunk-{chunk_index:03d}/file-{file_index:03d}"
+EPISODES_PATH = f"{EPISODES_DIR}/{CHUNK_FILE}.parquet"
+DATA_PATH = f"data/{CHUNK_FILE}.parquet"
+DEFAULT_STATE, DEFAULT_ACTION = "observation.state", "action"
+FRAME_FEATURES = {  # added to every frame by lerobot (DEFAULT_FEATURES)
+    "timestamp": "float32",
+    "frame_index": "int64",
+    "episode_index": "int64",
+    "index": "int64",
+    "task_index": "int64",
+}
+EPISODE_COLUMNS = (
+    "episode_index",
+    "length",
+    "data/chunk_index",
+    "data/file_index",
+    "dataset_from_index",
+    "dataset_to_index",
+)
+NOT_NUMERIC = ("image", "video", "string")
+CONVERT_FIX = (
+    "convert it to v3.0 with lerobot's converter "
+    "(python -m lerobot.datasets.v30.convert_dataset_v21_to_v30 --repo-id=<id>)"
+)
+
+
+# ---------------------------------------------------------------- reading
+
+
+def read_lerobot(
+    root: Path | str, state: str | Sequence[str] | None = None, action: str | Sequence[str] | None = None
+) -> Episodes:
+    """Every episode of the LeRobot v3.0 dataset at `root`, states and actions by feature name."""
+    root = Path(root)
+    info = read_info(root)
+    state_features = feature_list(state, [DEFAULT_STATE])
+    action_features = feature_list(action, [DEFAULT_ACTION])
+    widths = {name: _vector_width(root, info, name) for name in (*state_features, *action_features)}
+    meta = _episode_table(root)
+    parts: dict[int, dict[str, np.ndarray]] = {}
+    for (chunk, file), rows in meta.groupby(["data/chunk_index", "data/file_index"], sort=True):
+        path = root / str(info["data_path"]).format(chunk_index=int(chunk), file_index=int(file))
+        parts.update(_read_data_file(path, rows, widths, int(rows["episode_index"].iloc[0])))
+    states, actions = [], []
+    what = (" + ".join(state_features), " + ".join(action_features))
+    for index in meta["episode_index"]:
+        part = parts[int(index)]
+        s = np.concatenate([part[n] for n in state_features], axis=1)
+        a = np.concatenate([part[n] for n in action_features], axis=1)
+        check_episode(root, int(index), s, a, what)
+        states.append(s)
+        actions.append(a)
+    indices = tuple(int(i) for i in meta["episode_index"])
+    return Episodes(
+        source=root,
+        format="lerobot",
+        ids=tuple(str(i) for i in indices),
+        indices=indices,
+        states=tuple(states),
+        actions=tuple(actions),
+        state_features=state_features,
+        action_features=action_features,
+        action_names=tuple(n for f in action_features for n in _column_names(info, f, widths[f])),
+        fps=float(info["fps"]) if info.get("fps") is not None else None,
+    )
+
+
+def read_info(root: Path) -> dict[str, Any]:
+    """meta/info.json, checked for the v3.0 layout."""
+    path = root / INFO
+    if not path.is_file():
+        hint = " (a v2.x dataset has meta/episodes.jsonl instead)" if (root / "meta").is_dir() else ""
+        raise dataset_error(
+            path,
+            f"missing file{hint}",
+            "point dataset.path at the root folder of a LeRobot v3.0 dataset (it holds meta/ and data/)",
+        )
+    try:
+        info = json.loads(path.read_text())
+    except ValueError as err:
+        raise dataset_error(path, f"not valid JSON ({err})", "restore the file from the dataset") from None
+    version = str(info.get("codebase_version", "<missing>"))
+    if not version.startswith("v3."):
+        raise dataset_error(
+            path, f"unsupported codebase_version {version!r} (this reader needs v3.x)", CONVERT_FIX
+        )
+    for key in ("features", "data_path"):
+        if key not in info:
+            raise dataset_error(path, f"no {key!r} entry", "restore meta/info.json from the dataset")
+    return info
+
+
+def _vector_width(root: Path, info: dict[str, Any], name: str) -> int:
+    """Columns of a numeric 1-D feature; a clear error for a missing or non-numeric one."""
+    features = info["features"]
+    numeric = sorted(k for k, v in features.items() if v.get("dtype") not in NOT_NUMERIC)
+    if name not in features:
+        raise dataset_error(
+            root / INFO,
+            f"no feature {name!r} (numeric features: {', '.join(numeric)})",
+            "select features that exist with dataset.state=... and dataset.action=...",
+        )
+    spec = features[name]
+    shape = list(spec.get("shape") or [1])
+    if spec.get("dtype") in NOT_NUMERIC or len(shape) != 1:
+        raise dataset_error(
+            root / INFO,
+            f"feature {name!r} is {spec.get('dtype')} of shape {shape}, not a numeric vector",
+            f"select numeric vector features (one of {', '.join(numeric)})",
+        )
+    return int(shape[0])
+
+
+def _episode_table(root: Path) -> pd.DataFrame:
+    """All rows of meta/episodes/*/*.parquet (the episode-boundary columns), sorted by episode_index."""
+    files = sorted((root / EPISODES_DIR).glob("chunk-*/file-*.parquet"))
+    if not files:
+        raise dataset_error(
+            root / EPISODES_PATH.format(chunk_index=0, file_index=0),
+            "missing file: the dataset has no episode metadata",
+            "copy the whole dataset, including meta/episodes/",
+        )
+    tables = []
+    for path in files:
+        missing = [c for c in EPISODE_COLUMNS if c not in pq.read_schema(path).names]
+        if missing:
+            raise dataset_error(
+                path, f"missing column(s) {', '.join(missing)}", "rewrite the episode metadata with lerobot"
+            )
+        tables.append(pq.read_table(path, columns=list(EPISODE_COLUMNS)).to_pandas())
+    meta = pd.concat(tables, ignore_index=True).sort_values("episode_index", kind="stable")
+    duplicated = meta["episode_index"].duplicated()
+    if duplicated.any():
+        raise dataset_error(
+            root / EPISODES_DIR,
+            "episode listed twice in the episode metadata",
+            "remove the duplicate row",
+            int(meta.loc[duplicated, "episode_index"].iloc[0]),
+        )
+    return meta.reset_index(drop=True)
+
+
+def _read_data_file(
+    path: Path, rows: pd.DataFrame, widths: dict[str, int], first_episode: int
+) -> dict[int, dict[str, np.ndarray]]:
+    """The frames of the episodes in `rows`, from one data file, per episode and feature, in frame order."""
+    if not path.is_file():
+        raise dataset_error(
+            path, "missing file (the episode metadata points here)", "copy the whole dataset", first_episode
+        )
+    columns = ["episode_index", "frame_index", *widths]
+    missing = [c for c in columns if c not in pq.read_schema(path).names]
+    if missing:
+        raise dataset_error(
+            path,
+            f"missing column(s) {', '.join(missing)}",
+            "select features stored in the data files (dataset.state, dataset.action)",
+        )
+    table = pq.read_table(path, columns=columns)
+    episode = table["episode_index"].to_numpy()
+    frame = table["frame_index"].to_numpy()
+    order = np.lexsort((frame, episode))
+    matrices = {n: _matrix(path, table[n], w, n, episode, frame)[order] for n, w in widths.items()}
+    episode = episode[order]
+    out = {}
+    for index, length in zip(rows["episode_index"], rows["length"], strict=True):
+        start, stop = np.searchsorted(episode, [index, index + 1])
+        if stop - start != length:
+            raise dataset_error(
+                path,
+                f"the episode metadata gives length {length} but this file holds {stop - start} frames",
+                "the metadata and the data disagree: re-create the dataset's meta/episodes with lerobot",
+                int(index),
+            )
+        out[int(index)] = {n: m[start:stop] for n, m in matrices.items()}
+    return out
+
+
+def _matrix(
+    path: Path, column: pa.ChunkedArray, width: int, name: str, episode: np.ndarray, frame: np.ndarray
+) -> np.ndarray:
+    """(rows, width) float64 of a scalar or list column; nulls and wrong widths are errors."""
+    array = column.combine_chunks()
+    if array.null_count:
+        row = int(np.flatnonzero(array.is_null().to_numpy(zero_copy_only=False))[0])
+        raise dataset_error(
+            path,
+            f"{name} is null at frame {int(frame[row])} ({array.null_count} null frames in this file), "
+            "so the episode has fewer values of it than frames",
+            "fill those frames or drop them (or the episode)",
+            int(episode[row]),
+        )
+    kind = array.type
+    if pa.types.is_fixed_size_list(kind) or pa.types.is_list(kind) or pa.types.is_large_list(kind):
+        sizes = pc.list_value_length(array).to_numpy(zero_copy_only=False)
+        values = pc.list_flatten(array)
+        bad = np.flatnonzero(sizes != width)
+        if len(bad):
+            row = int(bad[0])
+            raise dataset_error(
+                path,
+                f"{name} has {int(sizes[row])} values at frame {int(frame[row])}, not the {width} "
+                "meta/info.json declares",
+                "make every frame of the feature the shape meta/info.json declares",
+                int(episode[row]),
+            )
+        if values.null_count:  # a null inside a vector: report the frame it sits in
+            first = int(np.flatnonzero(values.is_null().to_numpy(zero_copy_only=False))[0])
+            row = int(pc.list_parent_indices(array).to_numpy()[first])
+            raise dataset_error(
+                path,
+                f"{name} holds a null value at frame {int(frame[row])}",
+                "fill the missing values or drop the episode",
+                int(episode[row]),
+            )
+        return values.to_numpy(zero_copy_only=False).astype(np.float64).reshape(-1, width)
+    if width != 1 or not (pa.types.is_integer(kind) or pa.types.is_floating(kind)):
+        raise dataset_error(
+            path, f"{name} is a {kind} column, not a vector of {width}", "select numeric vector features"
+        )
+    return as_columns(array.to_numpy(zero_copy_only=False).astype(np.float64))
+
+
+def _column_names(info: dict[str, Any], feature: str, width: int) -> list[str]:
+    """Per-column names from meta/info.json (a list, or a dict of lists), else `feature[i]`."""
+    names = info["features"][feature].get("names")
+    if isinstance(names, dict):
+        names = [n for group in names.values() for n in (group if isinstance(group, list) else [group])]
+    if isinstance(names, list) and len(names) == width:
+        return [str(n) for n in names]
+    return [f"{feature}[{i}]" for i in range(width)]
+
+
+# ---------------------------------------------------------------- writing
+
+
+@dataclass(frozen=True)
+class Layout:
+    """How a written dataset is split: episodes per data file, files per chunk (lerobot's chunks_size)."""
+
+    episodes_per_file: int = 100
+    chunks_size: int = 1000
+
+    def __post_init__(self) -> None:
+        if self.episodes_per_file < 1 or self.chunks_size < 1:
+            raise ValueError("episodes_per_file and chunks_size must be >= 1")
+
+    def place(self, file_number: int) -> dict[str, int]:
+        return {"chunk_index": file_number // self.chunks_size, "file_index": file_number % self.chunks_size}
+
+
+def write_lerobot(
+    root: Path,
+    episodes: Episodes,
+    *,
+    state_names: Sequence[str],
+    action_names: Sequence[str],
+    fps: float,
+    task: str,
+    robot_type: str | None = None,
+    layout: Layout = Layout(),
+) -> None:
+    """Write `episodes` as a LeRobot v3.0 dataset into `root`, a new or empty folder.
+
+    States become `observation.state`, actions `action`, both float64 (a dtype
+    lerobot accepts) so that values read back are exactly the ones written.
+    Episode indices are renumbered 0..n-1 in the given order, as lerobot requires.
+    """
+    root.mkdir(parents=True, exist_ok=True)
+    if any(root.iterdir()):
+        raise ValueError(f"{root} is not empty: a LeRobot dataset is written into a new folder")
+    features = {
+        DEFAULT_STATE: _vector_feature(episodes.states, state_names),
+        DEFAULT_ACTION: _vector_feature(episodes.actions, action_names),
+        **{k: {"dtype": v, "shape": [1], "names": None} for k, v in FRAME_FEATURES.items()},
+    }
+    lengths = np.array([len(s) for s in episodes.states], dtype=np.int64)
+    bounds = np.concatenate([[0], np.cumsum(lengths)])
+    rows, episode_stats = [], []
+    n_files = -(-len(episodes) // layout.episodes_per_file)
+    for number in range(n_files):
+        place = layout.place(number)
+        chosen = range(
+            number * layout.episodes_per_file, min(len(episodes), (number + 1) * layout.episodes_per_file)
+        )
+        frames = _frame_table(episodes, chosen, bounds, fps)
+        path = root / DATA_PATH.format(**place)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pq.write_table(frames, path)
+        for e in chosen:
+            part = frames.slice(int(bounds[e] - bounds[chosen[0]]), int(lengths[e]))
+            episode_stats.append(_stats(part, features))
+            rows.append(_episode_row(e, task, lengths[e], bounds, place))
+    _write_episode_metadata(root, rows, episode_stats, layout)
+    pd.DataFrame({"task_index": [0]}, index=pd.Index([task], name="task")).to_parquet(root / TASKS)
+    (root / STATS).write_text(json.dumps(_stats(_all_frames(root, n_files, layout), features), indent=4))
+    info = {
+        "codebase_version": CODEBASE_VERSION,
+        "robot_type": robot_type,
+        "total_episodes": len(episodes),
+        "total_frames": int(bounds[-1]),
+        "total_tasks": 1,
+        "chunks_size": layout.chunks_size,
+        "data_files_size_in_mb": 100,
+        "video_files_size_in_mb": 200,
+        "fps": int(fps) if float(fps).is_integer() else float(fps),
+        "splits": {"train": f"0:{len(episodes)}"},
+        "data_path": DATA_PATH,
+        "video_path": None,
+        "features": features,
+    }
+    (root / INFO).write_text(json.dumps(info, indent=4))
+
+
+def _vector_feature(arrays: Sequence[np.ndarray], names: Sequence[str]) -> dict[str, Any]:
+    width = arrays[0].shape[1]
+    if len(names) != width:
+        raise ValueError(f"{len(names)} column names for a feature of {width} columns")
+    return {"dtype": "float64", "shape": [width], "names": list(names)}
+
+
+def _vectors(arrays: list[np.ndarray]) -> pa.FixedSizeListArray:
+    stacked = np.concatenate(arrays).astype(np.float64)
+    return pa.FixedSizeListArray.from_arrays(pa.array(stacked.reshape(-1)), stacked.shape[1])
+
+
+def _frame_table(episodes: Episodes, chosen: range, bounds: np.ndarray, fps: float) -> pa.Table:
+    frame = np.concatenate([np.arange(len(episodes.states[e])) for e in chosen]).astype(np.int64)
+    episode = np.concatenate([np.full(len(episodes.states[e]), e) for e in chosen]).astype(np.int64)
+    return pa.table(
+        {
+            DEFAULT_STATE: _vectors([episodes.states[e] for e in chosen]),
+            DEFAULT_ACTION: _vectors([episodes.actions[e] for e in chosen]),
+            "timestamp": pa.array((frame / fps).astype(np.float32)),
+            "frame_index": pa.array(frame),
+            "episode_index": pa.array(episode),
+            "index": pa.array(np.arange(bounds[chosen[0]], bounds[chosen[-1] + 1], dtype=np.int64)),
+            "task_index": pa.array(np.zeros(len(frame), dtype=np.int64)),
+        }
+    )
+
+
+def _stats(frames: pa.Table, features: dict[str, Any]) -> dict[str, dict[str, list]]:
+    """min, max, mean, std (ddof 0) and count of each feature over the given frames."""
+    out = {}
+    for name, spec in features.items():
+        column = frames[name].combine_chunks()
+        if pa.types.is_fixed_size_list(column.type):
+            values = column.flatten().to_numpy().reshape(-1, spec["shape"][0])
+        else:
+            values = column.to_numpy().astype(np.float64)[:, None]
+        out[name] = {
+            "min": values.min(axis=0).tolist(),
+            "max": values.max(axis=0).tolist(),
+            "mean": values.mean(axis=0).tolist(),
+            "std": values.std(axis=0).tolist(),
+            "count": [len(values)],
+        }
+    return out
+
+
+def _episode_row(e: int, task: str, length: int, bounds: np.ndarray, place: dict[str, int]) -> dict:
+    return {
+        "episode_index": e,
+        "tasks": [task],
+        "length": int(length),
+        "data/chunk_index": place["chunk_index"],
+        "data/file_index": place["file_index"],
+        "dataset_from_index": int(bounds[e]),
+        "dataset_to_index": int(bounds[e + 1]),
+    }
+
+
+def _write_episode_metadata(root: Path, rows: list[dict], stats: list[dict], layout: Layout) -> None:
+    """meta/episodes/chunk-000/file-XXX.parquet, `episodes_per_file` rows per file, with flattened stats."""
+    for number in range(-(-len(rows) // layout.episodes_per_file)):
+        place = layout.place(number)
+        part = slice(number * layout.episodes_per_file, (number + 1) * layout.episodes_per_file)
+        columns: dict[str, list] = {}
+        for row, episode_stats in zip(rows[part], stats[part], strict=True):
+            row = {
+                **row,
+                "meta/episodes/chunk_index": place["chunk_index"],
+                "meta/episodes/file_index": place["file_index"],
+            }
+            for feature, values in episode_stats.items():
+                row.update({f"stats/{feature}/{stat}": v for stat, v in values.items()})
+            for key, value in row.items():
+                columns.setdefault(key, []).append(value)
+        path = root / EPISODES_PATH.format(**place)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pq.write_table(pa.table(columns), path)
+
+
+def _all_frames(root: Path, n_files: int, layout: Layout) -> pa.Table:
+    return pa.concat_tables(
+        [pq.read_table(root / DATA_PATH.format(**layout.place(i))) for i in range(n_files)]
+    )

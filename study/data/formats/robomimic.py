@@ -1,0 +1,237 @@
+"""robomimic HDF5 datasets, read and written with h5py (no `robomimic` package).
+
+The layout (robomimic docs, "Dataset Structure"):
+
+    data                      group; attributes `total` (state-action samples in all) and `env_args` (JSON:
+                              env_name, type, env_kwargs)
+    data/demo_N               one group per trajectory; attribute `num_samples`
+    data/demo_N/actions       (N, A) actions         data/demo_N/rewards   (N,)   data/demo_N/dones  (N,)
+    data/demo_N/states        (N, D) raw simulator states (dummy values outside robosuite)
+    data/demo_N/obs/<key>     (N, ...) one dataset per observation key; next_obs/<key> the same, one step on
+    mask/<filter_key>         1-D array of demo names (bytes): a named subset of the demos
+
+robomimic orders demos by the integer in their name; so do we. A state is the
+concatenation of `obs/<key>` datasets (every low-dimensional one, sorted by
+key, unless chosen by name); images (3 or more dimensions) are skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from study.atomic import atomic_path
+from study.data.formats.episodes import Episodes, as_columns, check_episode, dataset_error, feature_list
+
+DEMO = re.compile(r"^demo_(\d+)$")
+DEFAULT_ACTION = "actions"
+OBS = "obs"
+
+
+# ---------------------------------------------------------------- reading
+
+
+def read_robomimic(
+    path: Path | str, state: str | Sequence[str] | None = None, action: str | Sequence[str] | None = None
+) -> Episodes:
+    """Every demo of the robomimic file at `path`; state and action datasets named relative to a demo."""
+    path = Path(path)
+    with _open(path) as f:
+        names = demo_names(f, path)
+        first = f["data"][names[0]]
+        state_keys = feature_list(state, _low_dim_obs(first, path, names[0]))
+        action_keys = feature_list(action, [DEFAULT_ACTION])
+        what = (" + ".join(state_keys), " + ".join(action_keys))
+        states, actions = [], []
+        for name in names:
+            demo = f["data"][name]
+            s = _concatenated(demo, state_keys, path, name)
+            a = _concatenated(demo, action_keys, path, name)
+            check_episode(path, name, s, a, what)
+            samples = demo.attrs.get("num_samples")
+            if samples is not None and int(samples) != len(a):
+                raise dataset_error(
+                    path,
+                    f"attribute num_samples is {int(samples)} but {what[1]} has {len(a)} steps",
+                    "set num_samples to the number of steps (robomimic reads it to index samples)",
+                    name,
+                )
+            states.append(s)
+            actions.append(a)
+        fps = _control_freq(f["data"].attrs.get("env_args"))
+    widths = actions[0].shape[1]
+    return Episodes(
+        source=path,
+        format="robomimic",
+        ids=tuple(names),
+        indices=tuple(demo_index(n) for n in names),
+        states=tuple(states),
+        actions=tuple(actions),
+        state_features=state_keys,
+        action_features=action_keys,
+        action_names=tuple(f"{what[1]}[{i}]" for i in range(widths)),
+        fps=fps,
+    )
+
+
+def _open(path: Path) -> h5py.File:
+    if not path.is_file():
+        raise dataset_error(path, "missing file", "point dataset.path at a robomimic .hdf5 file")
+    try:
+        return h5py.File(path, "r")
+    except OSError as err:
+        raise dataset_error(
+            path, f"not a readable HDF5 file ({err})", "point dataset.path at a robomimic .hdf5 file"
+        ) from None
+
+
+def demo_index(name: str) -> int:
+    return int(DEMO.match(name).group(1))
+
+
+def demo_names(f: h5py.File, path: Path) -> list[str]:
+    """The `data/demo_N` groups, ordered by N."""
+    if "data" not in f or not isinstance(f["data"], h5py.Group):
+        raise dataset_error(
+            path, "no group 'data'", "a robomimic file keeps its trajectories under data/demo_N"
+        )
+    names = sorted((k for k in f["data"] if DEMO.match(k)), key=demo_index)
+    if not names:
+        raise dataset_error(
+            path, "no data/demo_N groups", "a robomimic file keeps its trajectories under data/demo_N"
+        )
+    return names
+
+
+def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
+    """`obs/<key>` of every observation with at most 2 dimensions (not an image), sorted by key."""
+    if OBS not in demo:
+        raise dataset_error(
+            path, "no obs group", "select the state datasets by name with dataset.state=[...]", name
+        )
+    keys = [f"{OBS}/{k}" for k in sorted(demo[OBS]) if demo[OBS][k].ndim <= 2]
+    if not keys:
+        raise dataset_error(
+            path, "no low-dimensional observation keys", "select the state datasets with dataset.state", name
+        )
+    return keys
+
+
+def _concatenated(demo: h5py.Group, keys: Sequence[str], path: Path, name: str) -> np.ndarray:
+    """The datasets `keys` of one demo side by side, as (T, d) float64."""
+    parts = []
+    for key in keys:
+        node = demo.get(key)
+        if not isinstance(node, h5py.Dataset):
+            available = sorted(f"{OBS}/{k}" for k in demo.get(OBS, {})) + sorted(
+                k for k in demo if isinstance(demo[k], h5py.Dataset)
+            )
+            raise dataset_error(
+                path,
+                f"no dataset {key!r} (this demo has: {', '.join(available)})",
+                "select datasets that exist with dataset.state=[...] and dataset.action=...",
+                name,
+            )
+        parts.append(as_columns(node[()]).astype(np.float64))
+    lengths = {len(p) for p in parts}
+    if len(lengths) > 1:
+        sizes = ", ".join(f"{k}: {len(p)}" for k, p in zip(keys, parts, strict=True))
+        raise dataset_error(
+            path, f"datasets of different lengths ({sizes})", "every dataset needs one row per step", name
+        )
+    return np.concatenate(parts, axis=1)
+
+
+def _control_freq(env_args: Any) -> float | None:
+    """Frames per second from env_args (robosuite's env_kwargs.control_freq), if recorded."""
+    try:
+        freq = json.loads(env_args)["env_kwargs"]["control_freq"]
+        return float(freq)
+    except (TypeError, ValueError, KeyError):
+        return None
+
+
+def filter_keys(path: Path) -> dict[str, list[str]]:
+    """Every mask/<filter_key> of the file, as lists of demo names."""
+    with _open(path) as f:
+        if "mask" not in f:
+            return {}
+        return {k: [_text(v) for v in f["mask"][k][()]] for k in f["mask"]}
+
+
+def _text(value: bytes | str) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+# ---------------------------------------------------------------- writing
+
+
+def write_robomimic(
+    path: Path,
+    episodes: Episodes,
+    *,
+    obs_keys: Mapping[str, slice],
+    env_args: Mapping[str, Any],
+    masks: Mapping[str, Sequence[str]] | None = None,
+) -> None:
+    """Write `episodes` as a robomimic file at `path` (atomically), demos named demo_0..demo_{n-1}.
+
+    `obs_keys` splits each state into named observation keys (obs/<key>, and
+    next_obs/<key> one step ahead with the last step repeated); the full state
+    is also stored as `states`. Rewards are 0 (the testbed records none) and
+    `dones` is 1 on the last step. Values are float64, as read back exactly.
+    `masks` maps filter-key names to the demo names they list.
+    """
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
+        data = f.create_group("data")
+        for i, (states, actions) in enumerate(zip(episodes.states, episodes.actions, strict=True)):
+            demo = data.create_group(f"demo_{i}")
+            demo.attrs["num_samples"] = len(actions)
+            demo.create_dataset("actions", data=np.asarray(actions, np.float64))
+            demo.create_dataset("states", data=np.asarray(states, np.float64))
+            demo.create_dataset("rewards", data=np.zeros(len(actions)))
+            demo.create_dataset("dones", data=(np.arange(len(actions)) == len(actions) - 1).astype(np.int64))
+            following = np.concatenate([states[1:], states[-1:]])
+            for key, columns in obs_keys.items():
+                demo.create_dataset(f"{OBS}/{key}", data=np.asarray(states[:, columns], np.float64))
+                demo.create_dataset(f"next_obs/{key}", data=np.asarray(following[:, columns], np.float64))
+        data.attrs["total"] = int(sum(len(a) for a in episodes.actions))
+        data.attrs["env_args"] = json.dumps(dict(env_args))
+        for name, demos in (masks or {}).items():
+            f.create_dataset(f"mask/{name}", data=np.array(list(demos), dtype="S"))
+
+
+def add_filter_key(source: Path, name: str, demos: Sequence[str], copy_to: Path | None) -> Path:
+    """Write mask/<name> listing `demos` into a copy at `copy_to` (atomically), or into `source` itself.
+
+    An existing key of that name is replaced; demos must exist in the file.
+    """
+    with _open(source) as f:
+        unknown = sorted(set(demos) - set(demo_names(f, source)))
+    if unknown:
+        raise dataset_error(source, f"no demo {unknown[0]!r} for filter key {name!r}", "list existing demos")
+    if copy_to is None:
+        _write_mask(source, name, demos)
+        return source
+    with atomic_path(copy_to) as tmp:
+        shutil.copyfile(source, tmp)
+        _write_mask(tmp, name, demos)
+    return copy_to
+
+
+def _write_mask(path: Path, name: str, demos: Sequence[str]) -> None:
+    with h5py.File(path, "a") as f:
+        staged = f"mask/.{name}.new"
+        if staged in f:
+            del f[staged]
+        f.create_dataset(staged, data=np.array(list(demos), dtype="S"))
+        if f"mask/{name}" in f:
+            del f[f"mask/{name}"]
+        f.move(staged, f"mask/{name}")

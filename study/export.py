@@ -1,0 +1,66 @@
+"""`python -m study.export [key=value ...]`: a study pool as LeRobot v3.0 and robomimic datasets.
+
+Writes into outputs/export/<regime>-seed<seed>-n<pool>/: `<pool>_lerobot/`
+(a v3.0 dataset folder), `<pool>_robomimic.hdf5` (labels also as filter keys
+clean, defective and one per injector) and `labels.csv` (episode_id,
+study_id, label). Auditing either file with `python -m study.audit` gives the
+scores the study computes for the same pool, metric and seed.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import hydra
+from hydra.core.config_store import ConfigStore
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+from study.checks import require
+from study.data.defects import make_dataset
+from study.data.formats import FORMATS
+from study.data.formats.lerobot import Layout
+from study.data.formats.pool import export_pool
+from study.pipeline.config import PROJECT_ROOT, StudyConfig, register
+from study.pipeline.layout import pool_name
+
+log = logging.getLogger("study.export")
+
+
+@dataclass
+class PoolExportConfig:
+    formats: list[str] = field(default_factory=lambda: list(FORMATS))
+    episodes_per_file: int = 100
+    chunks_size: int = 1000
+
+    def __post_init__(self) -> None:
+        for name in self.formats:
+            require(name in FORMATS, "export.formats", self.formats, f"a list of {' | '.join(FORMATS)}")
+
+
+@dataclass
+class ExportAppConfig(StudyConfig):
+    export: PoolExportConfig = field(default_factory=PoolExportConfig)
+
+
+register()
+ConfigStore.instance().store(name="export_schema", node=ExportAppConfig)
+
+
+@hydra.main(version_base="1.3", config_path=str(PROJECT_ROOT / "conf"), config_name="export")
+def main(cfg: DictConfig) -> None:
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    regime, sim, defects = (OmegaConf.to_object(cfg[k]) for k in ("regime", "sim", "defects"))
+    scale, export = OmegaConf.to_object(cfg.scale), OmegaConf.to_object(cfg.export)
+    dataset = make_dataset(regime, defects, sim, scale.pool_size, int(cfg.seed))
+    layout = Layout(episodes_per_file=export.episodes_per_file, chunks_size=export.chunks_size)
+    name = pool_name(regime.name, int(cfg.seed), scale.pool_size)
+    written = export_pool(dataset, out_dir, name, sim, tuple(export.formats), layout)
+    for kind, path in written.items():
+        log.info("%s: %s", kind, path)
+
+
+if __name__ == "__main__":
+    main()
