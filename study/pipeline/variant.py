@@ -39,11 +39,7 @@ def _group_file(group: str, choice: str) -> DictConfig:
     """A group option's YAML, placed where it lands (at the root for `# @package _global_` files)."""
     path = CONF / group / f"{choice}.yaml"
     node = OmegaConf.load(path)
-    return (
-        node
-        if path.read_text().lstrip().startswith("# @package _global_")
-        else OmegaConf.create({group: node})
-    )
+    return node if path.read_text().lstrip().startswith("# @package _global_") else OmegaConf.create({group: node})
 
 
 def baseline(root: DictConfig, schema: type) -> DictConfig:
