@@ -76,7 +76,9 @@ class Episodes:
 def as_columns(values: np.ndarray) -> np.ndarray:
     """A per-step array as (T, d): a 1-D series becomes one column, (T, a, b) is flattened."""
     values = np.asarray(values)
-    return values.reshape(len(values), -1) if values.ndim != 1 else values[:, None]
+    if values.ndim == 1:
+        return values[:, None]
+    return values.reshape(len(values), int(np.prod(values.shape[1:])))
 
 
 def check_episode(

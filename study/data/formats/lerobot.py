@@ -195,6 +195,7 @@ def _read_data_file(
             path,
             f"missing column(s) {', '.join(missing)}",
             "select features stored in the data files (dataset.state, dataset.action)",
+            first_episode,
         )
     table = pq.read_table(path, columns=columns)
     episode = table["episode_index"].to_numpy()
