@@ -10,6 +10,7 @@ Everything that can reject the input runs before the first file is written.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import logging
 import time
@@ -52,9 +53,32 @@ class AuditSpec:
         return dataset_name(self.dataset.path, self.dataset.name)
 
 
+def _signature(path: Path) -> tuple:
+    """Size and modification time of the file, or of every file under the folder: what a read depends on."""
+    files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
+    return tuple((str(f), f.stat().st_size, f.stat().st_mtime_ns) for f in files)
+
+
+@functools.lru_cache(maxsize=1)
+def _read_cached(
+    fmt: str, path: Path, state: tuple | None, action: tuple | None, signature: tuple
+) -> Episodes:
+    return read_episodes(fmt, path, state, action)
+
+
+def _names(value: Any) -> tuple | None:
+    return None if value is None else (value,) if isinstance(value, str) else tuple(value)
+
+
 def load_dataset(cfg: DatasetConfig) -> Episodes:
-    """The dataset's episodes, with the recording's 3-D columns checked against the state width."""
-    episodes = read_episodes(cfg.format, cfg.resolved_path, cfg.state, cfg.action)
+    """The dataset's episodes, with the recording's 3-D columns checked against the state width.
+
+    The jobs of a sweep (`-m metric=a,b,c`) run in one process: the last
+    dataset read is kept, and reused while none of its files has changed.
+    """
+    path = cfg.resolved_path
+    signature = _signature(path) if path.exists() else ()
+    episodes = _read_cached(cfg.format, path, _names(cfg.state), _names(cfg.action), signature)
     width = episodes.states[0].shape[1]
     bad = [c for c in cfg.xyz_columns or [] if c >= width]
     if bad or len(cfg.xyz_columns or []) > 3:

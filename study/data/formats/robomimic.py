@@ -124,12 +124,28 @@ def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
     return keys
 
 
+def _read(demo: h5py.Group, key: str) -> np.ndarray | None:
+    """Dataset `key` of a demo as float64 (HDF5 converts while reading), or None if there is none.
+
+    h5py's low-level calls: at 10^4 demos of five datasets each, the high-level
+    API's per-call overhead would double the time it takes to read the file.
+    """
+    try:
+        node = h5py.h5d.open(demo.id, key.encode())
+    except KeyError:
+        return None
+    out = np.empty(node.shape, dtype=np.float64)
+    if out.size:
+        node.read(h5py.h5s.ALL, h5py.h5s.ALL, out)
+    return out
+
+
 def _concatenated(demo: h5py.Group, keys: Sequence[str], path: Path, name: str) -> np.ndarray:
     """The datasets `keys` of one demo side by side, as (T, d) float64."""
     parts = []
     for key in keys:
-        node = demo.get(key)
-        if not isinstance(node, h5py.Dataset):
+        values = _read(demo, key)
+        if values is None:
             available = sorted(f"{OBS}/{k}" for k in demo.get(OBS, {})) + sorted(
                 k for k in demo if isinstance(demo[k], h5py.Dataset)
             )
@@ -139,7 +155,7 @@ def _concatenated(demo: h5py.Group, keys: Sequence[str], path: Path, name: str) 
                 "select datasets that exist with dataset.state=[...] and dataset.action=...",
                 name,
             )
-        parts.append(as_columns(node[()]).astype(np.float64))
+        parts.append(as_columns(values))
     lengths = {len(p) for p in parts}
     if len(lengths) > 1:
         sizes = ", ".join(f"{k}: {len(p)}" for k, p in zip(keys, parts, strict=True))
