@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from study.bench.audit import bench as bench_audit
 from study.bench.metrics import bench as bench_metrics
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
 from study.learn.curation import CurationConfig
@@ -129,6 +130,23 @@ def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
     }
 
 
+def run_audit_bench(outputs: Path, n_episodes: int) -> dict[str, object]:
+    """Seven audits per format of one simulated dataset, in a scratch folder removed afterwards."""
+    with tempfile.TemporaryDirectory(dir=outputs) as tmp:
+        table, costs = bench_audit(Path(tmp), n_episodes)
+    print(table.pivot(index="metric", columns="format", values="seconds").round(2).to_string())
+    totals = table.groupby("format")["seconds"].sum()
+    return {
+        "n_episodes": n_episodes,
+        **{f"{fmt}_all_metrics_seconds": float(v) for fmt, v in totals.items()},
+        **{
+            f"{fmt}_read_seconds": float(v)
+            for fmt, v in table.groupby("format")["read_seconds"].sum().items()
+        },
+        **costs,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -136,6 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--outputs", default="outputs/bench")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="skip the 100k-demo metric pool")
+    parser.add_argument("--audit-episodes", type=int, default=10_000, help="episodes of the audited dataset")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     os.environ.setdefault("RERUN_ANALYTICS", "0")
@@ -158,6 +177,9 @@ def main(argv: list[str] | None = None) -> int:
     print("== paper-scale job (targets: train + eval <= 15 s, recording < 25 MB and < 10% of the job)")
     report["job"] = bench_job(outputs, max(1, args.repeats // 2))
     print(json.dumps(report["job"], indent=2))
+    print(f"== audit (target: {args.audit_episodes} episodes through all seven metrics <= 60 s per format)")
+    report["audit"] = run_audit_bench(outputs, args.audit_episodes)
+    print(json.dumps(report["audit"], indent=2))
     (outputs / "bench.json").write_text(json.dumps(report, indent=2))
     print(f"written {outputs / 'bench.json'}")
     return 0
