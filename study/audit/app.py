@@ -22,7 +22,7 @@ from study.audit.config import register
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.data.formats import dataset_error
 from study.metrics import DETECTORS, Metric
-from study.pipeline.config import PROJECT_ROOT
+from study.pipeline.config import PROJECT_ROOT, outputs_dir
 
 log = logging.getLogger("study.audit")
 
@@ -49,12 +49,16 @@ def build_metric(cfg: DictConfig, source: Path) -> Metric:
 HYDRA_MADE = {"multirun.yaml"}  # what Hydra writes into a sweep folder before the first audit starts
 
 
-def _remove_if_empty(folder: Path) -> None:
-    """Hydra creates the job (and sweep) folder before the audit starts: leave nothing of them behind."""
-    for path in (folder, folder.parent):
-        if path.is_dir() and {p.name for p in path.iterdir()} <= HYDRA_MADE:
-            (path / "multirun.yaml").unlink(missing_ok=True)
-            path.rmdir()
+def _remove_if_empty(folder: Path, outputs: Path) -> None:
+    """Hydra creates the job folder (and its parents up to paths.outputs) before the audit starts:
+    after a rejection, leave none of them behind unless they hold something else."""
+    for path in [folder, *folder.parents]:
+        if not path.is_dir() or not {p.name for p in path.iterdir()} <= HYDRA_MADE:
+            return
+        (path / "multirun.yaml").unlink(missing_ok=True)
+        path.rmdir()
+        if path == outputs:
+            return
 
 
 # An absolute config path: the audit runs from wherever the user's data is, not only the project root.
@@ -78,7 +82,7 @@ def main(cfg: DictConfig) -> None:
         )
         result = run_audit(spec, episodes)
     except (ValueError, InstantiationException) as err:
-        _remove_if_empty(out_dir)
+        _remove_if_empty(out_dir, outputs_dir(cfg))
         log.debug("audit rejected", exc_info=True)
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(1) from None
