@@ -39,9 +39,9 @@ export:
 hydra:
   output_subdir: null           # no .hydra folder: config.yaml is written beside the results, once they exist
   run:
-    dir: ${project_path:${paths.outputs}}/audit/${dataset_name:${dataset.path},${dataset.name}}/${metric.name}
+    dir: ${project_path:${paths.outputs}}/audit/${dataset_name:${oc.select:dataset.path,""},${dataset.name}}/${metric.name}
   sweep:
-    dir: ${project_path:${paths.outputs}}/audit/${dataset_name:${dataset.path},${dataset.name}}
+    dir: ${project_path:${paths.outputs}}/audit/${dataset_name:${oc.select:dataset.path,""},${dataset.name}}
     subdir: ${metric.name}
   job:
     chdir: false

@@ -66,6 +66,10 @@ def _remove_if_empty(folder: Path, outputs: Path) -> None:
 def main(cfg: DictConfig) -> None:
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
+        if OmegaConf.is_missing(cfg.dataset, "path"):
+            raise ValueError(
+                "dataset.path is required: python -m study.audit dataset.format=... dataset.path=PATH"
+            )
         dataset = OmegaConf.to_object(cfg.dataset)
         episodes = load_dataset(dataset)
         if cfg.dataset.fps is None and episodes.fps is not None:

@@ -110,7 +110,9 @@ class AuditConfig:
 
 def dataset_name(path: str, name: str | None) -> str:
     """The audit's folder name: `name`, or the dataset's file or folder name without its suffix."""
-    return str(name) if name else Path(str(path)).expanduser().resolve().stem
+    if name:
+        return str(name)
+    return Path(str(path)).expanduser().resolve().stem if path else "missing-dataset-path"
 
 
 def register() -> None:
