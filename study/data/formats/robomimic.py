@@ -144,7 +144,12 @@ def _concatenated(demo: h5py.Group, keys: Sequence[str], path: Path, name: str) 
     """The datasets `keys` of one demo side by side, as (T, d) float64."""
     parts = []
     for key in keys:
-        values = _read(demo, key)
+        try:
+            values = _read(demo, key)
+        except (TypeError, ValueError, OSError) as err:  # strings, compounds: nothing to convert to float
+            raise dataset_error(
+                path, f"dataset {key!r} is not numeric ({err})", "select numeric datasets", name
+            ) from None
         if values is None:
             available = sorted(f"{OBS}/{k}" for k in demo.get(OBS, {})) + sorted(
                 k for k in demo if isinstance(demo[k], h5py.Dataset)
