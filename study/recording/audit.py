@@ -15,7 +15,6 @@ The file is written to a temporary sibling and renamed when complete.
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -24,10 +23,9 @@ import pandas as pd
 import pyarrow as pa
 import rerun as rr
 
-from study.atomic import atomic_path
 from study.data.formats import Episodes
 from study.recording.blueprint import audit_blueprint
-from study.recording.stream import RerunConfig, _style, application_id
+from study.recording.stream import RerunConfig, _style, recording_file
 from study.recording.style import ACTION_COLORS, EE_RADIUS, score_colors
 from study.recording.viewer import open_viewer
 
@@ -62,24 +60,10 @@ def write_audit_recording(
     """Write the audit's `.rrd` atomically; `table` holds episode_id, score, rank, kept (and maybe label)."""
     table = table.assign(episode_id=table["episode_id"].astype(str)).sort_values("rank")
     shown = shown_episodes(table, max(1, caps.max_demos))
-    rec = rr.RecordingStream(
-        application_id(f"audit_{name}"), recording_id=f"audit_{name}", send_properties=True
-    )
-    with atomic_path(Path(path)) as tmp:
-        try:
-            blueprint = audit_blueprint(
-                worst=str(table["episode_id"].iloc[-1]), best=str(table["episode_id"].iloc[0])
-            )
-            rec.save(tmp, default_blueprint=blueprint)
-            rec.send_recording_name(f"audit {name}")
-            _log_episodes(rec, episodes, table, shown, xyz_columns)
-            _log_table(rec, table, summary)
-            rec.flush()
-        except BaseException:
-            with contextlib.suppress(Exception):
-                rec.disconnect()
-            raise
-        rec.disconnect()
+    worst, best = str(table["episode_id"].iloc[-1]), str(table["episode_id"].iloc[0])
+    with recording_file(path, f"audit_{name}", audit_blueprint(worst=worst, best=best)) as rec:
+        _log_episodes(rec, episodes, table, shown, xyz_columns)
+        _log_table(rec, table, summary)
     if caps.mode == "spawn":
         open_viewer(Path(path))
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +33,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import rerun as rr
+import rerun.blueprint as rrb
 
 from study.atomic import atomic_path
 from study.checks import require, require_all
@@ -101,24 +103,32 @@ def write_recording(
     shown = [d.demo_id for d in dataset.demos[: max(0, caps.max_demos)]]
     n_rollouts = min(max(0, caps.max_rollouts), len(rollouts.success))
 
-    rec = rr.RecordingStream(application_id(job), recording_id=job, send_properties=True)
-    with atomic_path(path) as tmp:
+    with recording_file(path, job, blueprint(shown, curation, dataset, n_rollouts)) as rec:
+        _log_scene(rec, sim)
+        _log_demos(rec, dataset, curation, shown)
+        _log_curation(rec, job, curation, rollouts)
+        _log_training(rec, losses)
+        _log_rollouts(rec, rollouts, n_rollouts)
+    if caps.mode == "spawn":
+        open_viewer(path)
+
+
+@contextlib.contextmanager
+def recording_file(path: Path, name: str, default_blueprint: rrb.Blueprint) -> Iterator[rr.RecordingStream]:
+    """A stream (recording id and name `name`) saved to `path`: to a temporary sibling, renamed once
+    the block has logged everything and the file sink is closed; nothing is left if the block fails."""
+    rec = rr.RecordingStream(application_id(name), recording_id=name, send_properties=True)
+    with atomic_path(Path(path)) as tmp:
         try:
-            rec.save(tmp, default_blueprint=blueprint(shown, curation, dataset, n_rollouts))
-            rec.send_recording_name(job)
-            _log_scene(rec, sim)
-            _log_demos(rec, dataset, curation, shown)
-            _log_curation(rec, job, curation, rollouts)
-            _log_training(rec, losses)
-            _log_rollouts(rec, rollouts, n_rollouts)
+            rec.save(tmp, default_blueprint=default_blueprint)
+            rec.send_recording_name(name)
+            yield rec
             rec.flush()
         except BaseException:
             with contextlib.suppress(Exception):
                 rec.disconnect()
             raise
         rec.disconnect()  # closes the file sink, so the rename sees a complete file
-    if caps.mode == "spawn":
-        open_viewer(path)
 
 
 def _curation_frame(table: pd.DataFrame, dataset: Dataset) -> pd.DataFrame:
