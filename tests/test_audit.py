@@ -405,3 +405,18 @@ def test_bench_audits_both_formats_with_every_detector(tmp_path: Path) -> None:
     assert sorted(table["metric"]) == sorted(DETECTORS * 2)
     assert (table["seconds"] > 0).all() and costs["export_seconds"] > 0
     assert (tmp_path / "audit" / "robomimic" / "knn" / SCORES).is_file()
+
+
+def test_output_folder_names_and_reruns_reproduce(exported: dict[str, Path], tmp_path: Path) -> None:
+    from study.audit.config import dataset_name
+
+    (tmp_path / "v3.0_pusht").mkdir()
+    assert dataset_name(str(tmp_path / "v3.0_pusht"), None) == "v3.0_pusht", "a folder keeps its dots"
+    assert dataset_name("can/mh/low_dim.hdf5", None) == "low_dim" and dataset_name("x", "mine") == "mine"
+    tables = []
+    for run in ("a", "b"):
+        spec = _spec("lerobot", exported["lerobot"], tmp_path / run, metric="iforest")
+        spec.metric = plain_metric("iforest", seed=SEED)
+        run_audit(spec, load_dataset(spec.dataset))
+        tables.append((tmp_path / run / SCORES).read_text())
+    assert tables[0] == tables[1], "same config and seed: the same scores, byte for byte"

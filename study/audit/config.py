@@ -109,10 +109,13 @@ class AuditConfig:
 
 
 def dataset_name(path: str, name: str | None) -> str:
-    """The audit's folder name: `name`, or the dataset's file or folder name without its suffix."""
+    """The audit's folder name: `name`, or the dataset's folder name, or its file name without suffix."""
     if name:
         return str(name)
-    return Path(str(path)).expanduser().resolve().stem if path else "missing-dataset-path"
+    if not path:
+        return "missing-dataset-path"
+    resolved = Path(str(path)).expanduser().resolve()
+    return resolved.name if resolved.is_dir() else resolved.stem  # a folder's dots are part of its name
 
 
 def register() -> None:
