@@ -561,3 +561,28 @@ def test_bad_input_names_the_file_the_episode_and_the_fix(
 def test_a_clean_copy_reads(small: dict[str, Path]) -> None:
     for fmt in ("lerobot", "robomimic"):
         assert len(read_episodes(fmt, small[fmt])) == 12
+
+
+def test_a_vector_of_the_wrong_width_and_a_text_dataset_are_rejected(
+    tmp_path: Path, small: dict[str, Path]
+) -> None:
+    import shutil
+
+    root = tmp_path / "small_lerobot"
+    shutil.copytree(small["lerobot"], root)
+
+    def short_state(frame: pd.DataFrame) -> pd.DataFrame:
+        row = frame.index[frame["episode_index"] == 1][3]
+        frame.at[row, "observation.state"] = np.asarray(frame.at[row, "observation.state"])[:-1]
+        return frame
+
+    _rewrite_parquet(root / "data/chunk-000/file-000.parquet", short_state)
+    with pytest.raises(
+        DatasetError, match=r"file-000\.parquet, episode 1: observation\.state has 9 values at frame 3"
+    ):
+        read_lerobot(root)
+    path = tmp_path / "text.hdf5"
+    shutil.copyfile(small["robomimic"], path)
+    _h5(path, lambda f: f.create_dataset("data/demo_0/obs/note", data=np.array([b"x"] * 3)))
+    with pytest.raises(DatasetError, match=r"episode demo_0: dataset 'obs/note' is not numeric"):
+        read_robomimic(path, state=["obs/note"])
