@@ -236,7 +236,9 @@ def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
 
 def test_help_and_cfg_job_work() -> None:
     helped = cli("--help")
-    assert helped.returncode == 0 and "regime: structural, subtle" in helped.stdout
+    assert helped.returncode == 0
+    regimes = next(line for line in helped.stdout.splitlines() if line.startswith("regime: "))
+    assert {"structural", "subtle", "early_release"} <= set(regimes.removeprefix("regime: ").split(", "))
     shown = cli("--cfg", "job", "metric=knn", "regime=structural")
     assert shown.returncode == 0
     cfg = OmegaConf.create(shown.stdout)

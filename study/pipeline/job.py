@@ -189,10 +189,9 @@ def _detection_fields(spec: JobSpec, curated: Curated) -> dict[str, Any]:
 def _run_job(spec: JobSpec) -> JobResult:
     started = time.perf_counter()
     curated = detection_stage(spec)
-    spec.out_dir.mkdir(parents=True, exist_ok=True)
-    write_text(spec.out_dir / SCORES, curated.table.to_csv(index=False))
     fields = _detection_fields(spec, curated)
     if spec.stage == DETECT:
+        write_text(spec.out_dir / SCORES, curated.table.to_csv(index=False))
         result = JobResult(**fields, total_seconds=time.perf_counter() - started)
         result.save(spec.out_dir / RESULT)
         return result
@@ -208,6 +207,8 @@ def _run_job(spec: JobSpec) -> JobResult:
     rollouts = evaluate(env, trained.policy.act, *eval_episodes(env, spec.seed, spec.scale.n_rollouts))
     eval_seconds = time.perf_counter() - t0
 
+    # Outputs only once the policy is evaluated: a job killed in training leaves nothing behind.
+    write_text(spec.out_dir / SCORES, table.to_csv(index=False))
     with atomic_path(spec.out_dir / POLICY) as tmp:
         torch.save(trained.policy.state_dict(), tmp)
     t0 = time.perf_counter()
