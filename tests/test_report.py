@@ -220,11 +220,78 @@ def test_one_seed_is_always_inconclusive(results: pd.DataFrame) -> None:
     assert set(report.check_claims(one, n_boot=50)["holds"]) == {"inconclusive"}
 
 
-def test_claim_sentence_follows_the_verdict(results: pd.DataFrame) -> None:
-    row = report.check_claims(results, n_boot=100).iloc[0].copy()
-    assert "reproduces" in report.claim_sentence(row)
-    row["holds"] = "no"
-    assert "does not reproduce" in report.claim_sentence(row)
+def set_success(
+    table: pd.DataFrame, regime: str, metric: str, value: float, wobble: float = 1.0
+) -> pd.DataFrame:
+    """Success of one condition centred on `value`, with a per-seed spread of `wobble` points."""
+    out = table.copy()
+    pick = (out["regime"] == regime) & (out["metric"] == metric)
+    out.loc[pick, "success"] = value + wobble * out.loc[pick, "seed"].map(OFFSETS).astype(float)
+    return out
+
+
+def test_c5_fails_on_its_gap_even_when_the_share_cannot_be_evaluated(results: pd.DataFrame) -> None:
+    """The 3-seed case of the issue: no oracle-vs-none gap (CI wholly below the 5-point bar) and
+    an undefined recovered share. One condition clearly fails, so the claim is "no", and the
+    sentence names that condition and its CI instead of calling the claim inconclusive."""
+    table = set_success(results, "subtle", "oracle", 58.0, wobble=1.0)
+    table = set_success(table, "subtle", "none", 60.0, wobble=-1.0)  # a -2 point gap: no share
+    parts = report.check_claim_parts(table, n_boot=500).query("claim == 'C5'")
+    assert list(parts["holds"]) == ["no", "inconclusive"]
+    assert np.isnan(parts["ours"].iloc[1])
+    claims = report.check_claims(table, n_boot=500)
+    row = claims[claims["claim"] == "C5"].iloc[0]
+    assert row["holds"] == "no"
+    assert row["decided_by"] == parts["condition"].iloc[0]
+    sentence = report.claim_sentence(row)
+    assert "does not reproduce" in sentence and "clearly fails" in sentence
+    assert "inconclusive" not in sentence and "straddles" not in sentence
+    assert parts["condition"].iloc[0] in sentence  # the deciding condition, by name
+    ci_text = sentence.split("95% CI [")[1].split("]")[0]
+    lo, hi = (float(x) for x in ci_text.split(", "))
+    assert lo <= hi < 0  # the CI quoted is the failing condition's, and it lies below 0
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda t: t,
+        lambda t: set_auroc(t, "subtle", "iforest", 0.5),
+        lambda t: set_auroc(t, "structural", "knn", 0.62),
+        lambda t: set_success(set_success(t, "subtle", "oracle", 58.0), "subtle", "none", 60.0),
+        lambda t: set_success(t, "structural", "knn", 40.0),
+        lambda t: t[~((t["regime"] == "structural") & (t["metric"] == "alignment"))],
+        lambda t: t[t["seed"] == 42],
+    ],
+    ids=["paper-like", "iforest-chance", "knn-borderline", "no-subtle-gap", "knn-none", "gone", "one-seed"],
+)
+def test_every_verdict_agrees_with_its_sentence(results: pd.DataFrame, change) -> None:  # noqa: ANN001
+    table = change(results)
+    claims = report.check_claims(table, n_boot=300)
+    parts = report.check_claim_parts(table, n_boot=300)
+    seen = set()
+    for _, row in claims.iterrows():
+        cid, sentence = row["claim"], report.claim_sentence(row)
+        seen.add(row["holds"])
+        verb = {"yes": " reproduces:", "no": " does not reproduce:", "inconclusive": " is inconclusive:"}
+        assert verb[row["holds"]] in sentence, (cid, sentence)
+        assert [v for k, v in verb.items() if k != row["holds"] and v in sentence] == [], sentence
+        own = parts[parts["claim"] == cid]["holds"]
+        if "no" in set(own):  # a conjunction that clearly fails one condition is "no"
+            assert row["holds"] == "no", (cid, sentence)
+        if row["holds"] == "yes":
+            assert row["ci_low"] > 0 and set(own) == {"yes"}, (cid, sentence)
+        if row["holds"] == "no":
+            assert "at or below 0" in sentence and "straddles" not in sentence, sentence
+    assert seen  # at least one verdict was checked
+
+
+def test_verdict_note_anchors_each_claim_and_links_its_evidence(results: pd.DataFrame) -> None:
+    note = report.verdict_note(results, ["C1", "C5"])
+    assert note.startswith("(claim-c1)=\n**C1**") and "\n\n(claim-c5)=\n**C5**" in note
+    assert "{numref}`fig-auroc`" in note and "{numref}`tab-gap-subtle`" in note
+    assert "(claim-" not in report.verdict_note(results, ["C1"], anchor=False)
+    assert all(c.evidence for c in report.claims())  # every claim points at what shows it
 
 
 # ---------------------------------------------------------------- headline

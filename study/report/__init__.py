@@ -36,12 +36,7 @@ from study.report.claims import (
     MOST_OF_GAP,
     Claim,
     Part,
-    check_claim_parts,
-    check_claims,
-    claim_sentence,
     claims,
-    verdict,
-    verdict_note,
 )
 from study.report.figures import (
     figures_dir,
@@ -73,6 +68,16 @@ from study.report.tables import (
     shown,
     summary,
 )
+from study.report.verdicts import (
+    check_claim_parts,
+    check_claims,
+    claim_anchor,
+    claim_sentence,
+    evidence_refs,
+    judge,
+    verdict,
+    verdict_note,
+)
 
 __all__ = [
     "ACTION_ONLY",
@@ -101,9 +106,11 @@ __all__ = [
     "check_claim_parts",
     "check_claims",
     "ci",
+    "claim_anchor",
     "claim_sentence",
     "claims",
     "comparison_table",
+    "evidence_refs",
     "expected_grid",
     "family",
     "figures_dir",
@@ -111,6 +118,7 @@ __all__ = [
     "fmt_mean_sd",
     "gap_recovered",
     "gap_table",
+    "judge",
     "lift_table",
     "load_results",
     "load_scores",

@@ -1,4 +1,4 @@
-"""The paper's ten claims C1..C10 as computed conditions on seed means, with bootstrap verdicts.
+"""The paper's ten claims C1..C10 as computed conditions on seed means (verdicts: `verdicts.py`).
 
 Every threshold is a module constant: changing one changes a verdict, never a sentence.
 """
@@ -9,12 +9,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
 from study.metrics import DETECTORS, family
 from study.report import reference as ref
-from study.report.bootstrap import BOOT_SEED, N_BOOT, Means, ci, gap_recovered, resampled_means
-from study.report.results import seeds_of
+from study.report.bootstrap import Means, gap_recovered
 
 ACTION_ONLY = family("action-only")
 CHANCE_BAND = 0.10  # "near chance": |AUROC - 0.5| < 0.10
@@ -75,9 +73,12 @@ class Part:
 
 @dataclass(frozen=True)
 class Claim:
+    """A conjunction of conditions; `evidence` names the book's figures and tables that show it."""
+
     cid: str
     statement: str
     parts: tuple[Part, ...]
+    evidence: tuple[str, ...] = ()
 
 
 def _best(m: Means, quantity: str, regime: str, metrics: Sequence[str]) -> np.ndarray:
@@ -130,6 +131,7 @@ def claims() -> tuple[Claim, ...]:
                     0.0,
                 ),
             ),
+            evidence=("tab-auroc-subtle", "fig-auroc"),
         ),
         Claim(
             "C2",
@@ -145,6 +147,7 @@ def claims() -> tuple[Claim, ...]:
                     CLEAR_DETECTOR,
                 ),
             ),
+            evidence=("tab-auroc-structural", "fig-auroc"),
         ),
         Claim(
             "C3",
@@ -153,6 +156,7 @@ def claims() -> tuple[Claim, ...]:
                 Part("smoothness AUROC (structural)", _auroc(st, "smoothness"), "<", 0.5),
                 Part("entropy AUROC (structural)", _auroc(st, "entropy"), "<", 0.5),
             ),
+            evidence=("tab-auroc-structural", "fig-auroc"),
         ),
         Claim(
             "C4",
@@ -161,6 +165,7 @@ def claims() -> tuple[Claim, ...]:
                 Part("entropy AUROC (subtle)", _auroc(s, "entropy"), "<", INVERTED),
                 Part("ensemble AUROC (subtle)", _auroc(s, "ensemble"), "<", INVERTED),
             ),
+            evidence=("tab-auroc-subtle", "fig-auroc"),
         ),
         Claim(
             "C5",
@@ -174,11 +179,13 @@ def claims() -> tuple[Claim, ...]:
                     MOST_OF_GAP,
                 ),
             ),
+            evidence=("tab-success-subtle", "tab-gap-subtle", "fig-subtle-success"),
         ),
         Claim(
             "C6",
             "structural: the oracle-vs-contaminated gap is larger than on subtle",
             (Part("gap structural − gap subtle, points", lambda m: _gap(st)(m) - _gap(s)(m), ">", 0.0),),
+            evidence=("tab-success-structural", "tab-success-subtle", "fig-structural-success"),
         ),
         Claim(
             "C7",
@@ -198,6 +205,7 @@ def claims() -> tuple[Claim, ...]:
                     MIN_EFFECT,
                 ),
             ),
+            evidence=("tab-lift-structural", "fig-structural-success"),
         ),
         Claim(
             "C8",
@@ -211,6 +219,7 @@ def claims() -> tuple[Claim, ...]:
                     AT_TOLERANCE,
                 ),
             ),
+            evidence=("tab-lift-structural", "fig-structural-success"),
         ),
         Claim(
             "C9",
@@ -229,6 +238,7 @@ def claims() -> tuple[Claim, ...]:
                     DIFFERENT_SHARE,
                 ),
             ),
+            evidence=("fig-auroc-vs-success", "tab-gap-recovered"),
         ),
         Claim(
             "C10",
@@ -249,106 +259,6 @@ def claims() -> tuple[Claim, ...]:
                     EXACT_TOL,
                 ),
             ),
+            evidence=("tab-auroc-subtle", "tab-auroc-structural"),
         ),
     )
-
-
-def verdict(point: float, lo: float, hi: float, n_seeds: int) -> str:
-    """'yes' if the margin's CI is above 0, 'no' if at or below 0, else (or too few seeds) 'inconclusive'."""
-    if n_seeds < MIN_SEEDS or not (np.isfinite(point) and np.isfinite(lo) and np.isfinite(hi)):
-        return "inconclusive"
-    if lo > 0:
-        return "yes"
-    if hi <= 0:
-        return "no"
-    return "inconclusive"
-
-
-def _fmt(x: float) -> str:
-    return f"{x:.3g}" if np.isfinite(x) else "n/a"
-
-
-def check_claim_parts(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
-    """Every condition of every claim: the paper's value, ours, its 95% CI, and its own verdict."""
-    point, boot = resampled_means(results, n_boot, seed)
-    paper, n_seeds = Means.paper(), len(seeds_of(results))
-    rows = []
-    for claim in claims():
-        for part in claim.parts:
-            value, margin = float(part.value(point)[0]), float(part.margin(point)[0])
-            lo, hi = ci(part.value(boot))
-            m_lo, m_hi = ci(part.margin(boot))
-            rows.append(
-                {
-                    "claim": claim.cid,
-                    "condition": part.label,
-                    "rule": part.rule,
-                    "paper": float(part.value(paper)[0]),
-                    "ours": value,
-                    "ci_low": lo,
-                    "ci_high": hi,
-                    "holds": verdict(margin, m_lo, m_hi, n_seeds),
-                    "paper_holds": bool(part.margin(paper)[0] > 0),
-                }
-            )
-    return pd.DataFrame(rows)
-
-
-def check_claims(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
-    """One row per claim C1..C10; the number is the claim's smallest condition margin (> 0: holds).
-
-    A claim is a conjunction, so its margin is the minimum of its conditions' margins,
-    recomputed in each bootstrap resample; `holds` is 'yes' if that CI is above 0, and
-    'no' as soon as one condition clearly fails, even if another cannot be evaluated.
-    """
-    point, boot = resampled_means(results, n_boot, seed)
-    paper, n_seeds = Means.paper(), len(seeds_of(results))
-    rows = []
-    for claim in claims():
-        ours_parts = np.vstack([p.margin(point) for p in claim.parts])
-        boot_parts = np.vstack([p.margin(boot) for p in claim.parts])
-        ours = float(np.min(ours_parts))  # NaN if any condition cannot be evaluated
-        lo, hi = ci(np.min(boot_parts, axis=0))  # resamples lacking a condition drop out
-        part_verdicts = [
-            verdict(float(m[0]), *ci(b), n_seeds) for m, b in zip(ours_parts, boot_parts, strict=True)
-        ]
-        holds = "no" if "no" in part_verdicts else verdict(ours, lo, hi, n_seeds)
-        detail = "; ".join(
-            f"{p.label}: {_fmt(float(p.value(point)[0]))} (paper {_fmt(float(p.value(paper)[0]))}), "
-            f"needs {p.rule}"
-            for p in claim.parts
-        )
-        rows.append(
-            {
-                "claim": claim.cid,
-                "statement": claim.statement,
-                "paper": float(np.min(np.vstack([p.margin(paper) for p in claim.parts]))),
-                "ours": ours,
-                "ci_low": lo,
-                "ci_high": hi,
-                "holds": holds,
-                "n_seeds": n_seeds,
-                "detail": detail,
-            }
-        )
-    return pd.DataFrame(rows)
-
-
-def claim_sentence(row: pd.Series) -> str:
-    """A sentence built from a computed verdict, so the prose can never contradict the table."""
-    tail = {
-        "yes": "reproduces: the 95% CI of its margin lies above 0",
-        "no": "does not reproduce: the 95% CI of its margin lies at or below 0",
-        "inconclusive": "is inconclusive: the CI straddles 0, or there are too few seeds to tell",
-    }[row["holds"]]
-    return (
-        f"**{row['claim']}** ({row['statement']}) {tail} (margin {_fmt(row['ours'])}, "
-        f"CI [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}], paper {_fmt(row['paper'])})."
-    )
-
-
-def verdict_note(results: pd.DataFrame, ids: Sequence[str]) -> str:
-    """Markdown: the computed verdict of the named claims, one sentence each."""
-    checked = check_claims(results)
-    rows = checked[checked["claim"].isin(ids)]
-    return "\n".join(f"- {claim_sentence(row)}" for _, row in rows.iterrows())
