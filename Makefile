@@ -28,6 +28,8 @@ help:  ## list the targets
 	touch $@
 
 setup: .venv/.installed  ## create .venv with the pinned dependencies
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+		echo "note: the book's browser test (part of make test) needs the system Chromium; as root: apt-get install -y chromium"
 
 test: setup  ## run the test suite (what CI runs)
 	$(PY) -m pytest -q
@@ -45,22 +47,21 @@ sweep: setup  ## the paper grid with the joblib launcher (SEEDS=3 -> 42,0,7)
 aggregate: setup  ## gather results into $(OUT)/results.parquet
 	$(PY) -m study.aggregate --outputs $(abspath $(OUT))
 
-notebooks: setup  ## execute the notebooks on $(OUT) and export HTML to $(OUT)/paper
-	@echo "== [3/3] notebooks -> $(OUT)/paper"
-	$(PY) -m study.paper --outputs $(abspath $(OUT))
+notebooks: setup  ## execute the notebooks on $(OUT) and build the book; prints its index.html
+	@echo "== [3/3] notebooks -> the book in $(OUT)/paper/html"
+	$(PY) -m study.report.book --outputs $(abspath $(OUT))
 
-paper: sweep  ## set up, run the paper grid, aggregate, execute and export the notebooks
+paper: sweep  ## set up, run the paper grid, aggregate, build the book (the last line: its index.html)
 	@echo "== [2/3] aggregate"
 	$(MAKE) --no-print-directory aggregate OUT=$(OUT)
 	$(MAKE) --no-print-directory notebooks OUT=$(OUT)
-	@echo "== done: open $(OUT)/paper/index.html"
 
 view: setup  ## open a job's recording: make view RUN=outputs/runs/structural/knn/seed=42
 	@test -n "$(RUN)" || { echo "usage: make view RUN=<job folder>"; exit 2; }
 	.venv/bin/rerun "$(RUN)/recording.rrd"
 
 headline: setup  ## rewrite the README's headline table from $(OUT)/results.parquet
-	$(PY) -m study.headline --outputs $(abspath $(OUT)) --readme README.md
+	$(PY) -m study.report.headline --outputs $(abspath $(OUT)) --readme README.md
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

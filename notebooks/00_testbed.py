@@ -1,9 +1,11 @@
 # %% [markdown]
-# # 0 · The testbed and the protocol
+# # The testbed and the protocol
 #
-# This page sets the stage for the rest of the executable paper. Everything on it is read from a
-# finished sweep's saved files: the cached demonstration pools and the per-job results. Nothing is
-# simulated or trained here.
+# This page sets the stage for the rest of the executable paper: the task
+# ({numref}`tab-sim`), the defects and what they look like ({numref}`fig-testbed-demos`), and the
+# sizes of this sweep ({numref}`tab-sweep`, {numref}`tab-pool-composition`). Everything on it is
+# read from a finished sweep's saved files: the cached demonstration pools and the per-job results.
+# Nothing is simulated or trained here.
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -41,16 +43,18 @@ display(Markdown(report.missing_note(results, OUTPUTS)))
 
 # %%
 sim = SimConfig()
-pd.Series(
+constants = pd.Series(
     {
         "control step dt (s)": sim.dt,
         "horizon (steps)": sim.horizon,
-        "target centre (x, y) m": sim.goal,
+        "target centre (x, y) m": str(tuple(sim.goal)),
         "target radius (m)": sim.goal_radius,
         "object-position noise sd (m)": sim.obs_noise,
     },
     name="value",
 ).to_frame()
+constants.index.name = "constant"
+report.table(constants.astype(str), "tab-sim", "The simulated task's constants (`SimConfig`)")
 
 # %% [markdown]
 # ## Defects, metrics and the two scores of a metric
@@ -70,18 +74,18 @@ pd.Series(
 #   from it, train a behaviour-cloning MLP, and count successes over fresh rollouts.
 #
 # Two references frame the downstream number: the *oracle* keeps exactly the clean demos, *none*
-# trains on the contaminated pool as it is. The sizes of this sweep:
+# trains on the contaminated pool as it is. The sizes of this sweep are in {numref}`tab-sweep`.
 
 # %%
-pd.Series(report.run_info(OUTPUTS, results), name="this sweep").astype(str).to_frame()
+sizes = pd.Series(report.run_info(OUTPUTS, results), name="this sweep").astype(str).to_frame()
+sizes.index.name = "quantity"
+report.table(sizes, "tab-sweep", "The sizes of this sweep, read from its results table")
 
 # %% [markdown]
 # ## What the defects look like
 #
-# One demonstration of each kind, taken from the cached pools of this sweep. Left: the top-down path
-# of the gripper (line) and the block (dots) with the target disc. Middle: heights over time.
-# Right: gripper closure and its commanded target. The shaded band (and the thick segment on the
-# path) is the span the injector touched; for truncation it is the part that was cut off.
+# {numref}`fig-testbed-demos` shows one demonstration of each kind, taken from the cached pools of
+# this sweep.
 
 
 # %%
@@ -145,13 +149,22 @@ else:
     fig, ax = plt.subplots(figsize=(6, 2))
     report.note_figure(ax, f"no cached demo pools under {OUTPUTS}/cache/datasets")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "testbed_demos")
-plt.show()
+report.figure(fig, OUTPUTS, "testbed_demos")
+
+# %% [markdown]
+# :::{glue:figure} testbed_demos
+# :name: fig-testbed-demos
+#
+# One demonstration of each kind. Left: the top-down path of the gripper (line) and the block
+# (dots) with the target disc. Middle: heights over time. Right: gripper closure and its commanded
+# target. The shaded band (and the thick segment on the path) is the span the injector touched; for
+# truncation it is the part that was cut off.
+# :::
 
 # %% [markdown]
 # ## Composition of the pools
 #
-# How many demonstrations of each kind a pool of this sweep holds (one seed per regime).
+# How many demonstrations of each kind a pool of this sweep holds ({numref}`tab-pool-composition`).
 
 # %%
 counts = {}
@@ -160,4 +173,6 @@ for regime in report.REGIMES:
     if path is not None:
         pool = Dataset.load(path)
         counts[regime] = pd.Series([pool.labels[i].defect for i in pool.ids]).value_counts()
-pd.DataFrame(counts).fillna(0).astype(int) if counts else Markdown("_No cached pools found._")
+composition = pd.DataFrame(counts).fillna(0).astype(int) if counts else pd.DataFrame()
+composition.index.name = "kind"
+report.table(composition, "tab-pool-composition", "Demonstrations of each kind in one pool per regime")

@@ -1,11 +1,12 @@
 # %% [markdown]
-# # 1 · Detection: does a metric tell defective demos from clean ones?
+# # Detection: does a metric tell defective demos from clean ones?
 #
 # For every metric, regime and seed the sweep stored the AUROC of the metric's quality score
 # against the hidden clean/defective label (clean = positive; 0.5 = chance; below 0.5 = the metric
 # ranks defective demos as *better*). The paper reports that no metric is good in both regimes.
-# Here we recompute its Tables I and II and its Figure 1 from our own sweep, with the paper's
-# numbers (from `study/reference.py`) beside ours.
+# Here we recompute its Tables I and II ({numref}`tab-auroc-subtle`, {numref}`tab-auroc-structural`)
+# and its Figure 1 ({numref}`fig-auroc`) from our own sweep, with the paper's numbers (from
+# `study/report/reference.py`) beside ours.
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -23,24 +24,37 @@ results = report.load_results(OUTPUTS)
 display(Markdown(report.missing_note(results, OUTPUTS)))
 
 # %% [markdown]
-# ## Table I — subtle perturbations
+# ## Does it reproduce here?
+# The paper's claims this page bears on, checked from this sweep (rules and thresholds:
+# {doc}`05_claims`). The sentences are built from the computed verdicts, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ["C1", "C2", "C3", "C4", "C10"])))
+
+# %% [markdown]
+# ## Subtle perturbations (the paper's Table I)
 # Mean ± sd over seeds (population sd, as in the paper); rows in the paper's order.
 
 # %%
 table1 = report.comparison_table(results, "auroc", "subtle")
-report.shown(table1)
+report.table(
+    report.shown(table1), "tab-auroc-subtle", "Detection AUROC on the subtle regime, ours beside the paper's"
+)
 
 # %% [markdown]
-# ## Table II — structural defect
+# ## The structural defect (the paper's Table II)
 
 # %%
 table2 = report.comparison_table(results, "auroc", "structural")
-report.shown(table2)
+report.table(
+    report.shown(table2),
+    "tab-auroc-structural",
+    "Detection AUROC on the structural regime, ours beside the paper's",
+)
 
 # %% [markdown]
-# ## Figure 1 — AUROC by metric and regime
-# Bars are our seed means with the seed sd as error bars; black diamonds mark the paper's values;
-# the dashed line is chance.
+# ## AUROC by metric and regime (the paper's Figure 1)
+# {numref}`fig-auroc` puts both regimes side by side.
 
 # %%
 detect = results[results["metric"].isin(report.DETECTORS)].dropna(subset=["auroc"]).copy()
@@ -86,13 +100,21 @@ else:
     ax.legend(loc="upper right", fontsize=9)
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "fig1_auroc")
-plt.show()
+report.figure(fig, OUTPUTS, "fig1_auroc")
+
+# %% [markdown]
+# :::{glue:figure} fig1_auroc
+# :name: fig-auroc
+#
+# Detection AUROC by metric and regime. Bars are our seed means with the seed sd as error bars;
+# black diamonds mark the paper's values; the dashed line is chance.
+# :::
 
 # %% [markdown]
 # ## Which metrics flip between regimes?
-# The sign of (AUROC − 0.5) in each regime, from our means; "flips" marks a metric that is on the
-# useful side of chance in one regime and on the inverted side in the other.
+# {numref}`tab-auroc-flips` gives the sign of (AUROC − 0.5) in each regime, from our means; "flips"
+# marks a metric that is on the useful side of chance in one regime and on the inverted side in the
+# other.
 
 # %%
 wide = report.summary(results, "auroc").pivot(index="metric", columns="regime", values="mean")
@@ -100,7 +122,13 @@ wide = wide.reindex([m for m in report.DETECTORS if m in wide.index])
 if not wide.empty and set(report.REGIMES) <= set(wide.columns):
     wide["flips"] = (wide["subtle"] - 0.5) * (wide["structural"] - 0.5) < 0
     wide["useful in both (> 0.6)"] = (wide[list(report.REGIMES)] > report.CLEAR_DETECTOR).all(axis=1)
-    display(wide.rename(index=report.LABELS).round(3))
+    display(
+        report.table(
+            wide.rename(index=report.LABELS),
+            "tab-auroc-flips",
+            "Mean AUROC per regime, and whether a metric flips sides of chance between them",
+        )
+    )
     both = [report.LABELS[m] for m in wide.index[wide["useful in both (> 0.6)"]]]
     display(
         Markdown(
@@ -114,14 +142,19 @@ else:
 
 # %% [markdown]
 # ## Per-defect AUROC, subtle regime
-# Clean demos against each injector's demos alone: which perturbation each metric actually sees.
+# Clean demos against each injector's demos alone ({numref}`tab-per-defect`): which perturbation
+# each metric actually sees.
 
 # %%
-report.per_defect_table(results, "subtle")
+report.table(
+    report.per_defect_table(results, "subtle"),
+    "tab-per-defect",
+    "Subtle regime: AUROC of clean demos against each injector's demos alone",
+)
 
 # %% [markdown]
 # ## ROC curves from the per-demo scores
-# From each job's `scores.csv` (one thin line per seed); the diagonal is chance.
+# {numref}`fig-roc` draws them from each job's `scores.csv`.
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
@@ -141,11 +174,15 @@ for ax, regime in zip(axes, report.REGIMES, strict=True):
     ax.legend(fontsize=8, loc="lower right")
 axes[0].set_ylabel("true-positive rate (clean kept)")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "roc_curves")
-plt.show()
+report.figure(fig, OUTPUTS, "roc_curves")
 
 # %% [markdown]
-# The detection claims (C1–C4, C10) are checked with confidence intervals in notebook 5.
+# :::{glue:figure} roc_curves
+# :name: fig-roc
+#
+# ROC curves of every detector, one thin line per seed, clean demos as the positive class; the
+# diagonal is chance.
+# :::
 
 
 # %% [markdown]
@@ -162,11 +199,3 @@ plt.show()
 #   sequence of reaches with pauses; tremor and noise fill the pauses, which raises the spectrum's
 #   low-frequency peak and shortens the adaptive cut-off, so SPARC calls the perturbed demos
 #   *smoother*. Truncation removes sub-movements and scores as smoother too.
-
-# %% [markdown]
-# ## Does it reproduce here?
-# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
-# The sentences are built from the computed verdicts, never typed.
-
-# %%
-display(Markdown(report.verdict_note(results, ["C1", "C2", "C3", "C4", "C10"])))

@@ -1,11 +1,12 @@
 # %% [markdown]
-# # 2 · Subtle perturbations downstream
+# # Subtle perturbations downstream
 #
 # Does curating away subtle perturbations give a better policy? For each metric we trained a
 # behaviour-cloning policy on demos drawn from the share of the pool the metric keeps, and counted
-# successful rollouts. The oracle (clean demos only) and no curation bracket the result. This is
-# the paper's Table III; note that the paper gives no kNN or alignment rows for it (shown as a
-# dash), and that it reads this regime's downstream spread across seeds as large.
+# successful rollouts. The oracle (clean demos only) and no curation bracket the result.
+# {numref}`tab-success-subtle` is the paper's Table III; note that the paper gives no kNN or
+# alignment rows for it (shown as a dash), and that it reads this regime's downstream spread across
+# seeds as large ({numref}`fig-subtle-success`).
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -23,16 +24,27 @@ results = report.load_results(OUTPUTS)
 display(Markdown(report.missing_note(results, OUTPUTS)))
 
 # %% [markdown]
-# ## Table III — success (%) on the subtle regime
+# ## Does it reproduce here?
+# The paper's claim this page bears on, checked from this sweep (rules and thresholds:
+# {doc}`05_claims`). The sentence is built from the computed verdict, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ["C5"])))
+
+# %% [markdown]
+# ## Success on the subtle regime (the paper's Table III)
 
 # %%
 table3 = report.comparison_table(results, "success", "subtle", digits=1)
-report.shown(table3)
+report.table(
+    report.shown(table3), "tab-success-subtle", "Success (%) on the subtle regime, ours beside the paper's"
+)
 
 # %% [markdown]
 # ## The gap and how much of it each metric recovers
 # Gap = oracle − no curation (percentage points). Recovered share = (metric − none) / (oracle − none),
-# computed from seed means, with a 95% bootstrap CI over seeds; undefined when there is no positive gap.
+# computed from seed means, with a 95% bootstrap CI over seeds ({numref}`tab-gap-subtle`); undefined
+# when there is no positive gap.
 
 # %%
 gaps = report.gap_table(results)
@@ -42,12 +54,17 @@ paper_gap = report.Means.paper()("success", "subtle", "oracle") - report.Means.p
     "success", "subtle", "none"
 )
 display(Markdown(f"Our oracle − none gap: **{gap_points:.1f}** points (paper: {paper_gap[0]:.1f})."))
-sub[["recovered", "ci_low", "ci_high", "paper"]].round(2)
+report.table(
+    sub[["recovered", "ci_low", "ci_high", "paper"]],
+    "tab-gap-subtle",
+    "Subtle regime: share of the oracle-vs-none gap each metric recovers, with a seed-bootstrap CI",
+    digits=2,
+)
 
 # %% [markdown]
 # ## Per-seed success
-# Each dot is one seed; the spread across seeds is the reason to read this regime's downstream
-# numbers with caution.
+# {numref}`fig-subtle-success` shows every seed: the spread across seeds is the reason to read this
+# regime's downstream numbers with caution.
 
 # %%
 data = results[results["regime"] == "subtle"].dropna(subset=["success"]).copy()
@@ -74,14 +91,11 @@ else:
     ax.set_ylabel("success (%)")
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "subtle_success")
-plt.show()
-
+report.figure(fig, OUTPUTS, "subtle_success")
 
 # %% [markdown]
-# ## Does it reproduce here?
-# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
-# The sentences are built from the computed verdicts, never typed.
-
-# %%
-display(Markdown(report.verdict_note(results, ["C5"])))
+# :::{glue:figure} subtle_success
+# :name: fig-subtle-success
+#
+# Success (%) on the subtle regime: one dot per seed, the black bar at the mean over seeds.
+# :::

@@ -1,9 +1,11 @@
 # %% [markdown]
-# # 3 · The structural defect downstream
+# # The structural defect downstream
 #
 # An early release plants a specific wrong action (opening the gripper mid-carry) in the training
 # data. The paper finds this regime opens the largest downstream gap and that only kNN recovers a
-# meaningful part of it. Below: the paper's Table IV and Figure 2, recomputed from this sweep.
+# meaningful part of it. Below: the paper's Table IV ({numref}`tab-success-structural`) and Figure 2
+# ({numref}`fig-structural-success`), recomputed from this sweep, and each metric's difference to
+# no curation ({numref}`tab-lift-structural`).
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -21,16 +23,26 @@ results = report.load_results(OUTPUTS)
 display(Markdown(report.missing_note(results, OUTPUTS)))
 
 # %% [markdown]
-# ## Table IV — success (%) on the structural regime
+# ## Does it reproduce here?
+# The paper's claims this page bears on, checked from this sweep (rules and thresholds:
+# {doc}`05_claims`). The sentences are built from the computed verdicts, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ["C6", "C7", "C8"])))
+
+# %% [markdown]
+# ## Success on the structural regime (the paper's Table IV)
 
 # %%
 table4 = report.comparison_table(results, "success", "structural", digits=1)
-report.shown(table4)
+report.table(
+    report.shown(table4),
+    "tab-success-structural",
+    "Success (%) on the structural regime, ours beside the paper's",
+)
 
 # %% [markdown]
-# ## Figure 2 — success by metric
-# Bars: our mean over seeds with the seed sd; dashed lines: the oracle (green) and no-curation (gray)
-# means of this sweep; black diamonds: the paper's values.
+# ## Success by metric (the paper's Figure 2)
 
 # %%
 data = results[(results["regime"] == "structural") & results["metric"].isin(report.DETECTORS)]
@@ -60,21 +72,25 @@ else:
     ax.legend(fontsize=9, loc="upper right")
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "fig2_structural_success")
-plt.show()
+report.figure(fig, OUTPUTS, "fig2_structural_success")
+
+# %% [markdown]
+# :::{glue:figure} fig2_structural_success
+# :name: fig-structural-success
+#
+# Success (%) on the structural regime by metric. Bars: our mean over seeds with the seed sd; dashed
+# lines: the oracle (green) and no-curation (gray) means of this sweep; black diamonds: the paper's
+# values.
+# :::
 
 # %% [markdown]
 # ## Difference to no curation, with a seed-bootstrap CI
 # Positive = the curated policy beats training on the contaminated pool; seeds are paired.
 
 # %%
-report.lift_table(results, "structural").round(1)
-
-
-# %% [markdown]
-# ## Does it reproduce here?
-# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
-# The sentences are built from the computed verdicts, never typed.
-
-# %%
-display(Markdown(report.verdict_note(results, ["C6", "C7", "C8"])))
+report.table(
+    report.lift_table(results, "structural"),
+    "tab-lift-structural",
+    "Structural regime: success of each metric minus no curation (points), with a seed-bootstrap CI",
+    digits=1,
+)

@@ -1,10 +1,11 @@
 # %% [markdown]
-# # 4 · Detecting a defect is not the same as recovering from it
+# # Detecting a defect is not the same as recovering from it
 #
 # A metric can rank defective demos low and still yield a weak policy: what matters downstream is
 # which demos it removes and how many clean ones go with them. The paper's Figure 3 puts structural
-# detection (AUROC) against structural success; here is ours, then the share of the
-# oracle-vs-contaminated gap each metric recovers in each regime.
+# detection (AUROC) against structural success; here is ours ({numref}`fig-auroc-vs-success`), then
+# the share of the oracle-vs-contaminated gap each metric recovers in each regime
+# ({numref}`tab-gap-recovered`).
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -23,9 +24,15 @@ results = report.load_results(OUTPUTS)
 display(Markdown(report.missing_note(results, OUTPUTS)))
 
 # %% [markdown]
-# ## Figure 3 — structural AUROC vs success
-# One point per metric at its seed means; error bars are the seed sd on both axes. Hollow gray
-# markers are the paper's values. Dashed lines: our oracle (green) and no-curation (gray) success.
+# ## Does it reproduce here?
+# The paper's claim this page bears on, checked from this sweep (rules and thresholds:
+# {doc}`05_claims`). The sentence is built from the computed verdict, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ["C9"])))
+
+# %% [markdown]
+# ## Structural AUROC against success (the paper's Figure 3)
 
 # %%
 auroc = report.summary(results, "auroc").query("regime == 'structural'").set_index("metric")
@@ -66,8 +73,16 @@ else:
     ax.set_ylabel("success (%) (structural)")
     ax.legend(fontsize=9, loc="best")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "fig3_auroc_vs_success")
-plt.show()
+report.figure(fig, OUTPUTS, "fig3_auroc_vs_success")
+
+# %% [markdown]
+# :::{glue:figure} fig3_auroc_vs_success
+# :name: fig-auroc-vs-success
+#
+# Structural regime: detection AUROC against success, one point per metric at its seed means, with
+# the seed sd on both axes. Hollow gray markers are the paper's values; dashed lines: our oracle
+# (green) and no-curation (gray) success.
+# :::
 
 # %% [markdown]
 # ## Gap recovered
@@ -84,8 +99,14 @@ view = gaps.assign(
     ),
     paper=gaps["paper"].round(2),
 )
-view.pivot(index="label", columns="regime", values=["ours", "ci", "paper"]).reindex(
-    [report.LABELS[m] for m in report.DETECTORS]
+wide = view.pivot(index="label", columns="regime", values=["ours", "ci", "paper"])
+wide = wide.reindex([report.LABELS[m] for m in report.DETECTORS])
+wide.index.name = "metric"
+report.table(
+    wide,
+    "tab-gap-recovered",
+    "Share of the oracle-vs-none gap each metric recovers, per regime, ours (with a 95% CI) and the paper's",
+    digits=2,
 )
 
 # %% [markdown]
@@ -98,18 +119,9 @@ if len(both) >= 3 and both["mean_auroc"].nunique() > 1 and both["mean_success"].
     display(
         Markdown(
             f"Spearman ρ over {len(both)} metrics: **{rho:.2f}**. A high ρ alone would not settle "
-            "the question: claim C9 in notebook 5 asks whether metrics with *similar* AUROC "
-            "recover *different* shares."
+            "the question: claim C9 ({ref}`C9 <claim-c9>`) asks whether metrics with *similar* "
+            "AUROC recover *different* shares."
         )
     )
 else:
     display(Markdown("_Too few metrics (or constant values) to compute a rank correlation._"))
-
-
-# %% [markdown]
-# ## Does it reproduce here?
-# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
-# The sentences are built from the computed verdicts, never typed.
-
-# %%
-display(Markdown(report.verdict_note(results, ["C9"])))

@@ -1,5 +1,5 @@
 # %% [markdown]
-# # 5 · The paper's claims, checked
+# # The paper's claims, checked
 #
 # Each of the paper's ten headline claims is written as one or more conditions on seed means
 # (`study.report.claims()`). For every condition we compute the paper's value (from its tables),
@@ -8,9 +8,15 @@
 # the smallest margin of its conditions. The verdict is computed, never typed:
 #
 # * **yes** — the 95% CI of the margin lies above 0;
-# * **no** — it lies at or below 0;
+# * **no** — it lies at or below 0, or one condition's own margin CI does: a conjunction that
+#   clearly fails one condition is "no", whatever the others (even one that cannot be evaluated);
 # * **inconclusive** — it straddles 0, a job it needs is missing, or the sweep has fewer than
 #   `MIN_SEEDS` seeds (no spread to resample).
+#
+# Each sentence below names what decided its verdict: the failing condition and its CI, the
+# condition that cannot be evaluated, or the smallest margin and its CI. The pages that test each
+# claim, and the figures that show it, are linked from the claims map on the landing page
+# ({numref}`tab-claims-map`).
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -27,10 +33,11 @@ display(Markdown(report.missing_note(results, OUTPUTS)))
 
 # %% [markdown]
 # ## Thresholds
-# The words of the claims, made precise. These are the module constants the checks use.
+# The words of the claims, made precise ({numref}`tab-thresholds`). These are the module constants
+# the checks use.
 
 # %%
-pd.DataFrame(
+thresholds = pd.DataFrame(
     [
         ("near chance", f"|AUROC − 0.5| < {report.CHANCE_BAND}"),
         ("clear detector", f"AUROC > {report.CLEAR_DETECTOR} (CI lower bound above it)"),
@@ -51,14 +58,20 @@ pd.DataFrame(
     ],
     columns=["phrase", "meaning here"],
 ).set_index("phrase")
+report.table(thresholds, "tab-thresholds", "The words of the claims and what they mean in the checks")
 
 # %% [markdown]
 # ## The ten claims
-# `paper` and `ours` are the claim's margin (> 0: holds); `detail` lists each condition's value.
+# In {numref}`tab-claims`, `paper` and `ours` are the claim's margin (> 0: holds); each condition's
+# value is in {numref}`tab-conditions`.
 
 # %%
 claims = report.check_claims(results)
-claims[["claim", "statement", "paper", "ours", "ci_low", "ci_high", "holds"]].set_index("claim").round(3)
+report.table(
+    claims[["claim", "statement", "paper", "ours", "ci_low", "ci_high", "holds"]].set_index("claim"),
+    "tab-claims",
+    "The paper's claims: the smallest condition margin in the paper's tables and ours, with its CI",
+)
 
 # %%
 display(Markdown("\n".join(f"- {report.claim_sentence(row)}" for _, row in claims.iterrows())))
@@ -74,24 +87,31 @@ display(
 # %% [markdown]
 # ## Every condition
 # The value each condition tests (AUROC, success points or share of gap), ours with its CI, the
-# paper's, the rule, and the condition's own verdict.
+# paper's, the rule, and the condition's own verdict ({numref}`tab-conditions`).
 
 # %%
 parts = report.check_claim_parts(results)
-parts.set_index(["claim", "condition"]).round(3)
+report.table(
+    parts.set_index(["claim", "condition"]),
+    "tab-conditions",
+    "Every condition of every claim: the paper's value, ours with its CI, the rule and its verdict",
+)
 
 # %% [markdown]
 # ## Where ours and the paper disagree
-# Conditions that hold in the paper's numbers but not (or not clearly) in ours, and the reverse.
+# Conditions that hold in the paper's numbers but not (or not clearly) in ours, and the reverse
+# ({numref}`tab-disagreements`).
 
 # %%
 diff = parts[parts["paper_holds"] != (parts["holds"] == "yes")]
+display(
+    report.table(
+        diff[["claim", "condition", "paper", "ours", "ci_low", "ci_high", "holds"]].set_index("claim"),
+        "tab-disagreements",
+        "Conditions on which the paper's tables and this sweep disagree",
+    )
+)
 if diff.empty:
     display(Markdown("Every condition that holds in the paper's tables also holds here, and vice versa."))
 else:
-    display(
-        diff[["claim", "condition", "paper", "ours", "ci_low", "ci_high", "holds"]]
-        .set_index("claim")
-        .round(3)
-    )
     display(Markdown(f"{len(diff)} condition(s) differ between the paper's tables and this sweep."))

@@ -1,11 +1,14 @@
-"""End to end: a real smoke sweep through the CLI, then every notebook executed on it."""
+"""End to end: a real smoke sweep through the CLI, every notebook executed on it, the book built
+from them, and the book read in headless Chromium (the system package)."""
 
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -13,14 +16,18 @@ import nbformat
 import pandas as pd
 import pytest
 
+from study.pipeline import layout
 from study.pipeline.aggregate import aggregate
 from study.pipeline.config import PROJECT_ROOT
 from study.report import book as paper
+from study.report import browser
+from study.report.landing import BOX_CLASS
 
 pytestmark = pytest.mark.slow
 NOTEBOOKS = PROJECT_ROOT / "notebooks"
 SOURCES = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.py"))
 FIGURES = ["fig1_auroc", "fig2_structural_success", "fig3_auroc_vs_success", "testbed_demos", "roc_curves"]
+BOOK_BUDGET_S = 60.0  # the issue's bound: the book builds from the smoke sweep in under a minute
 
 
 def _env() -> dict[str, str]:
@@ -53,16 +60,10 @@ def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _outputs_text(nb: nbformat.NotebookNode) -> str:
-    chunks = []
-    for cell in nb.cells:
-        for out in cell.get("outputs", []):
-            chunks.append(out.get("text", ""))
-            chunks.extend(str(v) for v in out.get("data", {}).values())
-    return "\n".join(chunks)
-
-
-def test_every_notebook_executes_and_exports(sweep: Path) -> None:
+@pytest.fixture(scope="module")
+def book(sweep: Path) -> tuple[Path, subprocess.CompletedProcess, float]:
+    """`python -m study.report.book` on the sweep, as `make notebooks` runs it: (html dir, run, s)."""
+    started = time.perf_counter()
     run = subprocess.run(
         [sys.executable, "-m", "study.report.book", "--outputs", str(sweep)],
         cwd=PROJECT_ROOT,
@@ -72,20 +73,108 @@ def test_every_notebook_executes_and_exports(sweep: Path) -> None:
         timeout=900,
     )
     assert run.returncode == 0, run.stdout + run.stderr[-3000:]
+    return layout.book_html_dir(sweep), run, time.perf_counter() - started
+
+
+def _outputs_text(nb: nbformat.NotebookNode) -> str:
+    chunks = []
+    for cell in nb.cells:
+        for out in cell.get("outputs", []):
+            chunks.append(out.get("text", ""))
+            chunks.extend(str(v) for v in out.get("data", {}).values())
+    return "\n".join(chunks)
+
+
+def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # noqa: ANN001
+    html, run, seconds = book
     assert len(SOURCES) == 6
+    assert run.stdout.strip().splitlines()[-1] == str(html / "index.html")  # make paper ends with it
+    assert "0 warning(s)" in run.stdout, run.stderr[-3000:]  # every label the prose points at exists
+    assert seconds < BOOK_BUDGET_S, f"notebooks + book took {seconds:.0f} s"
     for stem in SOURCES:
         assert f"{stem}: ok" in run.stdout
-        nb = nbformat.read(sweep / "paper" / f"{stem}.ipynb", as_version=4)
+        nb = nbformat.read(layout.book_source_dir(sweep) / f"{stem}.ipynb", as_version=4)
         assert not [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
-        assert (sweep / "paper" / f"{stem}.html").stat().st_size > 10_000
-    index = (sweep / "paper" / "index.html").read_text()
-    assert all(f'href="{stem}.html"' in index for stem in SOURCES)
+        assert (html / f"{stem}.html").stat().st_size > 10_000
+    index = (html / "index.html").read_text()
+    assert all(f'href="{stem}.html"' in index for stem in SOURCES)  # one chapter per notebook, in order
+    assert [index.index(f'href="{stem}.html"') for stem in SOURCES] == sorted(
+        index.index(f'href="{stem}.html"') for stem in SOURCES
+    )
     for name in FIGURES:
         for ext in ("png", "pdf"):
             assert (sweep / "figures" / f"{name}.{ext}").stat().st_size > 0, name
-    claims = nbformat.read(sweep / "paper" / "05_claims.ipynb", as_version=4)
+    claims = nbformat.read(layout.book_source_dir(sweep) / "05_claims.ipynb", as_version=4)
     text = _outputs_text(claims)
     assert all(f"C{i}" in text for i in range(1, 11))
+
+
+def _anchors(page: Path) -> set[str]:
+    return set(re.findall(r'id="([^"]+)"', page.read_text()))
+
+
+def test_the_claims_map_links_every_claim_to_its_page_and_figures(sweep: Path, book) -> None:  # noqa: ANN001
+    html, _, _ = book
+    from study import report
+
+    index = (html / "index.html").read_text()
+    table = index[index.index('id="tab-claims-map"') :].split("</table>")[0]
+    verdicts = report.check_claims(report.load_results(sweep))
+    rows = table.split("<tr")[2:]  # after the header row
+    assert len(rows) == len(verdicts) == 10
+    for row, (_, claim) in zip(rows, verdicts.iterrows(), strict=True):
+        assert f"<strong>{claim['claim']}</strong>" in row and f"<strong>{claim['holds']}</strong>" in row
+        links = re.findall(r'href="([^"#]+)#([^"]+)"', row)
+        assert len(links) == 1 + len(claim["evidence"]), row  # the page, then each figure or table
+        assert links[0][1] == f"claim-{claim['claim'].lower()}"
+        for page, anchor in links:
+            assert anchor in _anchors(html / page), (claim["claim"], page, anchor)
+        assert re.search(r"(Figure|Table) \d+\.\d+", row)  # numbered, as the prose cites them
+
+
+FOLDED_JS = """(() => {
+  const box = document.querySelector('details.hide.above-input');
+  const code = box.querySelector('.cell_input, pre');
+  box.scrollIntoView({block: 'center'});
+  const r = box.querySelector('summary').getBoundingClientRect();
+  return {open: box.open, visible: code.checkVisibility(), text: code.innerText.length,
+          x: r.left + r.width / 2, y: r.top + r.height / 2};
+})()"""
+
+
+def test_the_book_reads_in_headless_chromium(sweep: Path, book) -> None:  # noqa: ANN001
+    """Every page renders without console errors or remote requests, every figure's image loads,
+    and a folded code cell opens on a real click."""
+    html, _, _ = book
+    try:
+        browser.find_chromium()
+    except browser.BrowserMissing as exc:
+        pytest.fail(f"{exc} (then rerun the tests)")
+    pages = ["index", *SOURCES]
+    with browser.chromium() as chrome:
+        for name in pages:
+            page = chrome.open((html / f"{name}.html").as_uri())
+            assert page.errors == [], (name, page.errors)
+            assert page.remote == [], (name, page.remote)  # offline: nothing but local files
+            assert page.broken_images == [], (name, page.broken_images)
+            assert chrome.evaluate(f"document.querySelectorAll('.{BOX_CLASS}').length") == 1, name
+            if name == "index":
+                continue
+            source = (layout.book_source_dir(sweep) / f"{name}.ipynb").read_text()
+            expected = source.count("{glue:figure}")
+            shown = [i for i in page.images if i["inFigure"]]
+            assert len(shown) == expected, (name, shown)
+            numbered = chrome.evaluate("document.querySelectorAll('figure .caption-number').length")
+            assert numbered == expected, name
+            assert chrome.evaluate("document.querySelectorAll('details.hide.above-input').length") > 0
+        chrome.open((html / "01_detection.html").as_uri())
+        before = chrome.evaluate(FOLDED_JS)
+        assert before["open"] is False and before["visible"] is False  # folded by default
+        chrome.click(before["x"], before["y"])
+        after = chrome.evaluate(FOLDED_JS)
+        assert after["open"] is True and after["visible"] is True and after["text"] > 0  # one click away
+        chrome.screenshot(sweep / "book.png")
+    assert (sweep / "book.png").stat().st_size > 10_000
 
 
 def test_claims_table_of_the_sweep_has_ten_rows(sweep: Path) -> None:
@@ -104,13 +193,15 @@ def test_a_notebook_reports_missing_jobs_instead_of_failing(sweep: Path, tmp_pat
         shutil.rmtree(partial / "runs" / job, ignore_errors=True)
     shutil.rmtree(partial / "runs" / "structural" / "alignment", ignore_errors=True)  # a whole metric
     aggregate(partial)
-    failed = paper.run_notebooks(partial, NOTEBOOKS, only=["01", "03", "05"])
-    assert failed == []
-    text = _outputs_text(nbformat.read(partial / "paper" / "05_claims.ipynb", as_version=4))
+    chapters = paper.run_notebooks(partial, NOTEBOOKS, only=["01", "03", "05"])
+    assert [c.stem for c in chapters if c.error] == []
+    text = _outputs_text(nbformat.read(layout.book_source_dir(partial) / "05_claims.ipynb", as_version=4))
     assert "job(s) missing" in text
     for job in gone:
         assert job in text
     assert "structural/alignment/seed=42" in text
+    built = paper.build_book(partial, chapters)  # a partial sweep still gives a book
+    assert "48 finished of 54 in the grid" in built.index.read_text()  # the box says what is missing
 
 
 def test_a_failing_notebook_is_named_and_exits_non_zero(
@@ -126,4 +217,6 @@ def test_a_failing_notebook_is_named_and_exits_non_zero(
     captured = capsys.readouterr()
     assert "00_ok: ok" in captured.out and "01_broken: FAILED" in captured.out
     assert "01_broken" in captured.err
-    assert (outputs / "paper" / "01_broken.html").exists()  # the partial run is still saved
+    page = layout.book_html_dir(outputs) / "01_broken.html"
+    assert "on purpose" in page.read_text()  # the book shows the error where it happened
+    assert captured.out.strip().splitlines()[-1] == str(layout.book_index(outputs))

@@ -5,7 +5,8 @@
 <outputs>/results.parquet, results.csv                         every finished job, one row each
 <outputs>/cache/datasets/                                      contaminated pools, keyed by hash
 <outputs>/figures/                                             the notebooks' figures
-<outputs>/paper/                                               the executed notebooks (the book)
+<outputs>/paper/                                               the book (Sphinx, myst-nb):
+    source/  executed notebooks + landing page    html/index.html  the site    jupyter_execute/  scratch
 """
 
 from __future__ import annotations
@@ -56,3 +57,17 @@ def figures_dir(outputs: Path) -> Path:
 
 def paper_dir(outputs: Path) -> Path:
     return Path(outputs) / "paper"
+
+
+def book_source_dir(outputs: Path) -> Path:
+    """The executed notebooks and the generated landing page: what Sphinx reads."""
+    return paper_dir(outputs) / "source"
+
+
+def book_html_dir(outputs: Path) -> Path:
+    """The built site (myst-nb puts its scratch `jupyter_execute/` beside it)."""
+    return paper_dir(outputs) / "html"
+
+
+def book_index(outputs: Path) -> Path:
+    return book_html_dir(outputs) / "index.html"

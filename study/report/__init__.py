@@ -44,6 +44,7 @@ from study.report.figures import (
     roc_table,
     save_figure,
 )
+from study.report.myst import figure, markdown_table, table
 from study.report.results import (
     KEYS,
     OUTPUTS_ENV,
@@ -113,6 +114,7 @@ __all__ = [
     "evidence_refs",
     "expected_grid",
     "family",
+    "figure",
     "figures_dir",
     "find_pool",
     "fmt_mean_sd",
@@ -122,6 +124,7 @@ __all__ = [
     "lift_table",
     "load_results",
     "load_scores",
+    "markdown_table",
     "missing_jobs",
     "missing_note",
     "note_figure",
@@ -136,6 +139,7 @@ __all__ = [
     "seeds_of",
     "shown",
     "summary",
+    "table",
     "verdict",
     "verdict_note",
     "with_success",

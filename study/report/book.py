@@ -1,20 +1,23 @@
-"""Execute the executable paper's notebooks on one sweep and export them to HTML.
+"""Execute the executable paper's notebooks on one sweep and build them into one book.
 
     python -m study.report.book --outputs DIR [--notebooks notebooks] [--only 01_detection]
 
 Each `notebooks/NN_*.py` (jupytext py:percent, the source of truth) is turned into a
 notebook, executed by a kernel running *this* interpreter (a throwaway kernelspec in a
 temporary folder, so nothing is registered globally and no other Python is picked up),
-with $DEMO_AUDIT_OUTPUTS pointing at DIR. Executed .ipynb and .html land in DIR/paper/
-with an index.html linking them. Exits 1 naming every notebook that failed.
+with $DEMO_AUDIT_OUTPUTS pointing at DIR. The executed notebooks land in DIR/paper/source/;
+`study.report.site` builds them, after a landing page computed from the sweep, into the
+book DIR/paper/html/ (Sphinx + myst-nb + sphinx-book-theme, offline), in file-name order.
+The last line printed is the path of the book's index.html. Exits 1 naming every notebook
+that failed (the book is still built, showing the error where it happened).
 """
 
 from __future__ import annotations
 
 import argparse
-import html
 import json
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -26,10 +29,12 @@ from jupyter_client.kernelspec import KernelSpecManager
 from jupyter_client.manager import KernelManager
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError
-from nbconvert import HTMLExporter
 
+from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT, project_path
-from study.report.results import OUTPUTS_ENV
+from study.report.landing import Chapter, chapter_facts, landing_page, provenance_box, sweep_facts
+from study.report.results import OUTPUTS_ENV, load_results
+from study.report.site import BookBuild, build_html, prepare, title_of
 
 KERNEL_NAME = "demo-audit-python"
 CELL_TIMEOUT = 600
@@ -58,17 +63,8 @@ def write_kernelspec(folder: Path, outputs: Path) -> Path:
     return folder
 
 
-def _title(nb: nbformat.NotebookNode, fallback: str) -> str:
-    for cell in nb.cells:
-        if cell.cell_type == "markdown":
-            for line in cell.source.splitlines():
-                if line.startswith("#"):
-                    return line.lstrip("#").strip()
-    return fallback
-
-
-def execute_one(source: Path, out_dir: Path, spec_root: Path) -> tuple[str, float, str | None]:
-    """Execute one notebook, always save .ipynb and .html (even a partial one); (title, seconds, error)."""
+def execute_one(source: Path, spec_root: Path) -> tuple[nbformat.NotebookNode, float, str | None]:
+    """Execute one notebook, keeping whatever ran before a failure; (notebook, seconds, error)."""
     nb = jupytext.read(source)
     nb.metadata["kernelspec"] = {"name": KERNEL_NAME, "display_name": "demo-audit", "language": "python"}
     specs = KernelSpecManager(kernel_dirs=[str(spec_root)])
@@ -89,51 +85,37 @@ def execute_one(source: Path, out_dir: Path, spec_root: Path) -> tuple[str, floa
         error = str(exc).strip().splitlines()[-1] if str(exc).strip() else repr(exc)
     except Exception as exc:  # noqa: BLE001 - a dead kernel or a timeout is reported, not raised
         error = f"{type(exc).__name__}: {exc}"
-    seconds = time.perf_counter() - started
-    nbformat.write(nb, out_dir / f"{source.stem}.ipynb")
-    body, _ = HTMLExporter().from_notebook_node(nb)
-    (out_dir / f"{source.stem}.html").write_text(body, encoding="utf-8")
-    return _title(nb, source.stem), seconds, error
+    return nb, time.perf_counter() - started, error
 
 
-def write_index(out_dir: Path, entries: list[tuple[str, str, float, str | None]], outputs: Path) -> Path:
-    """index.html: one link per notebook, with its run time and, if it failed, why."""
-    items = []
-    for stem, title, seconds, error in entries:
-        status = f" — <b>failed</b>: {html.escape(error)}" if error else ""
-        items.append(
-            f'<li><a href="{stem}.html">{html.escape(title)}</a> '
-            f'(<a href="{stem}.ipynb">ipynb</a>, {seconds:.1f} s){status}</li>'
-        )
-    page = (
-        "<!doctype html><html><head><meta charset='utf-8'><title>demo-audit: executable paper</title></head>"
-        f"<body><h1>demo-audit: executable paper</h1><p>Outputs: <code>{html.escape(str(outputs))}</code>; "
-        f"built {time.strftime('%Y-%m-%d %H:%M')}.</p><ol>{''.join(items)}</ol></body></html>"
-    )
-    path = out_dir / "index.html"
-    path.write_text(page, encoding="utf-8")
-    return path
-
-
-def run_notebooks(outputs: Path, notebooks: Path, only: list[str] | None = None) -> list[str]:
-    """Execute and export every notebook; returns the stems of those that failed."""
+def run_notebooks(outputs: Path, notebooks: Path, only: list[str] | None = None) -> list[Chapter]:
+    """Execute every notebook into the book's source folder, each with its provenance box."""
     sources = notebook_sources(notebooks, only)
     if not sources:
         raise FileNotFoundError(f"no notebooks NN_*.py under {notebooks}")
-    out_dir = outputs / "paper"
-    out_dir.mkdir(parents=True, exist_ok=True)
-    entries, failed = [], []
+    out_dir = layout.book_source_dir(outputs)
+    shutil.rmtree(out_dir, ignore_errors=True)  # a chapter whose notebook is gone must go too
+    out_dir.mkdir(parents=True)
+    facts = sweep_facts(outputs, load_results(outputs))
+    chapters = []
     with tempfile.TemporaryDirectory(prefix="demo-audit-kernel-") as tmp:
         spec_root = write_kernelspec(Path(tmp), outputs)
         for i, source in enumerate(sources, 1):
-            title, seconds, error = execute_one(source, out_dir, spec_root)
-            entries.append((source.stem, title, seconds, error))
+            when = time.strftime("%Y-%m-%d %H:%M")
+            nb, seconds, error = execute_one(source, spec_root)
+            chapter = Chapter(source.stem, title_of(nb) or source.stem, seconds, error, source, when)
+            box = provenance_box(facts, chapter_facts(chapter))
+            nbformat.write(prepare(nb, source.stem, box), out_dir / f"{source.stem}.ipynb")
+            chapters.append(chapter)
             state = f"FAILED: {error}" if error else "ok"
             print(f"[{i}/{len(sources)}] {source.stem}: {state} ({seconds:.1f} s)", flush=True)
-            if error:
-                failed.append(source.stem)
-    write_index(out_dir, entries, outputs)
-    return failed
+    return chapters
+
+
+def build_book(outputs: Path, chapters: list[Chapter]) -> BookBuild:
+    """The landing page (computed from the sweep and the executed chapters), then the site."""
+    landing = landing_page(outputs, load_results(outputs), chapters, layout.book_source_dir(outputs))
+    return build_html(outputs, landing)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -148,13 +130,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: outputs folder {outputs} does not exist; run a sweep first", file=sys.stderr)
         return 2
     started = time.perf_counter()
-    failed = run_notebooks(outputs, Path(args.notebooks).resolve(), args.only)
+    chapters = run_notebooks(outputs, Path(args.notebooks).resolve(), args.only)
+    book = build_book(outputs, chapters)
+    for warning in book.warnings:
+        print(f"book warning: {warning}", file=sys.stderr)
     total = time.perf_counter() - started
+    print(f"book built in {book.seconds:.1f} s ({len(book.warnings)} warning(s)); all done in {total:.1f} s")
+    failed = [c.stem for c in chapters if c.error]
     if failed:
-        print(f"error: notebook(s) failed: {', '.join(failed)} (see {outputs / 'paper'})", file=sys.stderr)
-        return 1
-    print(f"done in {total:.1f} s: open {outputs / 'paper' / 'index.html'}")
-    return 0
+        print(f"error: notebook(s) failed: {', '.join(failed)} (their pages show where)", file=sys.stderr)
+    print(book.index)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
