@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import datetime as dt
 import subprocess
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -100,10 +100,16 @@ def _defective_share(outputs: Path) -> str:
     return " / ".join(sorted({f"{s:.0%}" for s in shares})) or "a fixed share"
 
 
+def _words(items: Iterable[str]) -> str:
+    """'a', 'a and b', 'a, b and c'."""
+    items = list(items)
+    return " and ".join(items) if len(items) < 3 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
 def protocol(outputs: Path, results: pd.DataFrame) -> str:
     """The protocol in one paragraph, with this sweep's sizes."""
-    info = run_info(outputs, results)
-    subtle, structural = (", ".join(d.replace("_", " ") for d in PAPER_REGIMES[r]) for r in PAPER_REGIMES)
+    info = run_info(outputs, results[results["metric"].isin(DETECTORS)])  # oracle, none keep other shares
+    subtle, structural = (_words(d.replace("_", " ") for d in PAPER_REGIMES[r]) for r in PAPER_REGIMES)
     return (
         f"A scripted expert records a pool of {_values(info, 'pool_size')} pick-and-place demonstrations "
         f"for each regime and seed, and {_defective_share(outputs)} of them are made defective: in the "
