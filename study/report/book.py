@@ -80,7 +80,7 @@ def execute_one(source: Path, spec_root: Path) -> tuple[nbformat.NotebookNode, f
     )
     started, error = time.perf_counter(), None
     try:
-        client.execute()
+        client.execute(cleanup_kc=True)  # the client does not own `km`: ask it to stop the kernel
     except CellExecutionError as exc:
         error = str(exc).strip().splitlines()[-1] if str(exc).strip() else repr(exc)
     except Exception as exc:  # noqa: BLE001 - a dead kernel or a timeout is reported, not raised
