@@ -5,7 +5,9 @@
 # (`study.report.claims()`). For every condition we compute the paper's value (from its tables),
 # ours, and a 95% bootstrap CI that resamples seeds with replacement (fixed RNG seed, so the page is
 # deterministic). Its **margin** is positive exactly when the condition holds; a claim's margin is
-# the smallest margin of its conditions. The verdict is computed, never typed:
+# the smallest margin of its conditions, and a failing condition fails the claim even where another
+# is undefined (a share of a gap that is not positive), so such resamples count as failures. The
+# verdict is computed, never typed:
 #
 # * **yes** — the 95% CI of the margin lies above 0;
 # * **no** — it lies at or below 0, or one condition's own margin CI does: a conjunction that

@@ -252,6 +252,38 @@ def test_c5_fails_on_its_gap_even_when_the_share_cannot_be_evaluated(results: pd
     assert lo <= hi < 0  # the CI quoted is the failing condition's, and it lies below 0
 
 
+def test_conjunction_margin_is_a_three_valued_and() -> None:
+    margins = np.array(
+        [
+            [0.2, -0.1, np.nan, 0.3, np.nan],
+            [0.5, np.nan, 0.4, 0.1, np.nan],
+        ]
+    )
+    got = report.conjunction_margin(margins)
+    assert got[0] == 0.2 and got[1] == -0.1 and got[3] == 0.1  # smallest; a failure wins over NaN
+    assert np.isnan(got[2]) and np.isnan(got[4])  # holds so far, but one condition is unknown
+
+
+def test_c5_on_the_paper_seeds_is_no_when_every_resample_fails_one_way_or_the_other(
+    results: pd.DataFrame,
+) -> None:
+    """The 3-seed paper run: oracle below none on average (gap -17 points), so the share is
+    undefined on the seed means and in every resample without a positive gap; the resamples
+    with a gap have a share far below 0.5. Every resample fails a condition: the verdict is "no"."""
+    table = results.copy()
+    per_seed = {"oracle": (60.0, 20.0, 72.0), "none": (74.0, 68.0, 62.0), "iforest": (70.0, 16.0, 48.0)}
+    for metric, values in per_seed.items():
+        for seed, value in zip((0, 7, 42), values, strict=True):
+            pick = (table["regime"] == "subtle") & (table["metric"] == metric) & (table["seed"] == seed)
+            table.loc[pick, "success"] = value
+    claims = report.check_claims(table, n_boot=2000)
+    row = claims[claims["claim"] == "C5"].iloc[0]
+    assert row["holds"] == "no" and row["ci_high"] <= 0 and np.isfinite(row["ours"])
+    sentence = report.claim_sentence(row)
+    assert "does not reproduce" in sentence and "cannot be evaluated" not in sentence
+    assert "oracle − none success gap" in sentence  # the weakest condition on the seed means
+
+
 @pytest.mark.parametrize(
     "change",
     [

@@ -61,7 +61,7 @@ class Judgement:
     """A claim's verdict, the condition that decided it (if one did) and why, in words."""
 
     holds: str
-    margin: float  # the smallest condition margin (NaN if a condition cannot be evaluated)
+    margin: float  # the conjunction's margin (`conjunction_margin`); NaN if it cannot be evaluated
     lo: float
     hi: float
     decided_by: str
@@ -79,17 +79,30 @@ def check_parts(claim: Claim, point: Means, boot: Means, n_seeds: int) -> list[P
     return out
 
 
+def conjunction_margin(margins: np.ndarray) -> np.ndarray:
+    """Per column (a resample), the margin of "every condition holds" from the rows' margins.
+
+    Three-valued, like a logical AND with unknowns: a condition that fails (margin <= 0)
+    fails the conjunction even where another is undefined (NaN), so the smallest defined
+    margin is the answer; otherwise an undefined condition leaves it undefined; otherwise it
+    is the smallest margin. A share of a gap that is not positive is undefined exactly when
+    the gap condition fails, so those resamples count as failures instead of dropping out.
+    """
+    defined = np.where(np.isnan(margins), np.inf, margins).min(axis=0)
+    return np.where((defined <= 0) | ~np.isnan(margins).any(axis=0), defined, np.nan)
+
+
 def judge(claim: Claim, point: Means, boot: Means, n_seeds: int) -> Judgement:
     """The verdict of a conjunction and the reason that decided it, from the same numbers.
 
-    Order of the rules: too few seeds; a condition that clearly fails ('no', naming the one
-    with the lowest upper bound); a condition that cannot be evaluated ('inconclusive', naming
-    it); else the CI of the smallest margin, recomputed in every resample.
+    Order of the rules: too few seeds; a condition whose own CI is at or below 0 ('no',
+    naming the one with the lowest upper bound); a conjunction that cannot be evaluated
+    ('inconclusive', naming the undefined condition); else the CI of the conjunction's
+    margin (`conjunction_margin`), recomputed in every resample.
     """
     checks = check_parts(claim, point, boot, n_seeds)
-    margins = np.vstack([p.margin(boot) for p in claim.parts])
-    smallest = float(np.min([c.margin for c in checks]))  # NaN if any is NaN
-    lo, hi = ci(np.min(margins, axis=0))
+    smallest = float(conjunction_margin(np.array([[c.margin] for c in checks]))[0])
+    lo, hi = ci(conjunction_margin(np.vstack([p.margin(boot) for p in claim.parts])))
     if n_seeds < MIN_SEEDS:
         why = f"{n_seeds} seed(s) leave no spread to resample; at least {MIN_SEEDS} are needed"
         return Judgement("inconclusive", smallest, lo, hi, "", why)
@@ -101,20 +114,20 @@ def judge(claim: Claim, point: Means, boot: Means, n_seeds: int) -> Judgement:
             f"{_fmt(c.margin)} has a {_ci_text(c.lo, c.hi)} at or below 0"
         )
         return Judgement("no", smallest, lo, hi, c.part.label, why)
-    unknown = [c for c in checks if not np.isfinite(c.margin)]
-    if unknown:
-        c = unknown[0]
+    if not np.isfinite(smallest):
+        c = next(c for c in checks if not np.isfinite(c.margin))
         why = (
             f"its condition {c.name} cannot be evaluated on this sweep (a job it needs is missing, "
             "or its quantity is undefined, such as the share of a gap that is not positive)"
         )
         return Judgement("inconclusive", smallest, lo, hi, c.part.label, why)
-    weakest = min(checks, key=lambda c: c.margin)
+    weakest = min((c for c in checks if np.isfinite(c.margin)), key=lambda c: c.margin)
     holds = verdict(smallest, lo, hi, n_seeds)
-    spread = f"the smallest condition margin, {_fmt(smallest)}, has a {_ci_text(lo, hi)}"
+    spread = f"the conjunction's margin, {_fmt(smallest)}, has a {_ci_text(lo, hi)}"
     why = {
         "yes": f"{spread} above 0, so every condition holds",
-        "no": f"{spread} at or below 0: in most resamples some condition fails",
+        "no": f"{spread} at or below 0: some condition fails in nearly every resample (on the "
+        f"seed means, the weakest is {weakest.name})",
         "inconclusive": f"{spread} that straddles 0 (the weakest condition is {weakest.name})",
     }[holds]
     return Judgement(holds, smallest, lo, hi, weakest.part.label, why)
@@ -145,7 +158,7 @@ def check_claim_parts(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = B
 
 
 def check_claims(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
-    """One row per claim C1..C10; the number is the claim's smallest condition margin (> 0: holds).
+    """One row per claim C1..C10; the number is the conjunction's margin (> 0: holds).
 
     `holds` and `reason` come from `judge`: 'no' as soon as one condition clearly fails,
     even if another cannot be evaluated; `decided_by` names the condition the reason cites.
