@@ -36,12 +36,7 @@ from study.report.claims import (
     MOST_OF_GAP,
     Claim,
     Part,
-    check_claim_parts,
-    check_claims,
-    claim_sentence,
     claims,
-    verdict,
-    verdict_note,
 )
 from study.report.figures import (
     figures_dir,
@@ -49,6 +44,7 @@ from study.report.figures import (
     roc_table,
     save_figure,
 )
+from study.report.myst import figure, markdown_table, table
 from study.report.results import (
     KEYS,
     OUTPUTS_ENV,
@@ -72,6 +68,17 @@ from study.report.tables import (
     per_defect_table,
     shown,
     summary,
+)
+from study.report.verdicts import (
+    check_claim_parts,
+    check_claims,
+    claim_anchor,
+    claim_sentence,
+    conjunction_margin,
+    evidence_refs,
+    judge,
+    verdict,
+    verdict_note,
 )
 
 __all__ = [
@@ -101,19 +108,25 @@ __all__ = [
     "check_claim_parts",
     "check_claims",
     "ci",
+    "claim_anchor",
     "claim_sentence",
     "claims",
     "comparison_table",
+    "conjunction_margin",
+    "evidence_refs",
     "expected_grid",
     "family",
+    "figure",
     "figures_dir",
     "find_pool",
     "fmt_mean_sd",
     "gap_recovered",
     "gap_table",
+    "judge",
     "lift_table",
     "load_results",
     "load_scores",
+    "markdown_table",
     "missing_jobs",
     "missing_note",
     "note_figure",
@@ -128,6 +141,7 @@ __all__ = [
     "seeds_of",
     "shown",
     "summary",
+    "table",
     "verdict",
     "verdict_note",
     "with_success",
