@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 
 import pytest
+import torch
 
 os.environ.setdefault("RERUN_ANALYTICS", "0")
 
@@ -24,3 +25,12 @@ def subtle_pool() -> Dataset:
 @pytest.fixture(scope="session")
 def structural_pool() -> Dataset:
     return make_dataset(STRUCTURAL, DefectParams(), SimConfig(), 200, seed=3)
+
+
+@pytest.fixture
+def one_torch_thread():
+    """Torch on one thread, as every job runs (`threads: 1`): tiny models are ~10x slower on two."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

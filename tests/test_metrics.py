@@ -16,7 +16,11 @@ from study.metrics.knn import KNN, mean_neighbour_distance
 from study.metrics.length import Length
 from study.metrics.smoothness import Smoothness, sparc
 
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 RATE = 20.0
+# Metrics that score any views; those that roll out in the simulator (`needs_env`) need its state
+# layout and are tested on simulated pools in test_policy_metrics.py.
+ANY_VIEWS = sorted(name for name, cls in METRICS.items() if not getattr(cls, "needs_env", False))
 
 
 def bell_path(steps: int, jitter: float = 0.0, seed: int = 0) -> np.ndarray:
@@ -141,7 +145,7 @@ def test_ensemble_is_mean_of_member_ranks() -> None:
     assert np.allclose(rank_normalise(np.array([3.0, 1.0, 2.0, 2.0])), [1.0, 0.0, 0.5, 0.5])
 
 
-@pytest.mark.parametrize("name", sorted(METRICS))
+@pytest.mark.parametrize("name", ANY_VIEWS)
 def test_every_metric_scores_mixed_lengths_and_arbitrary_dims(name: str) -> None:
     rng = np.random.default_rng(6)
     views = random_views(8, rng, steps=100) + random_views(7, rng, steps=50)
@@ -149,7 +153,7 @@ def test_every_metric_scores_mixed_lengths_and_arbitrary_dims(name: str) -> None
     assert scores.shape == (15,) and np.isfinite(scores).all()
 
 
-@pytest.mark.parametrize("name", sorted(METRICS))
+@pytest.mark.parametrize("name", ANY_VIEWS)
 def test_scores_follow_the_views_when_the_pool_is_shuffled(name: str) -> None:
     rng = np.random.default_rng(7)
     views = random_views(10, rng, steps=60) + random_views(10, rng, steps=35)
@@ -217,7 +221,7 @@ def test_knn_reference_subset_keeps_ranking_and_excludes_self() -> None:
         assert subset[row] == pytest.approx(nearest.mean())
 
 
-@pytest.mark.parametrize("name", sorted(METRICS))
+@pytest.mark.parametrize("name", ANY_VIEWS)
 def test_chunked_feature_pipeline_gives_the_same_scores(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(10)
     views = random_views(6, rng, steps=30) + random_views(5, rng, steps=17)

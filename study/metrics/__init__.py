@@ -1,23 +1,30 @@
 """Stage 3, the curation metrics: one scorer per file, registered here by config name.
 
-This module owns the names: `DETECTORS` (the audited metrics, in the paper's
-order), `CONDITIONS` (those plus `oracle` and `none`, which read labels or skip
-curation and are handled by the runner), each metric's display label and family.
+This module owns the names: `DETECTORS` (every audited metric: the paper's
+seven in its order, then the policy-aware ones), `PAPER_DETECTORS` (the seven
+the paper's tables and claims are about), `CONDITIONS` and `PAPER_CONDITIONS`
+(those plus `oracle` and `none`, which read labels or skip curation and are
+handled by the runner), each metric's display label and family.
 """
 
 from __future__ import annotations
 
 from study.metrics.alignment import Alignment
-from study.metrics.base import Metric, MetricError, checked_scores
+from study.metrics.base import EnvHandle, Metric, MetricError, checked_scores, with_env
+from study.metrics.bc_loss import BCLoss
+from study.metrics.deminf import DemInf
+from study.metrics.demo_score import DemoScore
 from study.metrics.detection import auroc, per_defect_auroc, roc_curve
 from study.metrics.ensemble import Ensemble
 from study.metrics.entropy import Entropy
 from study.metrics.iforest import IForest
 from study.metrics.knn import KNN
 from study.metrics.length import Length
+from study.metrics.policy_disagreement import PolicyDisagreement
 from study.metrics.smoothness import Smoothness
 
-METRICS: dict[str, type] = {
+# The paper's seven, in its order: what its tables and claims are about.
+PAPER_METRICS: dict[str, type] = {
     "smoothness": Smoothness,
     "entropy": Entropy,
     "length": Length,
@@ -26,14 +33,33 @@ METRICS: dict[str, type] = {
     "knn": KNN,
     "alignment": Alignment,
 }
+# Not in the paper: scorers that fit a policy or an estimator to the pool (issue 14).
+POLICY_AWARE_METRICS: dict[str, type] = {
+    "bc_loss": BCLoss,
+    "policy_disagreement": PolicyDisagreement,
+    "deminf": DemInf,
+    "demo_score": DemoScore,
+}
+METRICS: dict[str, type] = PAPER_METRICS | POLICY_AWARE_METRICS
 ORACLE, NO_CURATION = "oracle", "none"
 DETECTORS: tuple[str, ...] = tuple(METRICS)
+PAPER_DETECTORS: tuple[str, ...] = tuple(PAPER_METRICS)
 CONDITIONS: tuple[str, ...] = (*DETECTORS, ORACLE, NO_CURATION)
-FAMILIES: tuple[str, ...] = ("action-only", "state-aware")
+PAPER_CONDITIONS: tuple[str, ...] = (*PAPER_DETECTORS, ORACLE, NO_CURATION)
+FAMILIES: tuple[str, ...] = ("action-only", "state-aware", "policy-aware")
 LABELS: dict[str, str] = {name: cls.label for name, cls in METRICS.items()} | {
     ORACLE: "oracle (clean only)",
     NO_CURATION: "no curation",
 }
+
+
+def family_of(metric: str) -> str:
+    """The family of one detector; "reference" for `oracle` and `none`, which score nothing."""
+    if metric in (ORACLE, NO_CURATION):
+        return "reference"
+    if metric not in METRICS:
+        raise ValueError(f"unknown metric {metric!r}; valid names: {', '.join(sorted(METRICS))}")
+    return METRICS[metric].family
 
 
 def family(name: str) -> tuple[str, ...]:
@@ -56,12 +82,19 @@ __all__ = [
     "METRICS",
     "NO_CURATION",
     "ORACLE",
+    "PAPER_CONDITIONS",
+    "PAPER_DETECTORS",
+    "PAPER_METRICS",
+    "POLICY_AWARE_METRICS",
+    "EnvHandle",
     "Metric",
     "MetricError",
     "auroc",
     "build_metric",
     "checked_scores",
     "family",
+    "family_of",
     "per_defect_auroc",
     "roc_curve",
+    "with_env",
 ]

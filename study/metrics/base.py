@@ -3,17 +3,25 @@
 A metric sees a sequence of `DemoView` (states and actions only) and returns
 one finite score per view, in the same order, higher = looks like a better
 demo. It never sees ids or labels; the caller zips scores back to ids.
+
+A metric that rolls a policy out in the simulator (Demo-SCORE) declares
+`needs_env = True` and is handed an `EnvHandle` by the job through `with_env`:
+the simulator's physics and a seed for its own episodes, nothing else. The
+handle holds no pool, regime, defect parameter or label, so the label wall
+stands for these metrics as for every other.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
 from study import checks
 from study.data.demos import DemoView
+from study.sim.env import PickPlaceEnv, SimConfig
 
 
 class Metric(Protocol):
@@ -26,6 +34,41 @@ class Metric(Protocol):
 
 class MetricError(ValueError):
     """A metric produced scores that cannot be used."""
+
+
+# A tag mixed into the job seed: the handle's episodes share no random stream with the
+# demos (SeedSequence(seed).spawn) or with the job's evaluation episodes (rollouts.py).
+ENV_SEED_TAG = 314_159
+
+
+@dataclass(frozen=True)
+class EnvHandle:
+    """The simulator a metric may roll out in: its physics (`sim`) and a seed for its episodes.
+
+    Deliberately nothing about the pool: no regime, no defect parameters, no labels.
+    """
+
+    sim: SimConfig
+    seed: int
+
+    @classmethod
+    def for_job(cls, sim: SimConfig, job_seed: int) -> EnvHandle:
+        """The handle of a job: its simulator and an episode seed derived from (not equal to) its seed."""
+        return cls(sim, int(np.random.SeedSequence([job_seed, ENV_SEED_TAG]).generate_state(1)[0]))
+
+    def make(self) -> PickPlaceEnv:
+        return PickPlaceEnv(self.sim)
+
+    def rng(self, *stream: int) -> np.random.Generator:
+        """A generator for one named stream of the metric's episodes (e.g. initial states)."""
+        return np.random.default_rng(np.random.SeedSequence([self.seed, *stream]))
+
+
+def with_env(metric: Metric, env: EnvHandle) -> Metric:
+    """`metric` given the simulator if it declares `needs_env`; any other metric unchanged."""
+    if not getattr(metric, "needs_env", False):
+        return metric
+    return metric.with_env(env)  # type: ignore[attr-defined]
 
 
 def checked_scores(metric: Metric, views: Sequence[DemoView], demo_ids: Sequence[str]) -> np.ndarray:

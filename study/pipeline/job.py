@@ -35,7 +35,7 @@ from study.learn.curation import (
 )
 from study.learn.policy import PolicyConfig, train_policy
 from study.learn.rollouts import eval_episodes, evaluate
-from study.metrics.base import Metric, checked_scores
+from study.metrics.base import EnvHandle, Metric, checked_scores, with_env
 from study.metrics.detection import auroc, per_defect_auroc
 from study.pipeline.config import ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
@@ -113,8 +113,10 @@ def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
     order = np.argsort(dataset.ids, kind="stable")
     views = dataset.views()
     ids = [dataset.ids[i] for i in order]
+    # A metric that declares `needs_env` (Demo-SCORE) gets the simulator, never the labels.
+    metric = with_env(spec.metric, EnvHandle.for_job(spec.sim, spec.seed))
     scores = np.empty(len(order))
-    scores[order] = checked_scores(spec.metric, [views[i] for i in order], ids)
+    scores[order] = checked_scores(metric, [views[i] for i in order], ids)
     return scores
 
 
