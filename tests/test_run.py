@@ -49,10 +49,9 @@ def compose_cfg():
     return _compose
 
 
-def test_the_nine_conditions_exist() -> None:
-    assert METRICS == sorted(
-        ["smoothness", "entropy", "length", "iforest", "ensemble", "knn", "alignment", "oracle", "none"]
-    )
+def test_the_nine_conditions_and_the_policy_aware_metrics_exist() -> None:
+    paper = ["smoothness", "entropy", "length", "iforest", "ensemble", "knn", "alignment", "oracle", "none"]
+    assert METRICS == sorted([*paper, "bc_loss", "policy_disagreement", "deminf", "demo_score"])
 
 
 @pytest.mark.parametrize("metric", METRICS)
@@ -68,7 +67,15 @@ def test_every_metric_and_regime_composes_into_a_typed_job(
 
 
 @pytest.mark.parametrize(
-    "group", ["rerun=off", "rerun=save", "rerun=spawn", "scale=paper", "+experiment=paper"]
+    "group",
+    [
+        "rerun=off",
+        "rerun=save",
+        "rerun=spawn",
+        "scale=paper",
+        "+experiment=paper",
+        "+experiment=policy_aware",
+    ],
 )
 def test_other_groups_compose(compose_cfg, tmp_path: Path, group: str) -> None:
     spec = build_spec(compose_cfg(group), tmp_path)

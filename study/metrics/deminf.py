@@ -80,7 +80,7 @@ class DemInf:
     name: str = "deminf"
     label: ClassVar[str] = "DemInf (KSG MI)"
     family: ClassVar[str] = "policy-aware"
-    embedding: str = "pca"
+    embedding: str = "vae"
     latent_dim: int = 4
     ks: Sequence[int] = field(default_factory=lambda: [5, 6, 7])
     clip: float = 0.01
