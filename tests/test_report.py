@@ -22,7 +22,7 @@ def synthetic(auroc_wobble: float = 0.005, success_wobble: float = 0.5, scale: s
     """A full results table centred on the paper's numbers (60% subtle success where the paper has none)."""
     rows = []
     for regime in report.REGIMES:
-        for k, metric in enumerate(report.CONDITIONS):
+        for k, metric in enumerate(report.PAPER_CONDITIONS):
             sign = 1.0 if k % 2 else -1.0  # metrics wobble in opposite directions: differences vary by seed
             a = ref.reference("auroc", regime, metric)
             s = ref.reference("success", regime, metric)
@@ -225,6 +225,65 @@ def test_claim_sentence_follows_the_verdict(results: pd.DataFrame) -> None:
     assert "reproduces" in report.claim_sentence(row)
     row["holds"] = "no"
     assert "does not reproduce" in report.claim_sentence(row)
+
+
+# ---------------------------------------------------------------- the policy-aware family beside the paper's
+
+
+def with_policy_aware(table: pd.DataFrame, auroc: float = 0.99, success: float = 0.62) -> pd.DataFrame:
+    """The synthetic table plus bc_loss and demo_score rows on every regime and seed."""
+    extra = []
+    for metric in ("bc_loss", "demo_score"):
+        rows = table[table["metric"] == "knn"].copy()
+        extra.append(rows.assign(metric=metric, auroc=auroc, success_rate=success))
+    return pd.concat([table, *extra], ignore_index=True)
+
+
+def test_a_paper_only_sweep_reports_exactly_the_papers_rows(results: pd.DataFrame) -> None:
+    assert report.reported_detectors(results) == report.PAPER_DETECTORS
+    table = report.comparison_table(results, "auroc", "subtle")
+    assert sorted(table["key"]) == sorted(report.PAPER_DETECTORS)
+    assert set(table["family"]) == {"action-only", "state-aware"}
+
+
+def test_policy_aware_metrics_are_reported_beside_the_paper_as_a_third_family(tmp_path: Path) -> None:
+    table = as_loaded(with_policy_aware(synthetic()), tmp_path)
+    assert report.reported_detectors(table) == (*report.PAPER_DETECTORS, "bc_loss", "demo_score")
+    auroc = report.comparison_table(table, "auroc", "structural").set_index("key")
+    assert auroc.loc["demo_score", "family"] == "policy-aware" and auroc.loc["demo_score", "paper"] == "—"
+    assert auroc.loc["demo_score", "ours"].startswith("0.990")
+    assert "family" in report.shown(report.comparison_table(table, "success", "subtle")).columns
+    gaps = report.gap_table(table).set_index(["regime", "metric"])
+    assert gaps.loc[("structural", "bc_loss"), "family"] == "policy-aware"
+    assert len(report.expected_grid(table)) == 2 * 11 * 3 and report.missing_jobs(table, tmp_path).empty
+
+
+def test_the_papers_claims_ignore_a_better_policy_aware_metric(tmp_path: Path) -> None:
+    # bc_loss at AUROC 0.99 beats iforest on subtle; C1 is about the paper's seven and still holds.
+    (tmp_path / "plain").mkdir()
+    table = as_loaded(with_policy_aware(synthetic()), tmp_path)
+    assert (
+        report.comparison_table(table, "auroc", "subtle").set_index("key").loc["bc_loss", "ours_mean"] > 0.97
+    )
+    assert verdicts(table) == verdicts(as_loaded(synthetic(), tmp_path / "plain"))
+
+
+def test_the_target_is_met_only_by_a_metric_good_in_both_regimes_and_both_judges(tmp_path: Path) -> None:
+    def target(auroc: float, success: float, folder: str) -> pd.DataFrame:
+        (tmp_path / folder).mkdir()
+        table = as_loaded(with_policy_aware(synthetic(), auroc, success), tmp_path / folder)
+        return report.target_table(table, n_boot=200).set_index("key")
+
+    # Oracle / none success: 72.0 / 55.3 on subtle, 62.7 / 36.0 on structural (the paper's).
+    good = target(0.99, 0.70, "good")  # recovers (70 - 55.3) / 16.7 = 0.88 and (70 - 36) / 26.7 > 1
+    assert good.loc["bc_loss", "recovered subtle"] == pytest.approx((70 - 55.3) / (72 - 55.3))
+    assert good.loc["bc_loss", "meets"] and good.loc["bc_loss", "verdict"] == "yes"
+    assert not good.loc[list(report.PAPER_DETECTORS), "meets"].any()  # the paper: no metric does
+    assert "2 of 9 metrics meet the target" in report.target_note(good.reset_index())
+    assert not target(0.94, 0.70, "detects_less")["meets"].any()  # AUROC below 0.95
+    weak = target(0.99, 0.62, "recovers_less")  # subtle: (62 - 55.3) / 16.7 = 0.40 < 2/3
+    assert not weak["meets"].any()
+    assert "No metric meets the target" in report.target_note(weak.reset_index())
 
 
 # ---------------------------------------------------------------- headline

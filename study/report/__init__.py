@@ -9,8 +9,12 @@ from study.data.defects import PAPER_REGIMES as DEFECTS
 from study.metrics import (
     CONDITIONS,
     DETECTORS,
+    FAMILIES,
     LABELS,
+    PAPER_CONDITIONS,
+    PAPER_DETECTORS,
     family,
+    family_of,
 )
 from study.report import reference as ref
 from study.report.bootstrap import (
@@ -44,7 +48,9 @@ from study.report.claims import (
     verdict_note,
 )
 from study.report.figures import (
+    FAMILY_MARKERS,
     figures_dir,
+    mark_families,
     note_figure,
     roc_table,
     save_figure,
@@ -59,6 +65,8 @@ from study.report.results import (
     load_scores,
     missing_jobs,
     missing_note,
+    reported_conditions,
+    reported_detectors,
     resolve_outputs,
     run_info,
     seeds_of,
@@ -73,6 +81,7 @@ from study.report.tables import (
     shown,
     summary,
 )
+from study.report.target import TARGET_AUROC, TARGET_RECOVERY, target_note, target_table
 
 __all__ = [
     "ACTION_ONLY",
@@ -87,6 +96,8 @@ __all__ = [
     "DETECTORS",
     "DIFFERENT_SHARE",
     "EXACT_TOL",
+    "FAMILIES",
+    "FAMILY_MARKERS",
     "INVERTED",
     "KEYS",
     "LABELS",
@@ -96,8 +107,12 @@ __all__ = [
     "Means",
     "N_BOOT",
     "OUTPUTS_ENV",
+    "PAPER_CONDITIONS",
+    "PAPER_DETECTORS",
     "Part",
     "REGIMES",
+    "TARGET_AUROC",
+    "TARGET_RECOVERY",
     "check_claim_parts",
     "check_claims",
     "ci",
@@ -106,6 +121,7 @@ __all__ = [
     "comparison_table",
     "expected_grid",
     "family",
+    "family_of",
     "figures_dir",
     "find_pool",
     "fmt_mean_sd",
@@ -114,11 +130,14 @@ __all__ = [
     "lift_table",
     "load_results",
     "load_scores",
+    "mark_families",
     "missing_jobs",
     "missing_note",
     "note_figure",
     "per_defect_table",
     "ref",
+    "reported_conditions",
+    "reported_detectors",
     "resampled_means",
     "resolve_outputs",
     "roc_table",
@@ -128,6 +147,8 @@ __all__ = [
     "seeds_of",
     "shown",
     "summary",
+    "target_note",
+    "target_table",
     "verdict",
     "verdict_note",
     "with_success",

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from study.metrics import DETECTORS, family
+from study.metrics import PAPER_DETECTORS, family
 from study.report import reference as ref
 from study.report.bootstrap import BOOT_SEED, N_BOOT, Means, ci, gap_recovered, resampled_means
 from study.report.results import seeds_of
@@ -108,8 +108,9 @@ def inverted_on_structural() -> tuple[str, ...]:
 def claims() -> tuple[Claim, ...]:
     """The paper's ten claims as conditions on seed means; every threshold is a module constant."""
     s, st = "subtle", "structural"
-    others = [k for k in DETECTORS if k != "iforest"]
-    rest = [k for k in DETECTORS if k not in ("iforest", "knn")]
+    # The paper's claims are about its seven metrics; other registered ones are reported beside them.
+    others = [k for k in PAPER_DETECTORS if k != "iforest"]
+    rest = [k for k in PAPER_DETECTORS if k not in ("iforest", "knn")]
     inverted = inverted_on_structural()
     length_s, length_st = ref.reference("auroc", s, "length"), ref.reference("auroc", st, "length")
     return (

@@ -1,4 +1,4 @@
-"""Figures of the executable paper: ROC curves from saved scores, saving, empty-panel notes."""
+"""Figures of the executable paper: ROC curves from saved scores, family marks, saving, empty-panel notes."""
 
 from __future__ import annotations
 
@@ -7,15 +7,15 @@ from pathlib import Path
 import pandas as pd
 
 from study.data.demos import CLEAN
-from study.metrics import DETECTORS, LABELS, roc_curve
+from study.metrics import LABELS, family_of, roc_curve
 from study.pipeline import layout
-from study.report.results import load_scores, seeds_of
+from study.report.results import load_scores, reported_detectors, seeds_of
 
 
 def roc_table(outputs: Path, results: pd.DataFrame, regime: str) -> pd.DataFrame:
     """Long table (metric, seed, fpr, tpr) of ROC curves, clean = positive, for the jobs that exist."""
     frames = []
-    for metric in DETECTORS:
+    for metric in reported_detectors(results):
         for seed in seeds_of(results[(results["regime"] == regime) & (results["metric"] == metric)]):
             scores = load_scores(outputs, results, regime, metric, seed)
             if scores is None:
@@ -49,3 +49,29 @@ def note_figure(ax, text: str) -> None:  # noqa: ANN001 - a matplotlib Axes
     ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=10, color="0.4")
     ax.set_xticks([])
     ax.set_yticks([])
+
+
+FAMILY_MARKERS = {"action-only": "o", "state-aware": "s", "policy-aware": "^", "reference": "D"}
+
+
+def mark_families(ax, keys: list[str]) -> None:  # noqa: ANN001 - a matplotlib Axes
+    """Name each family above its run of categorical x positions (0..n-1, in `keys`' order),
+    with a dotted line between runs, so a figure shows which family each metric belongs to."""
+    families = [family_of(k) for k in keys]
+    start = 0
+    for i in range(1, len(keys) + 1):
+        if i < len(keys) and families[i] == families[start]:
+            continue
+        ax.text(
+            (start + i - 1) / 2,
+            1.01,
+            families[start],
+            transform=ax.get_xaxis_transform(),
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            color="0.3",
+        )
+        if i < len(keys):
+            ax.axvline(i - 0.5, ls=":", color="0.6", lw=1)
+        start = i

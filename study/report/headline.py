@@ -16,10 +16,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from study.metrics import CONDITIONS, DETECTORS, LABELS
+from study.metrics import DETECTORS, LABELS
 from study.pipeline.config import project_path
 from study.report import reference as ref
-from study.report.results import load_results, seeds_of
+from study.report.results import load_results, reported_conditions, seeds_of
 from study.report.tables import fmt_mean_sd, summary
 
 START, END = "<!-- headline:start -->", "<!-- headline:end -->"
@@ -60,7 +60,7 @@ def headline_block(results: pd.DataFrame, date: str) -> str:
         "| success structural % (ours) | paper |",
         "|---|---|---|---|---|---|---|",
     ]
-    for metric in CONDITIONS:
+    for metric in reported_conditions(results):
         det = metric in DETECTORS
         cells = [
             _cell(auroc, "subtle", metric, 3) if det else "—",

@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from study.data.defects import PAPER_REGIMES
-from study.metrics import CONDITIONS
+from study.metrics import DETECTORS, NO_CURATION, ORACLE, PAPER_DETECTORS
 from study.pipeline import layout
 
 REGIMES: tuple[str, ...] = tuple(PAPER_REGIMES)
@@ -69,9 +69,25 @@ def seeds_of(results: pd.DataFrame) -> list[int]:
     return sorted(int(s) for s in results["seed"].dropna().unique())
 
 
+def reported_detectors(results: pd.DataFrame) -> tuple[str, ...]:
+    """The paper's seven detectors always, then each other registered one the sweep ran, in registry order.
+
+    A paper-grid sweep thus reports exactly the paper's rows; a sweep that also ran the
+    policy-aware experiment reports those metrics beside them.
+    """
+    ran = set(results["metric"].dropna()) if "metric" in results else set()
+    return PAPER_DETECTORS + tuple(m for m in DETECTORS if m not in PAPER_DETECTORS and m in ran)
+
+
+def reported_conditions(results: pd.DataFrame) -> tuple[str, ...]:
+    """`reported_detectors` plus the two references, oracle and no curation."""
+    return (*reported_detectors(results), ORACLE, NO_CURATION)
+
+
 def expected_grid(results: pd.DataFrame) -> pd.DataFrame:
-    """All (regime, metric, seed) a complete sweep would hold: both regimes x 9 metrics x seeds present."""
-    rows = [(r, m, s) for r in REGIMES for m in CONDITIONS for s in seeds_of(results)]
+    """All (regime, metric, seed) a complete sweep would hold: both regimes x the reported conditions
+    (the paper's nine, and any other metric the sweep ran) x the seeds present."""
+    rows = [(r, m, s) for r in REGIMES for m in reported_conditions(results) for s in seeds_of(results)]
     return pd.DataFrame(rows, columns=KEYS)
 
 
@@ -108,7 +124,10 @@ def missing_note(results: pd.DataFrame, outputs: Path | None = None) -> str:
     head = f"{len(results)} finished jobs, scale `{scales}`, seeds {seeds}."
     missing = missing_jobs(results, outputs)
     if missing.empty:
-        return head + " The grid (2 regimes x 9 metrics x these seeds) is complete."
+        n_conditions = len(reported_conditions(results))
+        return (
+            head + f" The grid ({len(REGIMES)} regimes x {n_conditions} metrics x these seeds) is complete."
+        )
     listed = ", ".join(f"{r}/{m}/seed={s} ({st})" for r, m, s, st in missing.itertuples(index=False))
     return head + f" **{len(missing)} job(s) missing** — the report covers what is there: {listed}."
 

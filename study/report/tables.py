@@ -11,11 +11,11 @@ import numpy as np
 import pandas as pd
 
 from study.data.defects import PAPER_REGIMES
-from study.metrics import CONDITIONS, DETECTORS, LABELS
+from study.metrics import LABELS, family_of
 from study.report import reference as ref
 from study.report.bootstrap import BOOT_SEED, N_BOOT, Means, ci, gap_recovered, resampled_means
 from study.report.claims import lift
-from study.report.results import REGIMES, with_success
+from study.report.results import REGIMES, reported_conditions, reported_detectors, with_success
 
 
 def fmt_mean_sd(mean: float | None, sd: float | None, digits: int = 3) -> str:
@@ -58,9 +58,10 @@ def comparison_table(results: pd.DataFrame, quantity: str, regime: str, digits: 
     """Ours (mean ± sd over seeds) beside the paper's value, one row per metric, in the paper's row order.
 
     `quantity` is "auroc" or "success". Metrics the paper omits show a dash in `paper`;
-    metrics we lack show a dash in `ours` and 0 seeds.
+    metrics we lack show a dash in `ours` and 0 seeds. Rows are the paper's metrics, then any
+    other registered metric the sweep ran (`reported_detectors`), each with its family.
     """
-    metrics = list(DETECTORS) if quantity == "auroc" else list(CONDITIONS)
+    metrics = list(reported_detectors(results) if quantity == "auroc" else reported_conditions(results))
     paper_order = [m for m in ref.TABLES[quantity].get(regime, {}) if m in metrics]
     order = paper_order + [m for m in metrics if m not in paper_order]
     stats = summary(results, quantity)
@@ -73,6 +74,7 @@ def comparison_table(results: pd.DataFrame, quantity: str, regime: str, digits: 
             {
                 "metric": LABELS[metric],
                 "key": metric,
+                "family": family_of(metric),
                 "ours": fmt_mean_sd(mean, sd, digits),
                 "paper": fmt_mean_sd(p_mean, paper.sd if paper else None, digits),
                 "ours − paper": f"{mean - p_mean:+.{digits}f}" if np.isfinite(mean - p_mean) else "—",
@@ -87,15 +89,15 @@ def comparison_table(results: pd.DataFrame, quantity: str, regime: str, digits: 
 
 def shown(table: pd.DataFrame) -> pd.DataFrame:
     """The human columns of a `comparison_table` (drops the numeric helpers)."""
-    return table[["metric", "ours", "paper", "ours − paper", "seeds"]].set_index("metric")
+    return table[["metric", "family", "ours", "paper", "ours − paper", "seeds"]].set_index("metric")
 
 
 def per_defect_table(results: pd.DataFrame, regime: str = "subtle", digits: int = 3) -> pd.DataFrame:
     """AUROC of clean vs each injector alone, mean ± sd over seeds, one row per detector."""
     data = results[results["regime"] == regime]
     rows = []
-    for metric in DETECTORS:
-        row: dict[str, object] = {"metric": LABELS[metric]}
+    for metric in reported_detectors(results):
+        row: dict[str, object] = {"metric": LABELS[metric], "family": family_of(metric)}
         sub = data[data["metric"] == metric]
         for defect in PAPER_REGIMES.get(regime, ()):
             col = f"auroc_{defect}"
@@ -116,13 +118,14 @@ def gap_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED
     rows = []
     for regime in REGIMES:
         gap = float((point("success", regime, "oracle") - point("success", regime, "none"))[0])
-        for metric in DETECTORS:
+        for metric in reported_detectors(results):
             lo, hi = ci(gap_recovered(boot, regime, metric))
             rows.append(
                 {
                     "regime": regime,
                     "metric": metric,
                     "label": LABELS[metric],
+                    "family": family_of(metric),
                     "recovered": float(gap_recovered(point, regime, metric)[0]),
                     "ci_low": lo,
                     "ci_high": hi,
@@ -140,12 +143,13 @@ def lift_table(
     point, boot = resampled_means(results, n_boot, seed)
     paper = Means.paper()
     rows = []
-    for metric in DETECTORS:
+    for metric in reported_detectors(results):
         gain = lift(regime, metric)
         lo, hi = ci(gain(boot))
         rows.append(
             {
                 "metric": LABELS[metric],
+                "family": family_of(metric),
                 "ours − none": float(gain(point)[0]),
                 "ci_low": lo,
                 "ci_high": hi,
