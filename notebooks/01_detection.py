@@ -5,7 +5,9 @@
 # against the hidden clean/defective label (clean = positive; 0.5 = chance; below 0.5 = the metric
 # ranks defective demos as *better*). The paper reports that no metric is good in both regimes.
 # Here we recompute its Tables I and II and its Figure 1 from our own sweep, with the paper's
-# numbers (from `study/reference.py`) beside ours.
+# numbers (from `study/reference.py`) beside ours. If the sweep also ran the policy-aware metrics
+# (`+experiment=policy_aware`: BC loss, policy disagreement, DemInf, Demo-SCORE), they appear after
+# the paper's seven, marked as a third family beside "action-only" and "state-aware".
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -43,10 +45,11 @@ report.shown(table2)
 # the dashed line is chance.
 
 # %%
-detect = results[results["metric"].isin(report.DETECTORS)].dropna(subset=["auroc"]).copy()
+keys = list(report.reported_detectors(results))  # the paper's seven, then any other metric run
+detect = results[results["metric"].isin(keys)].dropna(subset=["auroc"]).copy()
 detect["label"] = detect["metric"].map(report.LABELS)
-order = [report.LABELS[m] for m in report.DETECTORS]
-fig, ax = plt.subplots(figsize=(9, 4))
+order = [report.LABELS[m] for m in keys]
+fig, ax = plt.subplots(figsize=(9 + 0.6 * (len(keys) - 7), 4))
 if detect.empty:
     report.note_figure(ax, "no detection results in this sweep")
 else:
@@ -64,7 +67,7 @@ else:
     paper = [
         (report.LABELS[m], r, v.mean)
         for r in report.REGIMES
-        for m in report.DETECTORS
+        for m in keys
         if (v := report.ref.reference("auroc", r, m)) is not None
     ]
     width = 0.8 / len(report.REGIMES)
@@ -84,6 +87,7 @@ else:
     ax.set_xlabel("")
     ax.set_ylabel("AUROC (clean = positive)")
     ax.legend(loc="upper right", fontsize=9)
+    report.mark_families(ax, keys)
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
 fig.tight_layout()
 report.save_figure(fig, OUTPUTS, "fig1_auroc")
@@ -96,17 +100,18 @@ plt.show()
 
 # %%
 wide = report.summary(results, "auroc").pivot(index="metric", columns="regime", values="mean")
-wide = wide.reindex([m for m in report.DETECTORS if m in wide.index])
+wide = wide.reindex([m for m in keys if m in wide.index])
 if not wide.empty and set(report.REGIMES) <= set(wide.columns):
     wide["flips"] = (wide["subtle"] - 0.5) * (wide["structural"] - 0.5) < 0
     wide["useful in both (> 0.6)"] = (wide[list(report.REGIMES)] > report.CLEAR_DETECTOR).all(axis=1)
+    wide.insert(0, "family", [report.family_of(m) for m in wide.index])
     display(wide.rename(index=report.LABELS).round(3))
     both = [report.LABELS[m] for m in wide.index[wide["useful in both (> 0.6)"]]]
     display(
         Markdown(
             "Metrics above the clear-detector line in both regimes: "
             + (", ".join(both) if both else "none")
-            + " (the paper found none)."
+            + " (the paper found none among its seven)."
         )
     )
 else:

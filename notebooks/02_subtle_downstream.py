@@ -42,7 +42,7 @@ paper_gap = report.Means.paper()("success", "subtle", "oracle") - report.Means.p
     "success", "subtle", "none"
 )
 display(Markdown(f"Our oracle − none gap: **{gap_points:.1f}** points (paper: {paper_gap[0]:.1f})."))
-sub[["recovered", "ci_low", "ci_high", "paper"]].round(2)
+sub[["family", "recovered", "ci_low", "ci_high", "paper"]].round(2)
 
 # %% [markdown]
 # ## Per-seed success
@@ -56,7 +56,8 @@ if data.empty:
     report.note_figure(ax, "no subtle-regime jobs in this sweep")
 else:
     data["label"] = data["metric"].map(report.LABELS)
-    order = [report.LABELS[m] for m in report.CONDITIONS if m in set(data["metric"])]
+    keys = [m for m in report.reported_conditions(results) if m in set(data["metric"])]
+    order = [report.LABELS[m] for m in keys]
     sns.stripplot(data=data, x="label", y="success", order=order, ax=ax, size=6, color="tab:blue")
     sns.pointplot(
         data=data,
@@ -72,6 +73,7 @@ else:
     )
     ax.set_xlabel("")
     ax.set_ylabel("success (%)")
+    report.mark_families(ax, keys)
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
 fig.tight_layout()
 report.save_figure(fig, OUTPUTS, "subtle_success")

@@ -33,7 +33,8 @@ report.shown(table4)
 # means of this sweep; black diamonds: the paper's values.
 
 # %%
-data = results[(results["regime"] == "structural") & results["metric"].isin(report.DETECTORS)]
+detectors = report.reported_detectors(results)  # the paper's seven, then any other metric run
+data = results[(results["regime"] == "structural") & results["metric"].isin(detectors)]
 data = data.dropna(subset=["success"]).copy()
 stats = report.summary(results, "success")
 stats = stats[stats["regime"] == "structural"].set_index("metric")
@@ -42,15 +43,15 @@ if data.empty:
     report.note_figure(ax, "no structural curation jobs in this sweep")
 else:
     data["label"] = data["metric"].map(report.LABELS)
-    order = [report.LABELS[m] for m in report.DETECTORS if m in set(data["metric"])]
+    keys = [m for m in detectors if m in set(data["metric"])]
+    order = [report.LABELS[m] for m in keys]
     sns.barplot(
         data=data, x="label", y="success", order=order, errorbar="sd", ax=ax, color="tab:blue", alpha=0.8
     )
     for metric, color in (("oracle", "tab:green"), ("none", "0.5")):
         if metric in stats.index:
             ax.axhline(stats.loc[metric, "mean"], ls="--", color=color, lw=1.5, label=report.LABELS[metric])
-    for i, name in enumerate(order):
-        key = next(m for m in report.DETECTORS if report.LABELS[m] == name)
+    for i, key in enumerate(keys):
         if (value := report.ref.reference("success", "structural", key)) is not None:
             ax.scatter(
                 i, value.mean, marker="D", color="black", s=18, zorder=3, label="paper" if i == 0 else None
@@ -58,6 +59,7 @@ else:
     ax.set_xlabel("")
     ax.set_ylabel("success (%)")
     ax.legend(fontsize=9, loc="upper right")
+    report.mark_families(ax, keys)
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
 fig.tight_layout()
 report.save_figure(fig, OUTPUTS, "fig2_structural_success")

@@ -31,19 +31,20 @@ display(Markdown(report.missing_note(results, OUTPUTS)))
 auroc = report.summary(results, "auroc").query("regime == 'structural'").set_index("metric")
 success = report.summary(results, "success").query("regime == 'structural'").set_index("metric")
 both = auroc.add_suffix("_auroc").join(success.add_suffix("_success"), how="inner")
-both = both.loc[[m for m in report.DETECTORS if m in both.index]]
+detectors = report.reported_detectors(results)  # the paper's seven, then any other metric run
+both = both.loc[[m for m in detectors if m in both.index]]
 fig, ax = plt.subplots(figsize=(7, 5))
 if both.empty:
     report.note_figure(ax, "no structural jobs with both AUROC and success")
 else:
-    palette = dict(zip(report.DETECTORS, sns.color_palette("tab10"), strict=False))
+    palette = dict(zip(detectors, sns.color_palette("tab20"), strict=False))
     for i, (metric, row) in enumerate(both.sort_values("mean_auroc").iterrows()):
         ax.errorbar(
             row["mean_auroc"],
             row["mean_success"],
             xerr=row["sd_auroc"],
             yerr=row["sd_success"],
-            fmt="o",
+            fmt=report.FAMILY_MARKERS[report.family_of(metric)],
             color=palette[metric],
             capsize=3,
         )
@@ -62,6 +63,8 @@ else:
             ax.axhline(success.loc[metric, "mean"], ls="--", color=color, lw=1.2, label=report.LABELS[metric])
     ax.axvline(0.5, ls=":", color="0.6", lw=1)
     ax.scatter([], [], marker="o", facecolors="none", edgecolors="0.5", label="paper")
+    for name in dict.fromkeys(report.family_of(m) for m in both.index):  # marker shape = family
+        ax.scatter([], [], marker=report.FAMILY_MARKERS[name], color="0.3", label=name)
     ax.set_xlabel("detection AUROC (structural)")
     ax.set_ylabel("success (%) (structural)")
     ax.legend(fontsize=9, loc="best")
@@ -84,8 +87,8 @@ view = gaps.assign(
     ),
     paper=gaps["paper"].round(2),
 )
-view.pivot(index="label", columns="regime", values=["ours", "ci", "paper"]).reindex(
-    [report.LABELS[m] for m in report.DETECTORS]
+view.pivot(index=["family", "label"], columns="regime", values=["ours", "ci", "paper"]).reindex(
+    [(report.family_of(m), report.LABELS[m]) for m in detectors]
 )
 
 # %% [markdown]
@@ -105,6 +108,19 @@ if len(both) >= 3 and both["mean_auroc"].nunique() > 1 and both["mean_success"].
 else:
     display(Markdown("_Too few metrics (or constant values) to compute a rank correlation._"))
 
+
+# %% [markdown]
+# ## The target: good in both regimes, under both judges
+# What the paper says no metric does (and issue 14 asks of the policy-aware ones): detection AUROC
+# ≥ 0.95 in the subtle *and* the structural regime, and at least 2/3 of the oracle-vs-contaminated
+# gap recovered downstream in both. Judged on seed means for every metric of this sweep; `margin`
+# is the smallest of the four (value − threshold), its CI from resampling seeds, `verdict` as for
+# the claims (yes: the CI lies above 0).
+
+# %%
+target = report.target_table(results)
+display(Markdown(report.target_note(target)))
+target.drop(columns="key").set_index(["family", "metric"]).round(3)
 
 # %% [markdown]
 # ## Does it reproduce here?
