@@ -31,22 +31,24 @@ def _env() -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One real smoke sweep of the paper grid (about a minute on two cores), shared by this module."""
+    """One real smoke sweep of the paper grid, then of the policy-aware metrics into the same outputs
+    (about two minutes on two cores), shared by this module."""
     out = tmp_path_factory.mktemp("sweep")
-    cmd = [
-        sys.executable,
-        "-m",
-        "study.pipeline.run",
-        "-m",
-        "+experiment=paper",
-        "scale=smoke",
-        "rerun=off",
-        f"paths.outputs={out}",
-        "hydra.launcher.n_jobs=2",
-    ]
-    run = subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
-    if run.returncode != 0:  # some job failed: the notebooks must still report on the rest
-        warnings.warn(f"smoke sweep exited {run.returncode}: {run.stderr[-400:]}", stacklevel=1)
+    for experiment in ("paper", "policy_aware"):
+        cmd = [
+            sys.executable,
+            "-m",
+            "study.pipeline.run",
+            "-m",
+            f"+experiment={experiment}",
+            "scale=smoke",
+            "rerun=off",
+            f"paths.outputs={out}",
+            "hydra.launcher.n_jobs=2",
+        ]
+        run = subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
+        if run.returncode != 0:  # some job failed: the notebooks must still report on the rest
+            warnings.warn(f"smoke sweep exited {run.returncode}: {run.stderr[-400:]}", stacklevel=1)
     aggregate(out)  # the sweep's own callback does not run if hydra aborted early
     table = pd.read_parquet(out / "results.parquet")
     assert len(table) > 0, run.stderr[-2000:]
@@ -86,6 +88,10 @@ def test_every_notebook_executes_and_exports(sweep: Path) -> None:
     claims = nbformat.read(sweep / "paper" / "05_claims.ipynb", as_version=4)
     text = _outputs_text(claims)
     assert all(f"C{i}" in text for i in range(1, 11))
+    detection = _outputs_text(nbformat.read(sweep / "paper" / "01_detection.ipynb", as_version=4))
+    assert "policy-aware" in detection and "Demo-SCORE" in detection  # the third family, beside the paper's
+    recovery = _outputs_text(nbformat.read(sweep / "paper" / "04_detection_vs_recovery.ipynb", as_version=4))
+    assert "meet the target" in recovery or "meets the target" in recovery
 
 
 def test_claims_table_of_the_sweep_has_ten_rows(sweep: Path) -> None:

@@ -303,3 +303,12 @@ def test_step_rows_are_in_content_order_whatever_the_view_order() -> None:
     a, b = learned.step_rows(views, order), learned.step_rows(rev, rev_order)
     np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.owner, len(views) - 1 - b.owner)
+
+
+def test_every_metric_is_timed_by_the_bench() -> None:
+    from study.bench.metrics import bench
+
+    table = bench(sizes=(8,), policy_aware_sizes=(12,))
+    assert sorted(table["metric"]) == sorted(METRICS)
+    assert (table["seconds"] > 0).all()
+    assert set(table.loc[table["metric"].isin(POLICY_AWARE), "n_demos"]) == {12}

@@ -20,11 +20,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
 from study.bench.metrics import bench as bench_metrics
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
 from study.learn.curation import CurationConfig
 from study.learn.policy import MLPPolicy, PolicyConfig, train_policy
-from study.metrics import METRICS
+from study.metrics import METRICS, PAPER_DETECTORS, POLICY_AWARE_METRICS
 from study.pipeline.config import ScaleConfig, project_path
 from study.pipeline.job import JobSpec, run_job
 from study.pipeline.layout import RECORDING
@@ -146,12 +147,23 @@ def main(argv: list[str] | None = None) -> int:
     print("== simulator (target: dataset < 1 s, batch speed-up >= 50x)")
     report["sim"] = bench_sim(args.repeats)
     print(json.dumps(report["sim"], indent=2))
-    print("== metrics (target: all seven on 400 demos < 2 s in total)")
+    print(
+        "== metrics (targets: the paper's seven on 400 demos < 2 s in total; "
+        f"each policy-aware one on 400 demos <= {POLICY_AWARE_BUDGET_SECONDS:g} s)"
+    )
     sizes = (400, 1000, 10000) if args.quick else (400, 1000, 10000, 100000)
     table = bench_metrics(sizes)
     print(table.pivot(index="metric", columns="n_demos", values="seconds").round(3).to_string())
-    report["metrics_400_total_seconds"] = float(table.loc[table.n_demos == 400, "seconds"].sum())
-    print(f"total on 400 demos: {report['metrics_400_total_seconds']:.3f} s")
+    at_400 = table[table.n_demos == 400].set_index("metric")
+    report["metrics_400_total_seconds"] = float(at_400.loc[list(PAPER_DETECTORS), "seconds"].sum())
+    report["policy_aware_400_seconds"] = {
+        k: {"wall": float(at_400.loc[k, "seconds"]), "cpu": float(at_400.loc[k, "cpu_seconds"])}
+        for k in POLICY_AWARE_METRICS
+    }
+    print(f"the paper's seven, total on 400 demos: {report['metrics_400_total_seconds']:.3f} s")
+    for name, seconds in report["policy_aware_400_seconds"].items():
+        verdict = "ok" if seconds["cpu"] <= POLICY_AWARE_BUDGET_SECONDS else "OVER BUDGET"
+        print(f"{name} on 400 demos: {seconds['cpu']:.1f} CPU s, {seconds['wall']:.1f} s wall ({verdict})")
     print("== training (target: train / matmul GFLOP/s >= 0.5)")
     report["training"] = bench_training(args.repeats)
     print(json.dumps(report["training"], indent=2))
