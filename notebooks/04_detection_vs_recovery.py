@@ -119,7 +119,7 @@ else:
 
 # %%
 target = report.target_table(results)
-display(Markdown(report.target_note(target)))
+display(Markdown(report.target_note(target, report.oracle_gaps(results))))
 target.drop(columns="key").set_index(["family", "metric"]).round(3)
 
 # %% [markdown]

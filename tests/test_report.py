@@ -286,6 +286,17 @@ def test_the_target_is_met_only_by_a_metric_good_in_both_regimes_and_both_judges
     assert "No metric meets the target" in report.target_note(weak.reset_index())
 
 
+def test_the_target_note_says_when_a_regime_has_no_gap_to_recover(tmp_path: Path) -> None:
+    table = synthetic()
+    flat = (table["regime"] == "subtle") & (table["metric"] == "oracle")
+    table.loc[flat, "success_rate"] = 0.50  # below no curation's 55.3%: no subtle gap
+    table = as_loaded(with_policy_aware(table, 0.99, 0.70), tmp_path)
+    target = report.target_table(table, n_boot=50)
+    assert not target["meets"].any() and target["recovered subtle"].isna().all()
+    note = report.target_note(target, report.oracle_gaps(table))
+    assert "No metric meets the target" in note and "On subtle the oracle does not beat no curation" in note
+
+
 # ---------------------------------------------------------------- headline
 
 

@@ -81,7 +81,7 @@ from study.report.tables import (
     shown,
     summary,
 )
-from study.report.target import TARGET_AUROC, TARGET_RECOVERY, target_note, target_table
+from study.report.target import TARGET_AUROC, TARGET_RECOVERY, oracle_gaps, target_note, target_table
 
 __all__ = [
     "ACTION_ONLY",
@@ -134,6 +134,7 @@ __all__ = [
     "missing_jobs",
     "missing_note",
     "note_figure",
+    "oracle_gaps",
     "per_defect_table",
     "ref",
     "reported_conditions",

@@ -59,8 +59,15 @@ def target_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
     return pd.DataFrame(rows)
 
 
-def target_note(table: pd.DataFrame) -> str:
-    """One markdown sentence built from `target_table`: which metrics meet the target, if any."""
+def oracle_gaps(results: pd.DataFrame) -> dict[str, float]:
+    """Oracle minus no-curation success (points, seed means) per regime; NaN where a job is missing."""
+    point, _ = resampled_means(results, n_boot=1)
+    return {r: float((point("success", r, "oracle") - point("success", r, "none"))[0]) for r in REGIMES}
+
+
+def target_note(table: pd.DataFrame, gaps: dict[str, float] | None = None) -> str:
+    """Markdown built from `target_table` (and `oracle_gaps`): which metrics meet the target, if any,
+    and, where the oracle gap is not positive, why none can."""
     rule = (
         f"AUROC ≥ {TARGET_AUROC:g} and ≥ {TARGET_RECOVERY:.0%} of the oracle gap recovered, "
         f"in both regimes, on seed means"
@@ -69,10 +76,21 @@ def target_note(table: pd.DataFrame) -> str:
         return f"_No detector results in this sweep: the target ({rule}) cannot be checked._"
     met = table[table["meets"]]
     if met.empty:
-        best = table.loc[table["margin"].fillna(-np.inf).idxmax()]
-        return (
-            f"**No metric meets the target** ({rule}) among the {len(table)} in this sweep; the closest "
-            f"is {best['metric']} ({best['family']}), margin {best['margin']:.3g}."
+        scored = table.dropna(subset=["margin"])
+        closest = ""
+        if len(scored):
+            best = scored.loc[scored["margin"].idxmax()]
+            closest = f"; the closest is {best['metric']} ({best['family']}), margin {best['margin']:.3g}"
+        text = f"**No metric meets the target** ({rule}) among the {len(table)} in this sweep{closest}."
+    else:
+        names = ", ".join(
+            f"{r['metric']} ({r['family']}, CI verdict: {r['verdict']})" for _, r in met.iterrows()
         )
-    names = ", ".join(f"{r['metric']} ({r['family']}, CI verdict: {r['verdict']})" for _, r in met.iterrows())
-    return f"**{len(met)} of {len(table)} metrics meet the target** ({rule}): {names}."
+        text = f"**{len(met)} of {len(table)} metrics meet the target** ({rule}): {names}."
+    for regime, gap in (gaps or {}).items():
+        if np.isfinite(gap) and gap <= 0:
+            text += (
+                f" On {regime} the oracle does not beat no curation (gap {gap:+.1f} points): there is no "
+                "gap to recover, so the downstream half of the target cannot be met there."
+            )
+    return text
