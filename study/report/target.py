@@ -8,9 +8,10 @@ A metric meets it when, on seed means,
 the share being (metric - none) / (oracle - none) in success (`gap_recovered`).
 Its margin is the smallest of the four (value - threshold), > 0 exactly when it
 meets the target; the 95% CI of that margin comes from resampling seeds, and
-the verdict reads as for the claims ('yes' above 0, 'no' at or below 0, else
-'inconclusive'). Every reported detector is judged: the paper's seven and any
-other metric the sweep ran (the policy-aware ones).
+the verdict reads as for the claims ('yes' above 0, 'no' at or below 0 or as
+soon as one condition clearly fails, else 'inconclusive'). Every reported
+detector is judged: the paper's seven and any other metric the sweep ran (the
+policy-aware ones).
 """
 
 from __future__ import annotations
@@ -40,9 +41,11 @@ def target_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
     n_seeds = len(seeds_of(results))
     rows = []
     for metric in reported_detectors(results):
-        values = _margins(point, metric)[:, 0]
+        values, resampled = _margins(point, metric)[:, 0], _margins(boot, metric)
         margin = float(np.min(values))  # NaN if a condition cannot be evaluated
-        lo, hi = ci(np.min(_margins(boot, metric), axis=0))
+        lo, hi = ci(np.min(resampled, axis=0))
+        # As for the claims: 'no' as soon as one condition clearly fails, even if another is undefined.
+        parts = [verdict(float(v), *ci(b), n_seeds) for v, b in zip(values, resampled, strict=True)]
         row: dict[str, object] = {"metric": LABELS[metric], "key": metric, "family": family_of(metric)}
         for i, regime in enumerate(REGIMES):
             row[f"AUROC {regime}"] = values[i] + TARGET_AUROC
@@ -53,7 +56,7 @@ def target_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
             "ci_low": lo,
             "ci_high": hi,
             "meets": bool(np.isfinite(margin) and margin >= 0),
-            "verdict": verdict(margin, lo, hi, n_seeds),
+            "verdict": "no" if "no" in parts else verdict(margin, lo, hi, n_seeds),
         }
         rows.append(row)
     return pd.DataFrame(rows)
@@ -82,6 +85,14 @@ def target_note(table: pd.DataFrame, gaps: dict[str, float] | None = None) -> st
             best = scored.loc[scored["margin"].idxmax()]
             closest = f"; the closest is {best['metric']} ({best['family']}), margin {best['margin']:.3g}"
         text = f"**No metric meets the target** ({rule}) among the {len(table)} in this sweep{closest}."
+        worst = table[[f"AUROC {r}" for r in REGIMES]].min(axis=1)
+        if worst.notna().any():
+            best = table.loc[worst.idxmax()]
+            both = int((worst >= TARGET_AUROC).sum())
+            text += (
+                f" Detection alone (AUROC ≥ {TARGET_AUROC:g} in both regimes): {both} metric(s); the best "
+                f"worst-regime AUROC is {worst.max():.3f}, {best['metric']} ({best['family']})."
+            )
     else:
         names = ", ".join(
             f"{r['metric']} ({r['family']}, CI verdict: {r['verdict']})" for _, r in met.iterrows()
