@@ -55,7 +55,7 @@ paper_gap = report.Means.paper()("success", "subtle", "oracle") - report.Means.p
 )
 display(Markdown(f"Our oracle − none gap: **{gap_points:.1f}** points (paper: {paper_gap[0]:.1f})."))
 report.table(
-    sub[["recovered", "ci_low", "ci_high", "paper"]],
+    sub[["family", "recovered", "ci_low", "ci_high", "paper"]],
     "tab-gap-subtle",
     "Subtle regime: share of the oracle-vs-none gap each metric recovers, with a seed-bootstrap CI",
     digits=2,
@@ -73,7 +73,8 @@ if data.empty:
     report.note_figure(ax, "no subtle-regime jobs in this sweep")
 else:
     data["label"] = data["metric"].map(report.LABELS)
-    order = [report.LABELS[m] for m in report.CONDITIONS if m in set(data["metric"])]
+    keys = [m for m in report.reported_conditions(results) if m in set(data["metric"])]
+    order = [report.LABELS[m] for m in keys]
     sns.stripplot(data=data, x="label", y="success", order=order, ax=ax, size=6, color="tab:blue")
     sns.pointplot(
         data=data,
@@ -89,6 +90,7 @@ else:
     )
     ax.set_xlabel("")
     ax.set_ylabel("success (%)")
+    report.mark_families(ax, keys)
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
 fig.tight_layout()
 report.figure(fig, OUTPUTS, "subtle_success")

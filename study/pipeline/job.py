@@ -35,7 +35,7 @@ from study.learn.curation import (
 from study.learn.policy import PolicyConfig, train_policy
 from study.learn.rollouts import eval_episodes, evaluate
 from study.metrics import NO_CURATION, ORACLE
-from study.metrics.base import Metric, checked_scores
+from study.metrics.base import EnvHandle, Metric, checked_scores, with_env
 from study.metrics.detection import auroc, per_defect_auroc
 from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
@@ -112,7 +112,9 @@ def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
         return oracle_scores(dataset.ids, dataset.labels)
     if spec.metric is None:
         return np.zeros(len(dataset.ids))
-    return checked_scores(spec.metric, dataset.views(), dataset.ids)  # every metric is order-invariant
+    # A metric that declares `needs_env` (Demo-SCORE) gets the simulator, never the labels.
+    metric = with_env(spec.metric, EnvHandle.for_job(spec.sim, spec.seed))
+    return checked_scores(metric, dataset.views(), dataset.ids)  # every metric is order-invariant
 
 
 def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: float) -> pd.DataFrame:

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study.metrics import DETECTORS, family
+from study.metrics import PAPER_DETECTORS, family
 from study.report import reference as ref
 from study.report.bootstrap import Means, gap_recovered
 
@@ -109,8 +109,9 @@ def inverted_on_structural() -> tuple[str, ...]:
 def claims() -> tuple[Claim, ...]:
     """The paper's ten claims as conditions on seed means; every threshold is a module constant."""
     s, st = "subtle", "structural"
-    others = [k for k in DETECTORS if k != "iforest"]
-    rest = [k for k in DETECTORS if k not in ("iforest", "knn")]
+    # The paper's claims are about its seven metrics; other registered ones are reported beside them.
+    others = [k for k in PAPER_DETECTORS if k != "iforest"]
+    rest = [k for k in PAPER_DETECTORS if k not in ("iforest", "knn")]
     inverted = inverted_on_structural()
     length_s, length_st = ref.reference("auroc", s, "length"), ref.reference("auroc", st, "length")
     return (
