@@ -29,7 +29,7 @@ from study.audit.labels import read_labels
 from study.bench.audit import bench as bench_audit
 from study.data.defects import make_dataset
 from study.data.formats import DatasetError, Episodes, filter_keys
-from study.metrics import DETECTORS
+from study.metrics import PAPER_DETECTORS
 from study.metrics import build_metric as plain_metric
 from study.metrics.detection import auroc
 from study.pipeline.config import PROJECT_ROOT
@@ -86,7 +86,7 @@ def study_scores() -> dict[str, pd.Series]:
     register()
     out = {}
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        for name in DETECTORS:
+        for name in PAPER_DETECTORS:
             cfg = compose(
                 "config", overrides=["regime=subtle", "scale=smoke", f"seed={SEED}", f"metric={name}"]
             )
@@ -120,7 +120,7 @@ def test_round_trip_scores_equal_the_study(
         "-m",
         f"dataset.format={fmt}",
         f"dataset.path={exported[fmt]}",
-        f"metric={','.join(DETECTORS)}",
+        f"metric={','.join(PAPER_DETECTORS)}",
         f"seed={SEED}",
         f"paths.outputs={tmp_path}",
         "dataset.labels.source=csv",
@@ -132,7 +132,7 @@ def test_round_trip_scores_equal_the_study(
     assert done.returncode == 0, done.stderr[-3000:]
     study_id = pd.read_csv(exported["labels"]).set_index("episode_id")["study_id"]
     name = f"{POOL}_{fmt}"
-    for metric in DETECTORS:
+    for metric in PAPER_DETECTORS:
         folder = audit_dir(tmp_path, name, metric)
         table = pd.read_csv(folder / SCORES)
         index = table["episode_id"].astype(str).str.removeprefix("demo_").astype(int)
@@ -146,7 +146,7 @@ def test_round_trip_scores_equal_the_study(
         assert (folder / RECORDING).exists() == (fmt == "lerobot")
     if fmt == "lerobot":  # the printed command drops exactly the episodes the last audit did not keep
         command = done.stdout.strip().splitlines()[-1]
-        folder = audit_dir(tmp_path, name, DETECTORS[-1])
+        folder = audit_dir(tmp_path, name, PAPER_DETECTORS[-1])
         drop = json.loads((folder / DROP_LIST).read_text())
         table = pd.read_csv(folder / SCORES)
         assert sorted(drop) == sorted(table.loc[~table["kept"], "episode_id"])
@@ -344,7 +344,7 @@ def compose_audit():
     return _compose
 
 
-@pytest.mark.parametrize("metric", DETECTORS)
+@pytest.mark.parametrize("metric", PAPER_DETECTORS)
 def test_every_detector_composes_into_an_audit_metric(compose_audit, metric: str) -> None:
     cfg = compose_audit(f"metric={metric}", "dataset.path=/data/my_pusht", "dataset.fps=30")
     built = build_metric(cfg, Path("/data/my_pusht"))
@@ -402,7 +402,7 @@ def test_bad_input_fails_clearly_and_writes_nothing(
 def test_bench_audits_both_formats_with_every_detector(tmp_path: Path) -> None:
     table, costs = bench_audit(tmp_path, n_episodes=30)
     assert sorted(set(table["format"])) == ["lerobot", "robomimic"]
-    assert sorted(table["metric"]) == sorted(DETECTORS * 2)
+    assert sorted(table["metric"]) == sorted(PAPER_DETECTORS * 2)
     assert (table["seconds"] > 0).all() and costs["export_seconds"] > 0
     assert (tmp_path / "audit" / "robomimic" / "knn" / SCORES).is_file()
 

@@ -113,9 +113,13 @@ def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # no
     claims = nbformat.read(layout.book_source_dir(sweep) / "05_claims.ipynb", as_version=4)
     text = _outputs_text(claims)
     assert all(f"C{i}" in text for i in range(1, 11))
-    detection = _outputs_text(nbformat.read(sweep / "paper" / "01_detection.ipynb", as_version=4))
+    detection = _outputs_text(
+        nbformat.read(layout.book_source_dir(sweep) / "01_detection.ipynb", as_version=4)
+    )
     assert "policy-aware" in detection and "Demo-SCORE" in detection  # the third family, beside the paper's
-    recovery = _outputs_text(nbformat.read(sweep / "paper" / "04_detection_vs_recovery.ipynb", as_version=4))
+    recovery = _outputs_text(
+        nbformat.read(layout.book_source_dir(sweep) / "04_detection_vs_recovery.ipynb", as_version=4)
+    )
     assert "meet the target" in recovery or "meets the target" in recovery
 
 
@@ -211,7 +215,12 @@ def test_a_notebook_reports_missing_jobs_instead_of_failing(sweep: Path, tmp_pat
         assert job in text
     assert "structural/alignment/seed=42" in text
     built = paper.build_book(partial, chapters)  # a partial sweep still gives a book
-    assert "48 finished of 54 in the grid" in built.index.read_text()  # the box says what is missing
+    from study import report
+
+    results = report.load_results(partial)
+    grid = len(report.expected_grid(results))
+    assert len(results) == grid - 6  # three jobs and a whole metric's three seeds are gone
+    assert f"{len(results)} finished of {grid} in the grid" in built.index.read_text()  # says what is missing
 
 
 def test_a_failing_notebook_is_named_and_exits_non_zero(

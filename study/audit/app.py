@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from study.audit.config import register
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.data.formats import dataset_error
-from study.metrics import DETECTORS, Metric
+from study.metrics import DETECTORS, METRICS, Metric
 from study.pipeline.config import PROJECT_ROOT, outputs_dir
 
 log = logging.getLogger("study.audit")
@@ -36,6 +36,12 @@ def build_metric(cfg: DictConfig, source: Path) -> Metric:
         raise ValueError(
             f"metric={name} is not an audit metric (it reads hidden labels or curates nothing); "
             f"choose one of {', '.join(DETECTORS)}"
+        )
+    if getattr(METRICS.get(name), "needs_env", False):
+        offline = [m for m, cls in METRICS.items() if not getattr(cls, "needs_env", False)]
+        raise ValueError(
+            f"metric={name} rolls policies out in the study's simulator, which a recorded dataset "
+            f"does not have; choose one of {', '.join(offline)}"
         )
     if "rate_hz" in cfg.metric and cfg.dataset.fps is None:
         raise dataset_error(

@@ -22,7 +22,7 @@ from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_d
 from study.data.formats import FORMATS
 from study.data.formats.lerobot import Layout
 from study.data.formats.pool import export_pool
-from study.metrics import DETECTORS, build_metric
+from study.metrics import PAPER_DETECTORS, build_metric
 from study.pipeline.layout import CURATED
 from study.recording import RerunConfig
 from study.sim.env import SimConfig
@@ -48,7 +48,7 @@ def bench(workdir: Path, n_episodes: int = 10_000, seed: int = 0) -> tuple[pd.Da
     rows = []
     for fmt in FORMATS:
         cfg = DatasetConfig(format=fmt, path=str(paths[fmt]), fps=1.0 / sim.dt)
-        for name in DETECTORS:
+        for name in PAPER_DETECTORS:
             t0 = time.perf_counter()
             episodes = load_dataset(cfg)
             read = time.perf_counter() - t0

@@ -12,9 +12,9 @@ import numpy as np
 import pandas as pd
 
 from study.data.defects import INJECTORS, PAPER_REGIMES, DefectParams
-from study.metrics import CONDITIONS, DETECTORS, LABELS, NO_CURATION
+from study.metrics import DETECTORS, LABELS, NO_CURATION, PAPER_CONDITIONS
 from study.report.bootstrap import BOOT_SEED, N_BOOT, ci
-from study.report.claims import check_claims
+from study.report.verdicts import check_claims
 
 DOSE_REGIMES: tuple[str, ...] = (*INJECTORS, *PAPER_REGIMES)  # each injector alone, then the paper's mixes
 DEFAULT_CONTAMINATION = 0.4  # what a regime file sets; the dose sweep varies it
@@ -137,7 +137,7 @@ def severity_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT
 def is_paper_grid(results: pd.DataFrame) -> bool:
     """True if the table holds every (paper regime, condition) of the paper's grid at least once."""
     have = set(zip(results["regime"], results["metric"], strict=True))
-    return {(r, m) for r in PAPER_REGIMES for m in CONDITIONS} <= have
+    return {(r, m) for r in PAPER_REGIMES for m in PAPER_CONDITIONS} <= have
 
 
 def claims_map(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:

@@ -21,8 +21,8 @@ import pandas as pd
 
 from study.metrics import LABELS, family_of
 from study.report.bootstrap import BOOT_SEED, N_BOOT, Means, ci, gap_recovered, resampled_means
-from study.report.claims import verdict
 from study.report.results import REGIMES, reported_detectors, seeds_of
+from study.report.verdicts import verdict
 
 TARGET_AUROC = 0.95
 TARGET_RECOVERY = 2 / 3
