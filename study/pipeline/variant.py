@@ -35,10 +35,18 @@ def default_choices() -> dict[str, str]:
     return {k: str(v) for item in defaults if isinstance(item, DictConfig) for k, v in item.items()}
 
 
+def _option(group: str, choice: str) -> DictConfig:
+    """A group option's values; one that extends another of its group (`defaults: [default, _self_]`,
+    as conf/sim/rigid.yaml does) gets that one's values first."""
+    node = OmegaConf.load(CONF / group / f"{choice}.yaml")
+    bases = [str(b) for b in node.pop("defaults", []) if str(b) != "_self_"]
+    return OmegaConf.merge(*(_option(group, b) for b in bases), node) if bases else node
+
+
 def _group_file(group: str, choice: str) -> DictConfig:
     """A group option's YAML, placed where it lands (at the root for `# @package _global_` files)."""
     path = CONF / group / f"{choice}.yaml"
-    node = OmegaConf.load(path)
+    node = _option(group, choice)
     return (
         node
         if path.read_text().lstrip().startswith("# @package _global_")

@@ -2,11 +2,20 @@
 
 One `step` advances B environments with array operations only. The arm is an
 end-effector controlled by position/orientation deltas; the gripper tracks a
-commanded closure in [0, 1]. The fingers are compliant and the closure is the
-motor's reading, so it keeps moving past first contact: the block is held
-while the closure stays at or above `contact_closure` and slips the moment it
-drops below. A block is grasped when the fingers close on it, carried while
-held, and falls to the table when the fingers open.
+commanded closure in [0, 1] at most `gripper_speed` per step. A block is
+grasped when the fingers close on it (the closure crosses `contact_closure`
+near it), carried while held, and falls to the table when the fingers open
+below `contact_closure`. `SimConfig.gripper` picks how fingers meet the block:
+
+- `compliant`: the closure is the motor's reading and keeps moving past first
+  contact, so while the block is held it follows the command (the paper's
+  testbed as first built here);
+- `rigid`: the fingers stop at the block, so while it is held the closure reads
+  the block's width (`contact_closure`) whatever the command above it, as a
+  parallel gripper's encoder does;
+- `binary`: rigid fingers driven the robosuite / robomimic / LIBERO way: the
+  command only sets a direction (close above `gripper_threshold`, else open) and
+  the fingers move at their speed limit.
 
 Action (7): d_position (3, m), d_orientation (3, rad), gripper target (1).
 Observation (11): ee position (3), ee orientation (3), gripper closure (1),
@@ -32,6 +41,7 @@ GRIPPER = 6
 OBJECT_POSITION = slice(7, 10)
 GRIPPER_TARGET = 6  # action column of the commanded closure
 ACTION_NAMES = ("d_x", "d_y", "d_z", "d_roll", "d_pitch", "d_yaw", "gripper_target")
+GRIPPER_MODELS = ("compliant", "rigid", "binary")  # see the module docstring
 
 
 @dataclass
@@ -44,6 +54,8 @@ class SimConfig:
     max_rotation: float = 0.1
     gripper_speed: float = 0.25
     contact_closure: float = 0.75
+    gripper: str = "compliant"
+    gripper_threshold: float = 0.5
     grasp_radius: float = 0.04
     object_half_height: float = 0.02
     gravity: float = 9.81
@@ -66,6 +78,8 @@ class SimConfig:
             "gripper_speed": (0 < self.gripper_speed <= 1, "in (0, 1]"),
             "contact_closure": (0 < self.contact_closure < 1, "in (0, 1)"),
             "goal_radius": (self.goal_radius > 0, "> 0"),
+            "gripper": (self.gripper in GRIPPER_MODELS, f"one of {', '.join(GRIPPER_MODELS)}"),
+            "gripper_threshold": (0 < self.gripper_threshold < 1, "in (0, 1)"),
         }
         require_all("sim", self, checks)
 
@@ -89,6 +103,13 @@ class SimState:
     def physical(self) -> np.ndarray:
         """(B, STATE_DIM) configuration a robot log would record: no grasp flag."""
         return np.concatenate([self.ee_pos, self.ee_rot, self.gripper[:, None], self.object_pos], axis=1)
+
+
+def finger_stop(config: SimConfig, grasped: np.ndarray) -> np.ndarray:
+    """(B,) the largest closure the fingers can reach: the block's width while rigid fingers
+    hold it, fully closed otherwise."""
+    rigid = config.gripper != "compliant"
+    return np.where(rigid & np.asarray(grasped, dtype=bool), config.contact_closure, 1.0)
 
 
 class PickPlaceEnv:
@@ -129,11 +150,16 @@ class PickPlaceEnv:
         return np.concatenate([state.ee_pos, state.ee_rot, state.gripper[:, None], noisy_obj, time], axis=1)
 
     def clip_action(self, action: np.ndarray) -> np.ndarray:
+        """The action the arm executes: deltas within the speed limits, the gripper command in
+        [0, 1] (0 or 1 under `binary`, where it only sets a direction)."""
         c = self.config
         out = np.empty_like(action, dtype=float)
         out[:, :3] = np.clip(action[:, :3], -c.max_translation, c.max_translation)
         out[:, 3:6] = np.clip(action[:, 3:6], -c.max_rotation, c.max_rotation)
-        out[:, 6] = np.clip(action[:, 6], 0.0, 1.0)
+        if c.gripper == "binary":
+            out[:, 6] = (action[:, 6] > c.gripper_threshold).astype(float)
+        else:
+            out[:, 6] = np.clip(action[:, 6], 0.0, 1.0)
         return out
 
     def step(self, state: SimState, action: np.ndarray) -> SimState:
@@ -148,6 +174,7 @@ class PickPlaceEnv:
         near = np.linalg.norm(state.object_pos - ee, axis=1) <= c.grasp_radius
         # Fingers that close on the block grab it; fingers that open let it go.
         grasped = touching & (state.grasped | (near & (state.gripper < c.contact_closure)))
+        gripper = np.minimum(gripper, finger_stop(c, grasped))
 
         obj = state.object_pos.copy()
         vz = state.object_vz.copy()

@@ -12,7 +12,7 @@ from enum import IntEnum
 
 import numpy as np
 
-from study.sim.env import ACTION_DIM, SimConfig, SimState
+from study.sim.env import ACTION_DIM, SimConfig, SimState, finger_stop
 
 
 class Phase(IntEnum):
@@ -71,7 +71,12 @@ class ScriptedExpert:
         p = self.phase
         done = np.select(
             [p == Phase.GRASP, p == Phase.RELEASE, p == Phase.RETREAT],
-            [state.gripper >= 1.0, state.gripper <= 0.0, np.zeros_like(reached)],
+            # a grasp is done once the fingers stop: fully closed, or on the block (rigid fingers)
+            [
+                state.gripper >= finger_stop(self.config, state.grasped),
+                state.gripper <= 0.0,
+                np.zeros_like(reached),
+            ],
             default=reached,
         )
         # A grasp that missed the block goes back to hovering above it.
