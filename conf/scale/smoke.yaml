@@ -5,6 +5,7 @@ scale:
   pool_size: 40
   n_train: 12
   n_rollouts: 6
+  n_eval: 20
 policy:
   steps: 60
 rerun:

@@ -23,7 +23,8 @@ import torch
 from study.bench.metrics import bench as bench_metrics
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
 from study.learn.curation import CurationConfig
-from study.learn.policy import MLPPolicy, PolicyConfig, train_policy
+from study.learn.policy import MLPPolicy, PolicyConfig
+from study.learn.train import train_policy
 from study.metrics import METRICS
 from study.pipeline.config import ScaleConfig, project_path
 from study.pipeline.job import JobSpec, run_job

@@ -1,10 +1,13 @@
-"""Behaviour cloning: a three-layer MLP from observation to action, in PyTorch."""
+"""The BC policy: the paper's three-layer MLP, from observation frames to an action chunk.
+
+`history` frames in, `chunk` actions out (both 1 is the paper's single-step MLP); with
+`tanh` the outputs are bounded to the training actions' range, as in robomimic's BC.
+The training loop is `study.learn.train`; the stateful executor of a policy (history
+buffer, temporal ensembling of its chunks) is `study.learn.control`.
+"""
 
 from __future__ import annotations
 
-import math
-import time
-from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,12 +15,11 @@ import torch
 from torch import nn
 
 from study.checks import require_all
-from study.data.demos import Demo
 
 
 @dataclass
 class PolicyConfig:
-    """Training choices; `conf/policy/mlp.yaml` gives the reason for each."""
+    """Learner choices; `conf/policy/*.yaml` gives the reason for each."""
 
     hidden: int = 256
     lr: float = 3e-4
@@ -26,25 +28,45 @@ class PolicyConfig:
     steps: int = 3000
     warmup_steps: int = 100
     std_floor: float = 1e-3
+    history: int = 1  # observation frames the MLP sees: this step's and history - 1 before it
+    chunk: int = 1  # actions predicted per query (ACT's chunk size)
+    ensemble_decay: float = 0.01  # temporal ensembling weight exp(-m * i) of a chunk's i-th newest query
+    tanh: bool = False  # bound the outputs with tanh to the training actions' range
+    ema_decay: float = 0.0  # EMA of the weights (0: off); the EMA weights are the policy
+    holdout: float = 0.0  # share of the training demos held out to pick the checkpoint (0: off)
+    eval_every: int = 100  # steps between held-out evaluations
 
     def __post_init__(self) -> None:
-        rules = {key: (getattr(self, key) >= 1, ">= 1") for key in ("hidden", "batch_size", "steps")}
+        keys = ("hidden", "batch_size", "steps", "history", "chunk", "eval_every")
+        rules = {key: (getattr(self, key) >= 1, ">= 1") for key in keys}
         rules |= {
             "lr": (self.lr > 0, "> 0"),
             "weight_decay": (self.weight_decay >= 0, ">= 0"),
             "warmup_steps": (self.warmup_steps >= 0, ">= 0"),
             "std_floor": (self.std_floor > 0, "> 0 (it divides by the larger of it and each channel's std)"),
+            "ensemble_decay": (0 <= self.ensemble_decay <= 1, "in [0, 1]"),
+            "ema_decay": (0 <= self.ema_decay < 1, "in [0, 1)"),
+            "holdout": (0 <= self.holdout < 0.5, "in [0, 0.5)"),
         }
         require_all("policy", self, rules)
 
 
 class Normalizer(nn.Module):
-    """Per-dimension affine map fitted to the training set (stored as buffers)."""
+    """Per-dimension affine map fitted to the training set (stored as buffers).
 
-    def __init__(self, data: np.ndarray, std_floor: float) -> None:
+    `standard`: zero mean, unit std. `range`: the data's [min, max] onto [-1, 1], the space a
+    tanh output lives in.
+    """
+
+    def __init__(self, data: np.ndarray, floor: float, kind: str = "standard") -> None:
         super().__init__()
-        self.register_buffer("mean", torch.as_tensor(data.mean(0), dtype=torch.float32))
-        self.register_buffer("std", torch.as_tensor(np.maximum(data.std(0), std_floor), dtype=torch.float32))
+        if kind == "range":
+            low, high = data.min(0), data.max(0)
+            centre, scale = (high + low) / 2, np.maximum((high - low) / 2, floor)
+        else:
+            centre, scale = data.mean(0), np.maximum(data.std(0), floor)
+        self.register_buffer("mean", torch.as_tensor(centre, dtype=torch.float32))
+        self.register_buffer("std", torch.as_tensor(scale, dtype=torch.float32))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return (x - self.mean) / self.std
@@ -54,94 +76,44 @@ class Normalizer(nn.Module):
 
 
 class MLPPolicy(nn.Module):
-    """obs -> Linear-ReLU-Linear-ReLU-Linear -> action, normalised both ends."""
+    """frames -> Linear-ReLU-Linear-ReLU-Linear -> action chunk, normalised both ends.
+
+    Built from the single-step training arrays obs (n, d_o) and actions (n, d_a), which fit the
+    normalisers; every frame of the history and every action of the chunk shares them.
+    """
 
     def __init__(self, obs: np.ndarray, actions: np.ndarray, config: PolicyConfig) -> None:
         super().__init__()
+        self.history, self.chunk, self.tanh = config.history, config.chunk, config.tanh
+        self.ensemble_decay = config.ensemble_decay  # how its executor weighs overlapping chunks
+        self.obs_dim, self.action_dim = obs.shape[1], actions.shape[1]
         self.obs_norm = Normalizer(obs, config.std_floor)
-        self.act_norm = Normalizer(actions, config.std_floor)
+        self.act_norm = Normalizer(actions, config.std_floor, "range" if config.tanh else "standard")
         h = config.hidden
         self.net = nn.Sequential(
-            nn.Linear(obs.shape[1], h), nn.ReLU(), nn.Linear(h, h), nn.ReLU(), nn.Linear(h, actions.shape[1])
+            nn.Linear(self.history * self.obs_dim, h),
+            nn.ReLU(),
+            nn.Linear(h, h),
+            nn.ReLU(),
+            nn.Linear(h, self.chunk * self.action_dim),
         )
 
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        """Normalised action prediction (what the loss compares)."""
-        return self.net(self.obs_norm(obs))
+    def forward(self, frames: torch.Tensor) -> torch.Tensor:
+        """(B, history, d_o) raw frames -> (B, chunk, d_a) normalised prediction (what the loss sees)."""
+        out = self.net(self.obs_norm(frames).flatten(1)).view(-1, self.chunk, self.action_dim)
+        return torch.tanh(out) if self.tanh else out
 
     @torch.no_grad()
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        x = torch.as_tensor(obs, dtype=torch.float32)
+    def predict(self, frames: np.ndarray) -> np.ndarray:
+        """(B, history, d_o) -> (B, chunk, d_a) actions in the simulator's units."""
+        x = torch.as_tensor(frames, dtype=torch.float32)
         return self.act_norm.inverse(self(x)).numpy().astype(np.float64)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """(B, d_o) -> (B, d_a): one step with no past (the history padded with this frame), the
+        chunk's first action. Closed-loop evaluation uses `study.learn.control.controller`."""
+        return self.predict(np.repeat(obs[:, None], self.history, axis=1))[:, 0]
 
     def flops_per_sample(self) -> int:
         """Multiply-adds x2 of one forward pass; a training step costs ~3x this."""
         return sum(2 * m.in_features * m.out_features for m in self.net if isinstance(m, nn.Linear))
-
-
-@dataclass
-class TrainResult:
-    policy: MLPPolicy
-    losses: np.ndarray  # (steps,) training loss per step
-    seconds: float
-    samples: int
-
-
-def training_arrays(demos: list[Demo]) -> tuple[np.ndarray, np.ndarray]:
-    return np.concatenate([d.observations for d in demos]), np.concatenate([d.actions for d in demos])
-
-
-def train_policy(
-    demos: list[Demo],
-    config: PolicyConfig,
-    seed: int,
-    on_step: Callable[[int, float], None] | None = None,
-) -> TrainResult:
-    """Fit an MLP by MSE on normalised actions; deterministic for a seed on CPU."""
-    torch.manual_seed(seed)
-    generator = torch.Generator().manual_seed(seed)
-    obs, actions = training_arrays(demos)
-    policy = MLPPolicy(obs, actions, config)
-    x = torch.as_tensor(obs, dtype=torch.float32)
-    y = policy.act_norm(torch.as_tensor(actions, dtype=torch.float32))
-    # fused: one kernel for the whole update instead of one per tensor (~25% faster here)
-    optimiser = torch.optim.AdamW(
-        policy.parameters(), lr=config.lr, weight_decay=config.weight_decay, fused=True
-    )
-    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, _warmup_cosine(config))
-    losses = np.empty(config.steps)
-    start = time.perf_counter()
-    batches = _epoch_batches(len(x), config.batch_size, generator)
-    for step in range(config.steps):
-        idx = next(batches)
-        loss = nn.functional.mse_loss(policy(x[idx]), y[idx])
-        optimiser.zero_grad(set_to_none=True)
-        loss.backward()
-        optimiser.step()
-        schedule.step()
-        losses[step] = loss.item()
-        if not math.isfinite(losses[step]):
-            raise FloatingPointError(
-                f"training loss became {losses[step]} at step {step}; lower policy.lr (now {config.lr})"
-            )
-        if on_step is not None:
-            on_step(step, losses[step])
-    return TrainResult(policy.eval(), losses, time.perf_counter() - start, config.steps * config.batch_size)
-
-
-def _epoch_batches(n: int, batch_size: int, generator: torch.Generator) -> Iterator[torch.Tensor]:
-    """Index batches that visit every sample once per epoch, reshuffled each epoch."""
-    batch_size = min(batch_size, n)
-    while True:
-        order = torch.randperm(n, generator=generator)
-        yield from order[: n - n % batch_size].view(-1, batch_size)
-
-
-def _warmup_cosine(config: PolicyConfig) -> Callable[[int], float]:
-    def factor(step: int) -> float:
-        if step < config.warmup_steps:
-            return (step + 1) / config.warmup_steps
-        done = (step - config.warmup_steps) / max(1, config.steps - config.warmup_steps)
-        return 0.5 * (1 + math.cos(math.pi * min(done, 1.0)))
-
-    return factor

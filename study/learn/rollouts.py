@@ -7,24 +7,49 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from study.learn.outcomes import failure_shares, outcomes
 from study.sim.env import ACTION_DIM, STATE_DIM, PickPlaceEnv
 
 # Evaluation episodes draw their initial states from seeds offset by this much
 # from the job seed's demo stream, so no evaluation episode replays a demo.
 EVAL_SEED_OFFSET = 1_000_003
 
-Policy = Callable[[np.ndarray], np.ndarray]  # (B, OBS_DIM) -> (B, ACTION_DIM)
+# (B, OBS_DIM) -> (B, ACTION_DIM); a stateful one (`study.learn.control.ChunkExecutor`) also has
+# `reset(batch)`, which `evaluate` calls before the first step.
+Policy = Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass
 class Rollouts:
-    states: np.ndarray  # (B, T, STATE_DIM)
-    actions: np.ndarray  # (B, T, ACTION_DIM)
+    states: np.ndarray  # (B, T, STATE_DIM) before each step
+    actions: np.ndarray  # (B, T, ACTION_DIM) as executed
     success: np.ndarray  # (B,)
+    grasped: np.ndarray  # (B, T + 1) the block is held, from the reset state to the final one
+    object_height: np.ndarray  # (B, T + 1) the block's centre above the table plane (m)
+    rest_height: float  # the block's centre height when it rests on the table
 
     @property
     def success_rate(self) -> float:
         return float(self.success.mean())
+
+    def outcomes(self) -> np.ndarray:
+        """(B,) "success" or the failure mode of each episode (`study.learn.outcomes`)."""
+        return outcomes(self.success, self.grasped, self.object_height, self.rest_height)
+
+    def failure_shares(self) -> dict[str, float]:
+        """Share of all episodes that end in each failure mode."""
+        return failure_shares(self.outcomes())
+
+    def head(self, n: int) -> Rollouts:
+        """The first n episodes."""
+        return Rollouts(
+            self.states[:n],
+            self.actions[:n],
+            self.success[:n],
+            self.grasped[:n],
+            self.object_height[:n],
+            self.rest_height,
+        )
 
 
 def eval_episodes(env: PickPlaceEnv, seed: int, n_episodes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -45,10 +70,17 @@ def evaluate(env: PickPlaceEnv, policy: Policy, object_xy: np.ndarray, noise: np
     """Run `policy` closed loop on all episodes at once."""
     state = env.reset(object_xy)
     n, horizon = len(object_xy), env.config.horizon
+    reset = getattr(policy, "reset", None)
+    if reset is not None:
+        reset(n)
     states = np.empty((n, horizon, STATE_DIM))
     actions = np.empty((n, horizon, ACTION_DIM))
+    grasped = np.empty((n, horizon + 1), dtype=bool)
+    height = np.empty((n, horizon + 1))
     for t in range(horizon):
         states[:, t] = state.physical()
+        grasped[:, t], height[:, t] = state.grasped, state.object_pos[:, 2]
         actions[:, t] = env.clip_action(policy(env.observe(state, noise[:, t])))
         state = env.step(state, actions[:, t])
-    return Rollouts(states, actions, env.success(state))
+    grasped[:, horizon], height[:, horizon] = state.grasped, state.object_pos[:, 2]
+    return Rollouts(states, actions, env.success(state), grasped, height, env.config.object_half_height)

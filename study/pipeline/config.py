@@ -39,13 +39,12 @@ class ScaleConfig:
     pool_size: int = 400
     n_train: int = 150
     n_rollouts: int = 50
+    n_eval: int = 500  # the large evaluation; its first n_rollouts episodes are the protocol's
 
     def __post_init__(self) -> None:
-        require_all(
-            "scale",
-            self,
-            {k: (getattr(self, k) >= 1, ">= 1") for k in ("pool_size", "n_train", "n_rollouts")},
-        )
+        rules = {k: (getattr(self, k) >= 1, ">= 1") for k in ("pool_size", "n_train", "n_rollouts")}
+        rules["n_eval"] = (self.n_eval >= self.n_rollouts, f">= scale.n_rollouts ({self.n_rollouts})")
+        require_all("scale", self, rules)
 
 
 @dataclass

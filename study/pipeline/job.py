@@ -1,7 +1,8 @@
 """One study job, from config values to its saved outputs; no Hydra in here.
 
 build (or load) the pool -> score -> detection AUROC -> curate -> sample N ->
-train -> evaluate -> write scores.csv, policy.pt, recording.rrd, result.json.
+train -> evaluate (the large set in one batch; its first n_rollouts episodes are the
+protocol's) -> write scores.csv, policy.pt, recording.rrd, result.json.
 `result.json` is written last and atomically: it exists only for a job that
 finished, so its presence is what "done" means.
 """
@@ -23,6 +24,7 @@ from study.atomic import atomic_path, write_text
 from study.data.cache import cached_dataset
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
+from study.learn.control import controller
 from study.learn.curation import (
     CurationConfig,
     keep_top,
@@ -32,8 +34,9 @@ from study.learn.curation import (
     resolve_keep_fraction,
     sample_training,
 )
-from study.learn.policy import PolicyConfig, train_policy
+from study.learn.policy import PolicyConfig
 from study.learn.rollouts import eval_episodes, evaluate
+from study.learn.train import train_policy
 from study.metrics import NO_CURATION, ORACLE
 from study.metrics.base import Metric, checked_scores
 from study.metrics.detection import auroc, per_defect_auroc
@@ -153,7 +156,9 @@ def _run_job(spec: JobSpec) -> JobResult:
     bar.close()
     env = PickPlaceEnv(spec.sim)
     t0 = time.perf_counter()
-    rollouts = evaluate(env, trained.policy.act, *eval_episodes(env, spec.seed, spec.scale.n_rollouts))
+    # One batch: the large evaluation, whose first n_rollouts episodes are the paper's protocol.
+    large = evaluate(env, controller(trained.policy), *eval_episodes(env, spec.seed, spec.scale.n_eval))
+    rollouts = large.head(spec.scale.n_rollouts)
     eval_seconds = time.perf_counter() - t0
 
     spec.out_dir.mkdir(parents=True, exist_ok=True)
@@ -201,6 +206,10 @@ def _run_job(spec: JobSpec) -> JobResult:
         eval_seconds=eval_seconds,
         record_seconds=record_seconds,
         total_seconds=time.perf_counter() - started,
+        success_rate_large=large.success_rate,
+        n_eval_large=spec.scale.n_eval,
+        failure_modes=large.failure_shares(),
+        selected_step=trained.selected_step,
     )
     result.save(spec.out_dir / RESULT)
     return result

@@ -6,6 +6,8 @@
 <outputs>/cache/datasets/                                      contaminated pools, keyed by hash
 <outputs>/figures/                                             the notebooks' figures
 <outputs>/paper/                                               the executed notebooks (the book)
+<outputs>/validate/                                            the instrument check (study.validate):
+    runs/..., cache/datasets/, instrument.parquet/.csv, jobs.parquet/.csv, expert.parquet/.csv
 """
 
 from __future__ import annotations
@@ -56,3 +58,8 @@ def figures_dir(outputs: Path) -> Path:
 
 def paper_dir(outputs: Path) -> Path:
     return Path(outputs) / "paper"
+
+
+def validate_dir(outputs: Path) -> Path:
+    """The instrument check's own outputs folder, laid out like a sweep's."""
+    return Path(outputs) / "validate"

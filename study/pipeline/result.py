@@ -47,6 +47,12 @@ class JobResult:
     record_seconds: float
     total_seconds: float
     variant_values: dict[str, str] = field(default_factory=dict)  # the variant, one key per difference
+    # The large evaluation: scale.n_eval episodes of the same evaluation stream (its first
+    # n_rollouts are the protocol's), for a precise success rate and how the failures end.
+    success_rate_large: float | None = None  # share of the n_eval_large episodes that succeed
+    n_eval_large: int = 0
+    failure_modes: dict[str, float] = field(default_factory=dict)  # share of them per failure mode
+    selected_step: int | None = None  # training step whose weights are the policy (held-out choice)
     status: str = "ok"
 
     def save(self, path: Path) -> None:
@@ -63,7 +69,9 @@ class JobResult:
             raise CorruptResult(f"{path} is not a readable result record ({err}); rerun its job") from err
 
     def row(self) -> dict[str, Any]:
-        """One flat row of the results table: scalars, AUROC per defect, and the variant's keys."""
+        """One flat row of the results table: scalars, AUROC per defect, failure-mode shares
+        (`failure_<mode>`), and the variant's keys."""
         row = {k: v for k, v in asdict(self).items() if not isinstance(v, list | dict)}
         row |= {f"auroc_{defect}": value for defect, value in self.auroc_by_defect.items()}
+        row |= {f"failure_{mode}": share for mode, share in self.failure_modes.items()}
         return row | self.variant_values

@@ -1,0 +1,6 @@
+# An exponential moving average of the weights is the policy (as diffusion_policy and ACT-style trainers do).
+defaults:
+  - mlp
+  - _self_
+
+ema_decay: 0.999   # averages the last ~1000 of 3000 steps: smooths the end of training's noise

@@ -1,0 +1,6 @@
+# tanh-bounded outputs on the training actions' range, as robomimic's BC (its actor squashes with tanh).
+defaults:
+  - mlp
+  - _self_
+
+tanh: true   # the gripper command cannot sag past the demonstrated extremes by regression alone

@@ -1,0 +1,104 @@
+"""`python -m study.validate` (`make validate`): the instrument check.
+
+    python -m study.validate [--outputs outputs] [--sims default rigid binary] [--policies mlp ...]
+                             [--seeds 10] [--n-eval 500] [--conditions clean action_noise ...]
+                             [--scale paper] [--jobs 1]
+
+Runs (or reads back) one job per gripper model x learner option x condition x seed, then writes
+<outputs>/validate/instrument.{parquet,csv} (the summary), jobs.{parquet,csv} (one row per job)
+and expert.{parquet,csv}, and prints the summary. Exits 1 if a job failed, 2 on bad arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import torch
+
+from study.atomic import atomic_path
+from study.pipeline import layout
+from study.pipeline.config import project_path
+from study.validate.grid import CONDITIONS, Cell, cells, composed, options, run_cells
+from study.validate.summary import expert_table, instrument_table, meets_bar
+
+DEFAULT_POLICIES = ("mlp",)  # plus the default learner (conf/config.yaml), added in `main`
+
+
+def _write(table: pd.DataFrame, folder: Path, name: str) -> None:
+    for suffix in (".parquet", ".csv"):
+        with atomic_path(folder / f"{name}{suffix}") as tmp:
+            table.to_parquet(tmp, index=False) if suffix == ".parquet" else table.to_csv(tmp, index=False)
+
+
+def _report(started: float) -> Any:
+    def report(k: int, total: int, cell: Cell, row: dict[str, Any] | None, note: str) -> None:
+        elapsed = time.perf_counter() - started
+        result = note if row is None else f"{100 * row['success_rate_large']:.1f}% of {row['n_eval_large']}"
+        extra = f" ({note})" if row is not None and note else ""
+        print(f"[{k}/{total}] {cell.name()}: {result}{extra}  [{elapsed / 60:.1f} min]", flush=True)
+
+    return report
+
+
+def parse(argv: list[str] | None) -> argparse.Namespace:
+    fmt = argparse.RawDescriptionHelpFormatter
+    parser = argparse.ArgumentParser(
+        prog="python -m study.validate", description=__doc__, formatter_class=fmt
+    )
+    parser.add_argument(
+        "--outputs", default="outputs", help="outputs folder (relative: from the project root)"
+    )
+    parser.add_argument("--sims", nargs="+", default=None, help="conf/sim options (default: all)")
+    parser.add_argument(
+        "--policies", nargs="+", default=None, help="conf/policy options (default: mlp + default)"
+    )
+    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), help="clean and/or injectors")
+    parser.add_argument("--seeds", type=int, default=10, help="training seeds 0..SEEDS-1 (>= 2 for an sd)")
+    parser.add_argument("--n-eval", type=int, default=None, help="evaluation episodes (default: the scale's)")
+    parser.add_argument("--scale", default="paper", help="conf/scale option: paper, or smoke for a quick run")
+    parser.add_argument("--jobs", type=int, default=1, help="processes (each on one thread)")
+    return parser.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    from study.pipeline.variant import default_choices
+
+    sims = args.sims or options("sim")
+    policies = args.policies or list(dict.fromkeys([*DEFAULT_POLICIES, default_choices()["policy"]]))
+    if args.seeds < 1 or args.jobs < 1 or (args.n_eval is not None and args.n_eval < 1):
+        print("error: --seeds, --jobs and --n-eval must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        todo = cells(sims, policies, args.conditions, range(args.seeds), args.scale)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    torch.set_num_threads(1)
+    outputs = Path(project_path(args.outputs))
+    folder = layout.validate_dir(outputs)
+    folder.mkdir(parents=True, exist_ok=True)
+    print(f"== instrument check: {len(todo)} jobs -> {folder}", flush=True)
+    expert = expert_table(sims, [composed(s, policies[0], args.scale)[0] for s in sims])
+    print(expert.to_string(index=False), flush=True)
+    rows, failures = run_cells(todo, outputs, args.n_eval, args.jobs, _report(time.perf_counter()))
+    jobs = pd.DataFrame(rows)
+    table = instrument_table(jobs)
+    table["meets_bar"] = meets_bar(table)
+    for name, frame in (("jobs", jobs), ("instrument", table), ("expert", expert)):
+        _write(frame, folder, name)
+    with pd.option_context("display.width", 200, "display.max_columns", 30):
+        print(table.round(2).to_string(index=False))
+    print(f"written {folder / 'instrument.parquet'} (and .csv, jobs, expert)")
+    for cell, error in failures:
+        print(f"error: {cell.name()}: {error}", file=sys.stderr)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
