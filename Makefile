@@ -14,7 +14,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench paper sweep aggregate notebooks view headline clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -37,6 +37,9 @@ lint: setup  ## ruff
 
 bench: setup  ## speed and size benchmarks (ratios and medians)
 	$(PY) -m study.bench --outputs $(OUT)/bench
+
+validate: setup  ## instrument check: each gripper model x learner, clean and each injector at 40% -> $(OUT)/validate
+	$(PY) -m study.validate --outputs $(abspath $(OUT)) --jobs $(JOBS)
 
 sweep: setup  ## the paper grid with the joblib launcher (SEEDS=3 -> 42,0,7)
 	@echo "== [1/3] paper grid: 2 regimes x 9 conditions x seeds $(SEED_LIST) -> $(OUT)/runs"

@@ -8,6 +8,12 @@ import pytest
 
 os.environ.setdefault("RERUN_ANALYTICS", "0")
 
+import torch  # noqa: E402
+
+# One torch thread, as every job runs: on a shared machine more threads than free cores make each
+# training step many times slower, not faster.
+torch.set_num_threads(1)
+
 from study.data.defects import DefectParams, RegimeConfig, make_dataset  # noqa: E402
 from study.data.demos import Dataset  # noqa: E402
 from study.sim.env import SimConfig  # noqa: E402

@@ -81,7 +81,7 @@ def _spec(tmp_path: Path, metric: str) -> JobSpec:
         sim=SimConfig(),
         defects=DefectParams(),
         policy=PolicyConfig(steps=40),
-        scale=ScaleConfig(name="smoke", pool_size=60, n_train=20, n_rollouts=4),
+        scale=ScaleConfig(name="smoke", pool_size=60, n_train=20, n_rollouts=4, n_eval=4),
         curation=CurationConfig(),
         rerun=RerunConfig(mode="off"),
         out_dir=tmp_path,

@@ -21,6 +21,7 @@ pytestmark = pytest.mark.slow
 NOTEBOOKS = PROJECT_ROOT / "notebooks"
 SOURCES = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.py"))
 FIGURES = ["fig1_auroc", "fig2_structural_success", "fig3_auroc_vs_success", "testbed_demos", "roc_curves"]
+FIGURES += ["instrument"]
 
 
 def _env() -> dict[str, str]:
@@ -72,7 +73,7 @@ def test_every_notebook_executes_and_exports(sweep: Path) -> None:
         timeout=900,
     )
     assert run.returncode == 0, run.stdout + run.stderr[-3000:]
-    assert len(SOURCES) == 6
+    assert len(SOURCES) == 7
     for stem in SOURCES:
         assert f"{stem}: ok" in run.stdout
         nb = nbformat.read(sweep / "paper" / f"{stem}.ipynb", as_version=4)

@@ -29,6 +29,7 @@ from study.metrics import METRICS
 from study.pipeline.config import ScaleConfig, project_path
 from study.pipeline.job import JobSpec, run_job
 from study.pipeline.layout import RECORDING
+from study.pipeline.variant import default_choices
 from study.recording import RerunConfig
 from study.sim.env import PickPlaceEnv, SimConfig
 
@@ -91,8 +92,9 @@ def bench_training(repeats: int) -> dict[str, float]:
 
 
 def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
-    """Paper-scale structural/knn jobs with recording on; medians over repeats."""
-    results = []
+    """Paper-scale structural/knn jobs with recording on, default testbed and learner; medians."""
+    sim, policy = composed_defaults()
+    results, sizes = [], []
     for r in range(repeats):
         with tempfile.TemporaryDirectory(dir=outputs) as tmp:
             spec = JobSpec(
@@ -100,9 +102,9 @@ def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
                 metric_name="knn",
                 metric=METRICS["knn"](),
                 seed=42,
-                sim=SimConfig(),
+                sim=sim,
                 defects=DefectParams(),
-                policy=PolicyConfig(),
+                policy=policy,
                 scale=ScaleConfig(),
                 curation=CurationConfig(),
                 rerun=RerunConfig(),
@@ -110,24 +112,30 @@ def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
                 cache_dir=outputs / "cache",
                 config_hash=f"bench{r}",
             )
-            result = run_job(spec)
-            result["recording_mb"] = (spec.out_dir / RECORDING).stat().st_size / 1e6
-            results.append(result)
+            results.append(run_job(spec))
+            sizes.append((spec.out_dir / RECORDING).stat().st_size / 1e6)
 
     def med(key: str) -> float:
-        return statistics.median(r[key] for r in results)
+        return statistics.median(getattr(r, key) for r in results)
 
     return {
         "job_seconds": med("total_seconds"),
-        "job_train_plus_eval_seconds": statistics.median(
-            r["train_seconds"] + r["eval_seconds"] for r in results
-        ),
-        "recording_mb": med("recording_mb"),
-        "recording_share_of_job": statistics.median(
-            r["record_seconds"] / r["total_seconds"] for r in results
-        ),
+        "job_train_plus_eval_seconds": statistics.median(r.train_seconds + r.eval_seconds for r in results),
+        "job_eval_seconds": med("eval_seconds"),
+        "eval_episodes": float(results[0].n_eval_large),
+        "recording_mb": statistics.median(sizes),
+        "recording_share_of_job": statistics.median(r.record_seconds / r.total_seconds for r in results),
         "grid_minutes_estimate_2_cores": 54 * med("total_seconds") / 2 / 60,
     }
+
+
+def composed_defaults() -> tuple[SimConfig, PolicyConfig]:
+    """The sim and policy conf/config.yaml's defaults list composes (what a default job runs)."""
+    from study.validate.grid import composed
+
+    choices = default_choices()
+    sim, policy, _, _ = composed(choices["sim"], choices["policy"], "paper")
+    return sim, policy
 
 
 def main(argv: list[str] | None = None) -> int:
