@@ -86,3 +86,15 @@ def test_each_conf_sim_option_composes_its_gripper_model(option: str, gripper: s
     sim, *_ = composed(option, "mlp", "smoke")
     assert sim.gripper == gripper
     assert sim.horizon == SimConfig().horizon  # everything else comes from conf/sim/default.yaml
+
+
+def test_an_option_that_extends_default_names_only_its_choice_in_the_job_folder() -> None:
+    from tests.test_layout import job_folder
+
+    assert job_folder("paths.outputs=/o", "sim=binary") == "runs/paper/subtle/knn/sim=binary/seed=42"
+    assert job_folder("paths.outputs=/o", "sim=binary", "sim.gripper=binary") == job_folder(
+        "paths.outputs=/o", "sim=binary"
+    )
+    assert job_folder("paths.outputs=/o", "sim=binary", "sim.gripper_threshold=0.4").endswith(
+        "sim=binary,sim.gripper_threshold=0.4/seed=42"
+    )

@@ -94,7 +94,7 @@ def bench_training(repeats: int) -> dict[str, float]:
 def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
     """Paper-scale structural/knn jobs with recording on, default testbed and learner; medians."""
     sim, policy = composed_defaults()
-    results, sizes = [], []
+    results, sizes, cpu = [], [], []
     for r in range(repeats):
         with tempfile.TemporaryDirectory(dir=outputs) as tmp:
             spec = JobSpec(
@@ -112,7 +112,9 @@ def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
                 cache_dir=outputs / "cache",
                 config_hash=f"bench{r}",
             )
+            started = time.process_time()
             results.append(run_job(spec))
+            cpu.append(time.process_time() - started)  # on one thread: the job's time on an idle core
             sizes.append((spec.out_dir / RECORDING).stat().st_size / 1e6)
 
     def med(key: str) -> float:
@@ -120,6 +122,7 @@ def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
 
     return {
         "job_seconds": med("total_seconds"),
+        "job_cpu_seconds": statistics.median(cpu),
         "job_train_plus_eval_seconds": statistics.median(r.train_seconds + r.eval_seconds for r in results),
         "job_eval_seconds": med("eval_seconds"),
         "eval_episodes": float(results[0].n_eval_large),
