@@ -67,6 +67,10 @@ def test_the_command_runs_a_tiny_check_and_reuses_finished_jobs(
     assert pd.read_csv(folder / "expert.csv")["expert_success"].min() >= 0.99
     assert cli.main(args) == 0  # again: every job is read back, none retrained
     assert capsys.readouterr().out.count("(done before)") == 4
+    (folder / "instrument.csv").unlink()
+    assert cli.main(["--outputs", str(tmp_path), "--scale", "smoke", "--collect"]) == 0  # runs nothing
+    rebuilt = pd.read_csv(folder / "instrument.csv")
+    pd.testing.assert_frame_equal(rebuilt.drop(columns="job_seconds"), table.drop(columns="job_seconds"))
 
 
 def test_the_command_rejects_an_unknown_option(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -2,11 +2,12 @@
 
     python -m study.validate [--outputs outputs] [--sims default rigid binary] [--policies mlp ...]
                              [--seeds 10] [--n-eval 500] [--conditions clean action_noise ...]
-                             [--scale paper] [--jobs 1]
+                             [--scale paper] [--jobs 1] [--collect]
 
 Runs (or reads back) one job per gripper model x learner option x condition x seed, then writes
 <outputs>/validate/instrument.{parquet,csv} (the summary), jobs.{parquet,csv} (one row per job)
 and expert.{parquet,csv}, and prints the summary. Exits 1 if a job failed, 2 on bad arguments.
+`--collect` runs nothing: it rebuilds the tables from every finished job under the folder.
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ import torch
 from study.atomic import atomic_path
 from study.pipeline import layout
 from study.pipeline.config import project_path
-from study.validate.grid import CONDITIONS, Cell, cells, composed, options, run_cells
+from study.pipeline.variant import default_choices
+from study.validate.grid import CONDITIONS, Cell, cells, collect, composed, options, run_cells
 from study.validate.summary import expert_table, instrument_table, meets_bar
 
 DEFAULT_POLICIES = ("mlp",)  # plus the default learner (conf/config.yaml), added in `main`
@@ -62,13 +64,12 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--n-eval", type=int, default=None, help="evaluation episodes (default: the scale's)")
     parser.add_argument("--scale", default="paper", help="conf/scale option: paper, or smoke for a quick run")
     parser.add_argument("--jobs", type=int, default=1, help="processes (each on one thread)")
+    parser.add_argument("--collect", action="store_true", help="only rebuild the tables from finished jobs")
     return parser.parse_args(argv)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
-    from study.pipeline.variant import default_choices
-
     sims = args.sims or options("sim")
     policies = args.policies or list(dict.fromkeys([*DEFAULT_POLICIES, default_choices()["policy"]]))
     if args.seeds < 1 or args.jobs < 1 or (args.n_eval is not None and args.n_eval < 1):
@@ -83,21 +84,39 @@ def main(argv: list[str] | None = None) -> int:
     outputs = Path(project_path(args.outputs))
     folder = layout.validate_dir(outputs)
     folder.mkdir(parents=True, exist_ok=True)
-    print(f"== instrument check: {len(todo)} jobs -> {folder}", flush=True)
+    print(f"== instrument check: {'collect' if args.collect else len(todo)} jobs -> {folder}", flush=True)
+    if args.collect:
+        rows, failures = collect(outputs), []
+        sims = list(dict.fromkeys(row["sim"] for row in rows)) or sims
+    else:
+        rows, failures = run_cells(todo, outputs, args.n_eval, args.jobs, _report(time.perf_counter()))
     expert = expert_table(sims, [composed(s, policies[0], args.scale)[0] for s in sims])
-    print(expert.to_string(index=False), flush=True)
-    rows, failures = run_cells(todo, outputs, args.n_eval, args.jobs, _report(time.perf_counter()))
-    jobs = pd.DataFrame(rows)
+    jobs = _ordered(pd.DataFrame(rows))
     table = instrument_table(jobs)
     table["meets_bar"] = meets_bar(table)
     for name, frame in (("jobs", jobs), ("instrument", table), ("expert", expert)):
         _write(frame, folder, name)
     with pd.option_context("display.width", 200, "display.max_columns", 30):
+        print(expert.to_string(index=False))
         print(table.round(2).to_string(index=False))
     print(f"written {folder / 'instrument.parquet'} (and .csv, jobs, expert)")
     for cell, error in failures:
         print(f"error: {cell.name()}: {error}", file=sys.stderr)
     return 1 if failures else 0
+
+
+def _ordered(jobs: pd.DataFrame) -> pd.DataFrame:
+    """Jobs by option as first met, then condition in CONDITIONS order, then seed."""
+    if jobs.empty:
+        return jobs
+    rank = {c: k for k, c in enumerate(CONDITIONS)}
+    keys = jobs.assign(
+        _sim=pd.factorize(jobs["sim"])[0],
+        _policy=pd.factorize(jobs["policy"])[0],
+        _condition=jobs["condition"].map(rank),
+    )
+    order = keys.sort_values(["_sim", "_policy", "_condition", "seed"], kind="mergesort").index
+    return jobs.loc[order].reset_index(drop=True)
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ from study.metrics import NO_CURATION
 from study.pipeline import layout
 from study.pipeline.config import ScaleConfig, register
 from study.pipeline.job import JobSpec, finished, run_job
-from study.pipeline.result import JobResult
+from study.pipeline.result import CorruptResult, JobResult
 from study.pipeline.variant import CONF, variant_name
 from study.provenance import code_digest, config_hash
 from study.recording import RerunConfig
@@ -150,6 +150,20 @@ def run_cell(cell: Cell, outputs: Path, n_eval: int | None = None) -> tuple[dict
 
 def _row(result: JobResult, cell: Cell) -> dict[str, Any]:
     return result.row() | {"sim": cell.sim, "policy": cell.policy, "condition": cell.condition}
+
+
+def collect(outputs: Path) -> list[dict[str, Any]]:
+    """The rows of every finished job of the check under `outputs`, whatever run made them."""
+    rows = []
+    for folder in layout.job_folders(layout.validate_dir(outputs)):
+        try:
+            result = JobResult.load(folder / layout.RESULT)
+        except (OSError, CorruptResult):
+            continue
+        values = result.variant_values
+        cell = Cell(values["sim"], values["policy"], result.regime, result.seed, result.scale)
+        rows.append(_row(result, cell))
+    return rows
 
 
 Report = Callable[[int, int, Cell, dict[str, Any] | None, str], None]
