@@ -2,11 +2,11 @@
 #   python -m study.run -m metric=knn,iforest regime=structural
 defaults:
   - study_schema
-  - sim: default
+  - sim: rigid      # fingers stop at the block, as a parallel gripper's (issue 11); sim=default is the compliant model
   - defects: default
   - regime: subtle
   - metric: knn
-  - policy: mlp
+  - policy: chunk    # ACT chunking: the most stable learner on clean demos (issue 11); policy=mlp is the paper's
   - rerun: save
   - scale: paper   # after rerun: a scale sets its own recording caps (smoke logs 40 demos, not 400)
   - _self_
