@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 import sys
@@ -44,7 +45,7 @@ def make_rollouts(sim: SimConfig, n: int) -> Rollouts:
     env = PickPlaceEnv(sim)
     out = evaluate(env, lambda obs: np.zeros((len(obs), ACTION_DIM)), *eval_episodes(env, 1, n))
     # A do-nothing policy never succeeds; give the flags a pattern the recording has to reproduce.
-    return Rollouts(out.states, out.actions, np.array([i % 3 == 0 for i in range(n)]))
+    return dataclasses.replace(out, success=np.array([i % 3 == 0 for i in range(n)]))
 
 
 @pytest.fixture(scope="module")
