@@ -84,6 +84,10 @@ def test_every_notebook_executes_and_exports(sweep: Path) -> None:
     for name in FIGURES:
         for ext in ("png", "pdf"):
             assert (sweep / "figures" / f"{name}.{ext}").stat().st_size > 0, name
+    # a sweep without an instrument check: page 6 says so instead of failing
+    assert "No instrument check found" in _outputs_text(
+        nbformat.read(sweep / "paper" / "06_instrument.ipynb", as_version=4)
+    )
     claims = nbformat.read(sweep / "paper" / "05_claims.ipynb", as_version=4)
     text = _outputs_text(claims)
     assert all(f"C{i}" in text for i in range(1, 11))

@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from study.learn.outcomes import FAILURE_MODES
+from study.report import instrument
 from study.validate import __main__ as cli
 from study.validate.grid import CONDITIONS, cells, regime_of
 from study.validate.summary import instrument_table, meets_bar
@@ -67,6 +68,10 @@ def test_the_command_runs_a_tiny_check_and_reuses_finished_jobs(
     assert pd.read_csv(folder / "expert.csv")["expert_success"].min() >= 0.99
     assert cli.main(args) == 0  # again: every job is read back, none retrained
     assert capsys.readouterr().out.count("(done before)") == 4
+    sentences = instrument.instrument_sentences(instrument.load_instrument(tmp_path), "rigid", "mlp")
+    clean = table.set_index("condition").loc["clean"]
+    assert any(f"clean success is {clean['success']:.1f}% over 2 seeds" in line for line in sentences)
+    assert any(line.startswith("40% `early_release` changes success by") for line in sentences)
     (folder / "instrument.csv").unlink()
     assert cli.main(["--outputs", str(tmp_path), "--scale", "smoke", "--collect"]) == 0  # runs nothing
     rebuilt = pd.read_csv(folder / "instrument.csv")
@@ -77,3 +82,5 @@ def test_the_command_rejects_an_unknown_option(tmp_path: Path, capsys: pytest.Ca
     assert cli.main(["--outputs", str(tmp_path), "--sims", "soft", "--scale", "smoke"]) == 2
     assert "unknown sim option(s) soft" in capsys.readouterr().err
     assert not (tmp_path / "validate").exists()
+    note = instrument.instrument_note(instrument.load_instrument(tmp_path))
+    assert note.startswith("**No instrument check found**") and "make validate" in note
