@@ -27,6 +27,7 @@ pytestmark = pytest.mark.slow
 NOTEBOOKS = PROJECT_ROOT / "notebooks"
 SOURCES = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.py"))
 FIGURES = ["fig1_auroc", "fig2_structural_success", "fig3_auroc_vs_success", "testbed_demos", "roc_curves"]
+FIGURES += ["instrument"]
 BOOK_BUDGET_S = 60.0  # the bound: the book builds from the smoke sweep in under a minute
 
 
@@ -89,7 +90,11 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
 
 def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # noqa: ANN001
     html, run, seconds = book
-    assert len(SOURCES) == 6
+    assert len(SOURCES) == 7
+    # a sweep without an instrument check: page 6 says so instead of failing
+    assert "No instrument check found" in _outputs_text(
+        nbformat.read(layout.book_source_dir(sweep) / "06_instrument.ipynb", as_version=4)
+    )
     assert run.stdout.strip().splitlines()[-1] == str(html / "index.html")  # make paper ends with it
     assert "0 warning(s)" in run.stdout, run.stderr[-3000:]  # every label the prose points at exists
     built = float(re.search(r"book built in ([\d.]+) s", run.stdout).group(1))

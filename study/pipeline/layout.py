@@ -7,6 +7,8 @@
 <outputs>/figures/                                             the notebooks' figures
 <outputs>/paper/                                               the book (Sphinx, myst-nb):
     source/  executed notebooks + landing page    html/index.html  the site    jupyter_execute/  scratch
+<outputs>/validate/                                            the instrument check (study.validate):
+    runs/..., cache/datasets/, instrument.parquet/.csv, jobs.parquet/.csv, expert.parquet/.csv
 """
 
 from __future__ import annotations

@@ -1,0 +1,7 @@
+# tanh-bounded outputs on the training actions' range, as robomimic's BC (its actor squashes with tanh).
+# Screened, not chosen (issue 11): stable, but no smaller seed spread than chunking.
+defaults:
+  - mlp
+  - _self_
+
+tanh: true   # the gripper command cannot sag past the demonstrated extremes by regression alone
