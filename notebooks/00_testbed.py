@@ -14,17 +14,12 @@ OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTP
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-import seaborn as sns
-from IPython.display import Markdown, display
 
 from study import report
 from study.data import CLEAN, Dataset
 from study.sim import EE_POSITION, GRIPPER, GRIPPER_TARGET, OBJECT_POSITION, SimConfig
 
-sns.set_theme(style="whitegrid", context="notebook")
-OUTPUTS = report.resolve_outputs(OUTPUTS)
-results = report.load_results(OUTPUTS)
-display(Markdown(report.missing_note(results, OUTPUTS)))
+OUTPUTS, results = report.open_sweep(OUTPUTS)
 
 # %% [markdown]
 # ## The task

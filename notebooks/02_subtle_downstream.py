@@ -18,10 +18,7 @@ from IPython.display import Markdown, display
 
 from study import report
 
-sns.set_theme(style="whitegrid", context="notebook")
-OUTPUTS = report.resolve_outputs(OUTPUTS)
-results = report.load_results(OUTPUTS)
-display(Markdown(report.missing_note(results, OUTPUTS)))
+OUTPUTS, results = report.open_sweep(OUTPUTS)
 
 # %% [markdown]
 # ## Does it reproduce here?

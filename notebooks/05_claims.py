@@ -29,9 +29,7 @@ from IPython.display import Markdown, display
 
 from study import report
 
-OUTPUTS = report.resolve_outputs(OUTPUTS)
-results = report.load_results(OUTPUTS)
-display(Markdown(report.missing_note(results, OUTPUTS)))
+OUTPUTS, results = report.open_sweep(OUTPUTS)
 
 # %% [markdown]
 # ## Thresholds

@@ -178,3 +178,16 @@ def find_pool(outputs: Path, regime: str, seed: int | None = None) -> Path | Non
     pattern = f"{regime}-seed{seed}-*.npz" if seed is not None else f"{regime}-seed*-*.npz"
     paths = sorted(layout.cache_dir(outputs).glob(pattern), key=lambda p: p.stat().st_mtime)
     return paths[-1] if paths else None
+
+
+def open_sweep(default: str | Path) -> tuple[Path, pd.DataFrame]:
+    """Every chapter's first cell in one call: the plot theme, the outputs folder ($DEMO_AUDIT_OUTPUTS
+    wins), its results, and a note saying which jobs of the grid are missing."""
+    import seaborn as sns
+    from IPython.display import Markdown, display
+
+    sns.set_theme(style="whitegrid", context="notebook")
+    outputs = resolve_outputs(default)
+    results = load_results(outputs)
+    display(Markdown(missing_note(results, outputs)))
+    return outputs, results
