@@ -3,10 +3,10 @@
 # The groups are the study's, so the pool of (regime, defects, sim, scale.pool_size, seed) is identical.
 defaults:
   - export_schema
-  - sim: default
+  - sim: rigid      # the study's default gripper (conf/config.yaml), so the pool is the one it trains on
   - defects: default
   - regime: subtle
-  - policy: mlp        # unused here; composed so that scale groups (which also set policy, rerun) apply
+  - policy: chunk      # unused here; composed so that scale groups (which also set policy, rerun) apply
   - scale: paper
   - rerun: "off"
   - override hydra/job_logging: stdout
