@@ -61,6 +61,11 @@ def paper_dir(outputs: Path) -> Path:
     return Path(outputs) / "paper"
 
 
+def validate_dir(outputs: Path) -> Path:
+    """The instrument check's own outputs folder, laid out like a sweep's."""
+    return Path(outputs) / "validate"
+
+
 def book_source_dir(outputs: Path) -> Path:
     """The executed notebooks and the generated landing page: what Sphinx reads."""
     return paper_dir(outputs) / "source"
