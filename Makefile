@@ -14,7 +14,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -66,6 +66,22 @@ view: setup  ## open a job's recording: make view RUN=outputs/runs/paper/structu
 
 headline: setup  ## rewrite the README's headline table from $(OUT)/results.parquet
 	$(PY) -m study.report.headline --outputs $(abspath $(OUT)) --readme README.md
+
+robustness: claims-map severity dose  ## the robustness study (issue 13): claims map, severity, dose; resumable
+	@echo "== robustness: done; make notebooks OUT=$(OUT) draws its pages"
+
+claims-map: setup  ## the paper grid at 10 seeds under each instrument variant (360 jobs)
+	@echo "== claims map: 2 instruments x 2 regimes x 9 conditions x seeds 0..9 -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=robustness paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+
+severity: setup  ## detection only: 5 injectors x 5 severities x 7 metrics x seeds 0..9 (1750 jobs)
+	@echo "== severity: stage=detect -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=severity paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+
+dose: setup  ## 7 regimes x 6 contamination rates x {none, oracle} x seeds 0..9, and the clean anchor (860 jobs)
+	@echo "== dose: the clean anchor, then the contaminated rates -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=dose regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=dose paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

@@ -1,0 +1,15 @@
+# @package _global_
+# The claims map: the paper grid at 10 seeds under each instrument variant kept by issue 11,
+# 2 instruments x 2 regimes x 9 conditions x 10 seeds = 360 jobs. Seeds vary slowest, so an
+# interrupted sweep holds whole seeds; `make robustness` resumes it.
+#   python -m study.run -m +experiment=robustness [seed='range(0,20)']
+defaults:
+  - override /hydra/launcher: joblib
+
+hydra:
+  sweeper:
+    params:
+      seed: range(0,10)
+      +instrument: default,paper_literal
+      regime: subtle,structural
+      metric: smoothness,entropy,length,iforest,ensemble,knn,alignment,oracle,none
