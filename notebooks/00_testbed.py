@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from study import report
-from study.data import CLEAN, Dataset
+from study.data import CLEAN
 from study.sim import EE_POSITION, GRIPPER, GRIPPER_TARGET, OBJECT_POSITION, SimConfig
 
 OUTPUTS, results = report.open_sweep(OUTPUTS)
@@ -84,14 +84,13 @@ report.table(sizes, "tab-sweep", "The sizes of this sweep, read from its results
 
 
 # %%
-def pick_examples(outputs):
-    """First demo of each label (clean, then every injector) across the regimes' cached pools."""
+def pick_examples(outputs, results):
+    """First demo of each label (clean, then every injector) across the pools the regimes' jobs used."""
     picks = []
     for regime in report.REGIMES:
-        path = report.find_pool(outputs, regime)
-        if path is None:
+        pool = report.job_pool(outputs, results, regime)
+        if pool is None:
             continue
-        pool = Dataset.load(path)
         wanted = ([CLEAN] if not picks else []) + list(report.DEFECTS[regime])
         for name in wanted:
             demo = next((d for d in pool.demos if pool.labels[d.demo_id].defect == name), None)
@@ -133,7 +132,7 @@ def draw_demo(axes, title, demo, label, sim):
             ax.axvspan(label.start * sim.dt, label.stop * sim.dt, color="tab:red", alpha=0.12)
 
 
-examples = pick_examples(OUTPUTS)
+examples = pick_examples(OUTPUTS, results)
 if examples:
     fig, grid = plt.subplots(len(examples), 3, figsize=(12, 2.6 * len(examples)), squeeze=False)
     for row, (title, demo, label) in zip(grid, examples, strict=True):
@@ -164,9 +163,8 @@ report.figure(fig, OUTPUTS, "testbed_demos")
 # %%
 counts = {}
 for regime in report.REGIMES:
-    path = report.find_pool(OUTPUTS, regime)
-    if path is not None:
-        pool = Dataset.load(path)
+    pool = report.job_pool(OUTPUTS, results, regime)
+    if pool is not None:
         counts[regime] = pd.Series([pool.labels[i].defect for i in pool.ids]).value_counts()
 composition = pd.DataFrame(counts).fillna(0).astype(int) if counts else pd.DataFrame()
 composition.index.name = "kind"

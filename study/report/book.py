@@ -33,7 +33,7 @@ from nbclient.exceptions import CellExecutionError
 from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT, project_path
 from study.report.landing import Chapter, chapter_facts, landing_page, provenance_box, sweep_facts
-from study.report.results import OUTPUTS_ENV, load_results
+from study.report.results import OUTPUTS_ENV, load_results, paper_grid
 from study.report.site import BookBuild, build_html, prepare, title_of
 
 KERNEL_NAME = "demo-audit-python"
@@ -96,7 +96,7 @@ def run_notebooks(outputs: Path, notebooks: Path, only: list[str] | None = None)
     out_dir = layout.book_source_dir(outputs)
     shutil.rmtree(out_dir, ignore_errors=True)  # a chapter whose notebook is gone must go too
     out_dir.mkdir(parents=True)
-    facts = sweep_facts(outputs, load_results(outputs))
+    facts = sweep_facts(outputs, paper_grid(load_results(outputs)))
     chapters = []
     with tempfile.TemporaryDirectory(prefix="demo-audit-kernel-") as tmp:
         spec_root = write_kernelspec(Path(tmp), outputs)
@@ -114,7 +114,8 @@ def run_notebooks(outputs: Path, notebooks: Path, only: list[str] | None = None)
 
 def build_book(outputs: Path, chapters: list[Chapter]) -> BookBuild:
     """The landing page (computed from the sweep and the executed chapters), then the site."""
-    landing = landing_page(outputs, load_results(outputs), chapters, layout.book_source_dir(outputs))
+    results = paper_grid(load_results(outputs))
+    landing = landing_page(outputs, results, chapters, layout.book_source_dir(outputs))
     return build_html(outputs, landing)
 
 

@@ -2,7 +2,9 @@
 
     python -m study.report.headline --outputs DIR --readme README.md [--allow-smoke]
 
-Replaces the text between `<!-- headline:start -->` and `<!-- headline:end -->`.
+Replaces the text between `<!-- headline:start -->` and `<!-- headline:end -->` with the
+default instrument's table, and between `<!-- claims-map:start -->` and `<!-- claims-map:end -->`
+with the claims map (claims x instrument variants, `study.report.robustness.claims_map`).
 A smoke-scale sweep is refused (exit 2) unless --allow-smoke: smoke numbers are
 meaningless as headline results. Missing markers also exit 2, naming them.
 """
@@ -19,10 +21,13 @@ import pandas as pd
 from study.metrics import DETECTORS, LABELS
 from study.pipeline.config import project_path
 from study.report import reference as ref
-from study.report.results import load_results, reported_conditions, seeds_of
+from study.report.claims import claims
+from study.report.results import load_results, paper_grid, reported_conditions, seeds_of
+from study.report.robustness import claims_map
 from study.report.tables import fmt_mean_sd, summary
 
 START, END = "<!-- headline:start -->", "<!-- headline:end -->"
+MAP_START, MAP_END = "<!-- claims-map:start -->", "<!-- claims-map:end -->"
 
 
 class HeadlineError(Exception):
@@ -82,17 +87,37 @@ def headline_block(results: pd.DataFrame, date: str) -> str:
     return "\n".join(lines)
 
 
-def rewrite(text: str, block: str) -> str:
-    """`text` with the content between the headline markers replaced by `block`."""
-    start, end = text.find(START), text.find(END)
+def claims_map_block(everything: pd.DataFrame) -> str:
+    """The claims map as markdown: one row per claim, one column per instrument that ran the full grid."""
+    table = claims_map(everything)
+    if table.empty:
+        return "_No instrument variant has a complete paper grid yet: run `make claims-map`._"
+    statements = {c.cid: c.statement for c in claims()}
+    lines = ["| claim | " + " | ".join(table.columns) + " |", "|---" * (len(table.columns) + 1) + "|"]
+    for key, row in table.iterrows():
+        lines.append(f"| {key}: {statements.get(key, '')} | " + " | ".join(row) + " |")
+    lines += [
+        "",
+        "yes / no / inconclusive: the claim's margin CI (95%, bootstrap over seeds) lies above 0 / at or "
+        "below 0 / straddles it. Columns: `conf/instrument/` options; each is judged on its own seeds.",
+    ]
+    return "\n".join(lines)
+
+
+def rewrite(text: str, block: str, start_mark: str = START, end_mark: str = END) -> str:
+    """`text` with the content between two markers replaced by `block`."""
+    start, end = text.find(start_mark), text.find(end_mark)
     if start < 0 or end < 0 or end < start:
-        raise HeadlineError(f"README lacks the markers {START} ... {END} (in that order); add them first")
-    return text[: start + len(START)] + "\n" + block + "\n" + text[end:]
+        raise HeadlineError(
+            f"README lacks the markers {start_mark} ... {end_mark} (in that order); add them first"
+        )
+    return text[: start + len(start_mark)] + "\n" + block + "\n" + text[end:]
 
 
 def update_readme(outputs: Path, readme: Path, allow_smoke: bool = False) -> str:
     """Rewrite the README block; raises HeadlineError on a refusal. Returns the new block."""
-    results = load_results(outputs)
+    everything = load_results(outputs, variant=None)
+    results = paper_grid(everything[everything["variant"] == ""])
     if results.empty:
         raise HeadlineError(f"no finished jobs in {outputs}: run a sweep, then `python -m study.aggregate`")
     scales = set(results["scale"].dropna().astype(str))
@@ -104,7 +129,9 @@ def update_readme(outputs: Path, readme: Path, allow_smoke: bool = False) -> str
     if not readme.exists():
         raise HeadlineError(f"{readme} does not exist")
     block = headline_block(results, run_date(outputs, results))
-    readme.write_text(rewrite(readme.read_text(encoding="utf-8"), block), encoding="utf-8")
+    text = rewrite(readme.read_text(encoding="utf-8"), block)
+    text = rewrite(text, claims_map_block(everything), MAP_START, MAP_END)
+    readme.write_text(text, encoding="utf-8")
     return block
 
 

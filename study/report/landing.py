@@ -21,7 +21,7 @@ from study.metrics import DETECTORS, LABELS
 from study.pipeline.config import PROJECT_ROOT
 from study.report.headline import headline_block, run_date
 from study.report.myst import markdown_table
-from study.report.results import expected_grid, find_pool, run_info, seeds_of
+from study.report.results import expected_grid, job_pool, run_info, seeds_of
 from study.report.verdicts import check_claims, claim_anchor, evidence_refs
 
 BOX_CLASS = "how-computed"  # the browser test finds the box by this class
@@ -89,13 +89,12 @@ def _values(info: dict[str, object], key: str, fmt: str = "{}") -> str:
     return " / ".join(fmt.format(v) for v in values) if isinstance(values, list) and values else "?"
 
 
-def _defective_share(outputs: Path) -> str:
-    from study.data import CLEAN, Dataset
+def _defective_share(outputs: Path, results: pd.DataFrame) -> str:
+    from study.data import CLEAN
 
     shares = []
     for regime in PAPER_REGIMES:
-        if (path := find_pool(outputs, regime)) is not None:
-            pool = Dataset.load(path)
+        if (pool := job_pool(outputs, results, regime)) is not None:
             shares.append(sum(pool.labels[i].defect != CLEAN for i in pool.ids) / len(pool.ids))
     return " / ".join(sorted({f"{s:.0%}" for s in shares})) or "a fixed share"
 
@@ -109,10 +108,11 @@ def _words(items: Iterable[str]) -> str:
 def protocol(outputs: Path, results: pd.DataFrame) -> str:
     """The protocol in one paragraph, with this sweep's sizes."""
     info = run_info(outputs, results[results["metric"].isin(DETECTORS)])  # oracle, none keep other shares
+    share = _defective_share(outputs, results)
     subtle, structural = (_words(d.replace("_", " ") for d in PAPER_REGIMES[r]) for r in PAPER_REGIMES)
     return (
         f"A scripted expert records a pool of {_values(info, 'pool_size')} pick-and-place demonstrations "
-        f"for each regime and seed, and {_defective_share(outputs)} of them are made defective: in the "
+        f"for each regime and seed, and {share} of them are made defective: in the "
         f"*subtle* regime by {subtle}, in the *structural* regime by {structural}. Each of the "
         f"{len(DETECTORS)} curation metrics scores every demonstration without seeing which are defective. "
         "A metric is then judged twice: by the detection AUROC of its scores against the hidden labels, "

@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
 
 from study.data.defects import PAPER_REGIMES
+from study.data.demos import Dataset
 from study.metrics import DETECTORS, NO_CURATION, ORACLE, PAPER_DETECTORS
 from study.pipeline import layout
 
@@ -61,7 +63,16 @@ def load_results(outputs: Path, scale: str | None = None, variant: str | None = 
     table["seed"] = pd.to_numeric(table["seed"], errors="coerce").astype("Int64")
     table["auroc"] = pd.to_numeric(table["auroc"], errors="coerce")
     table["success"] = 100.0 * pd.to_numeric(table["success_rate"], errors="coerce")
+    if "success_rate_large" in table:  # the large evaluation set (issue 11), where the jobs have it
+        table["success_large"] = 100.0 * pd.to_numeric(table["success_rate_large"], errors="coerce")
     return table.reset_index(drop=True)
+
+
+def paper_grid(results: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the paper's two regimes at full stage: what the paper's chapters report on.
+    A dose sweep's single-injector regimes and a severity sweep's detect-only jobs are left out."""
+    full = results["stage"].fillna("full") == "full" if "stage" in results else True
+    return results[results["regime"].isin(REGIMES) & full].reset_index(drop=True)
 
 
 def with_success(results: pd.DataFrame) -> pd.DataFrame:
@@ -173,11 +184,29 @@ def load_scores(
     return pd.read_csv(path) if path.exists() else None
 
 
-def find_pool(outputs: Path, regime: str, seed: int | None = None) -> Path | None:
-    """The newest cached demo pool of a regime (of `seed` if given), or None."""
-    pattern = f"{regime}-seed{seed}-*.npz" if seed is not None else f"{regime}-seed*-*.npz"
-    paths = sorted(layout.cache_dir(outputs).glob(pattern), key=lambda p: p.stat().st_mtime)
-    return paths[-1] if paths else None
+def job_pool(outputs: Path, results: pd.DataFrame, regime: str, seed: int | None = None) -> Dataset | None:
+    """The demo pool a finished job of `results` trained on (of `seed` if given), or None.
+
+    Found through the job's own config.yaml, so the pool is that job's testbed and contamination,
+    not whichever pool of the regime was cached last (dose and variant sweeps cache their own).
+    A pool missing from the cache is rebuilt from that config: pools are deterministic for a seed.
+    """
+    from omegaconf import OmegaConf
+
+    from study.pipeline.config import StudyConfig
+    from study.pipeline.job import load_pool
+    from study.pipeline.run import build_spec
+
+    rows = results[results["regime"] == regime] if "path" in results else results.iloc[:0]
+    if seed is not None:
+        rows = rows[rows["seed"] == seed]
+    for path in rows.sort_values("seed")["path"].dropna():
+        job = Path(outputs) / str(path)
+        if (job / layout.CONFIG).exists():
+            cfg = OmegaConf.merge(OmegaConf.structured(StudyConfig), OmegaConf.load(job / layout.CONFIG))
+            spec = build_spec(cfg, job)
+            return load_pool(replace(spec, cache_dir=layout.cache_dir(Path(outputs))))
+    return None
 
 
 def open_sweep(default: str | Path) -> tuple[Path, pd.DataFrame]:
@@ -188,6 +217,6 @@ def open_sweep(default: str | Path) -> tuple[Path, pd.DataFrame]:
 
     sns.set_theme(style="whitegrid", context="notebook")
     outputs = resolve_outputs(default)
-    results = load_results(outputs)
+    results = paper_grid(load_results(outputs))
     display(Markdown(missing_note(results, outputs)))
     return outputs, results

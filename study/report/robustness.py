@@ -6,19 +6,94 @@ paper's tables (`study.report.bootstrap`); nothing here simulates or trains.
 
 from __future__ import annotations
 
+import re
 from dataclasses import asdict
 
 import numpy as np
 import pandas as pd
+from omegaconf import OmegaConf
 
-from study.data.defects import INJECTORS, PAPER_REGIMES, DefectParams
-from study.metrics import DETECTORS, LABELS, NO_CURATION, PAPER_CONDITIONS
+from study.data.defects import INJECTORS, DefectParams
+from study.metrics import DETECTORS, LABELS, NO_CURATION, ORACLE, PAPER_CONDITIONS, PAPER_DETECTORS
+from study.pipeline.variant import CONF, NAMED, variant_name
 from study.report.bootstrap import BOOT_SEED, N_BOOT, ci
+from study.report.results import REGIMES
 from study.report.verdicts import check_claims
 
-DOSE_REGIMES: tuple[str, ...] = (*INJECTORS, *PAPER_REGIMES)  # each injector alone, then the paper's mixes
+# Each injector alone, then the subtle mix. The structural regime is early_release alone, so the
+# dose sweep does not run it twice: its curve is early_release's (the pools are the same).
+DOSE_REGIMES: tuple[str, ...] = (*INJECTORS, "subtle")
+SAME_CURVE = {"structural": "early_release"}
+DOSE_CONDITIONS = (NO_CURATION, ORACLE)
+ANCHOR = "clean"  # conf/regime/clean.yaml: the contamination-0 pool every curve starts from
 DEFAULT_CONTAMINATION = 0.4  # what a regime file sets; the dose sweep varies it
 DEFAULT_VARIANT = "default"  # how the claims map names the default testbed and learner
+SOLID = 0.9  # a detector "holds up" over a severity sweep if its AUROC CI stays above this everywhere
+
+
+def variant_keys(variant: str) -> set[str]:
+    """The keys a job's variant names: 'regime.contamination=0.1,stage=detect' -> both; a list value
+    ('defects.truncation_keep=[0.3,0.4]') keeps its commas."""
+    return {part.split("=", 1)[0] for part in re.split(r",(?![^\[]*\])", variant) if part}
+
+
+def experiment_params(name: str) -> dict[str, list[str]]:
+    """The values `conf/experiment/<name>.yaml` sweeps, per key: 'a,b' and 'range(0,10)' expanded,
+    so a page counts its missing jobs against the experiment as written, not a copy of it."""
+    params = OmegaConf.load(CONF / "experiment" / f"{name}.yaml").hydra.sweeper.params
+    grid = {}
+    for key, value in params.items():
+        text = str(value)
+        if found := re.fullmatch(r"range\((\d+),\s*(\d+)\)", text):
+            grid[str(key).lstrip("+")] = [str(v) for v in range(int(found[1]), int(found[2]))]
+        else:
+            grid[str(key).lstrip("+")] = [v.strip() for v in text.split(",")]
+    return grid
+
+
+def dose_missing(dose: pd.DataFrame) -> pd.DataFrame:
+    """(regime, metric, contamination, seed) of `+experiment=dose` and its anchor that has no finished job."""
+    grid = experiment_params("dose")
+    have = set(
+        zip(
+            dose["regime"],
+            dose["metric"],
+            contamination_of(dose).round(6),
+            dose["seed"].astype(int),
+            strict=True,
+        )
+    )
+    wanted = [
+        (r, m, round(float(c), 6), int(s))
+        for s in grid["seed"]
+        for m in grid["metric"]
+        for r, c in [(ANCHOR, 0.0)] + [(r, c) for r in grid["regime"] for c in grid["regime.contamination"]]
+    ]
+    rows = [w for w in wanted if w not in have]
+    return pd.DataFrame(rows, columns=["regime", "metric", "contamination", "seed"])
+
+
+def _full(results: pd.DataFrame) -> pd.Series:
+    return results["stage"].fillna("full") == "full" if "stage" in results else pd.Series(True, results.index)
+
+
+def dose_results(results: pd.DataFrame) -> pd.DataFrame:
+    """The dose sweep's jobs in a table of every variant (`load_results(..., variant=None)`): full
+    jobs of `none` and `oracle` on a dose regime or the clean anchor, varying at most the contamination."""
+    pure = results["variant"].fillna("").map(lambda v: variant_keys(v) <= {"regime.contamination"})
+    wanted = results["regime"].isin((*DOSE_REGIMES, ANCHOR)) & results["metric"].isin(DOSE_CONDITIONS)
+    return results[pure & wanted & _full(results)].reset_index(drop=True)
+
+
+def severity_results(results: pd.DataFrame) -> pd.DataFrame:
+    """The severity sweep's jobs: detect-stage jobs of one injector alone, varying only `defects.*`."""
+
+    def pure(variant: str) -> bool:
+        return all(k == "stage" or k.startswith("defects.") for k in variant_keys(variant))
+
+    detect = results["stage"].fillna("full") == "detect" if "stage" in results else False
+    keep = results["variant"].fillna("").map(pure) & detect & results["regime"].isin(INJECTORS)
+    return results[keep].reset_index(drop=True)
 
 
 def success_column(results: pd.DataFrame) -> str:
@@ -38,33 +113,53 @@ def _bootstrap_mean(values: np.ndarray, n_boot: int, seed: int) -> tuple[float, 
 
 
 def contamination_of(results: pd.DataFrame) -> pd.Series:
-    """Each row's contamination: its variant's `regime.contamination`, else the regime files' 0.4."""
+    """Each row's contamination: its variant's `regime.contamination`, else what its regime file sets
+    (0 for the clean anchor, 0.4 for every other regime)."""
+    default = pd.Series(DEFAULT_CONTAMINATION, index=results.index, dtype=float)
+    default[results["regime"] == ANCHOR] = 0.0
     if "regime.contamination" not in results:
-        return pd.Series(DEFAULT_CONTAMINATION, index=results.index, dtype=float)
-    return pd.to_numeric(results["regime.contamination"], errors="coerce").fillna(DEFAULT_CONTAMINATION)
+        return default
+    return pd.to_numeric(results["regime.contamination"], errors="coerce").fillna(default)
 
 
 def dose_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
     """Success (mean, 95% CI over seeds) per (regime, condition, contamination), and the paired change
-    against the same condition's uncontaminated pool (contamination 0) of the same seed."""
+    against the same condition's uncontaminated pool (contamination 0) of the same seed. The clean
+    anchor's jobs (regime `clean`) are every regime's contamination 0."""
     column = success_column(results)
     data = results.assign(contamination=contamination_of(results))
+    anchor = data[data["regime"] == ANCHOR]
+    present = set(data["regime"]) - {ANCHOR}
+    regimes = [r for r in DOSE_REGIMES if r in present] + sorted(present - set(DOSE_REGIMES))
     rows = []
-    for (regime, metric), part in data.groupby(["regime", "metric"]):
-        wide = part.pivot_table(index="seed", columns="contamination", values=column, aggfunc="mean")
-        for level in wide.columns:
-            values = wide[level].dropna().to_numpy()
-            mean, lo, hi = _bootstrap_mean(values, n_boot, seed)
-            row = {"regime": regime, "metric": metric, "contamination": float(level), "success": mean}
-            row |= {"ci_low": lo, "ci_high": hi, "n_seeds": len(values)}
-            if 0.0 in wide.columns:
-                paired = (wide[level] - wide[0.0]).dropna().to_numpy()
-                change, c_lo, c_hi = _bootstrap_mean(paired, n_boot, seed)
-                row |= {"change": change, "change_low": c_lo, "change_high": c_hi}
-            rows.append(row)
+    for regime in regimes:
+        curve = pd.concat([data[data["regime"] == regime], anchor.assign(regime=regime)])
+        for metric, part in curve.groupby("metric"):
+            wide = part.pivot_table(index="seed", columns="contamination", values=column, aggfunc="mean")
+            rows += _curve_rows(regime, str(metric), wide, n_boot, seed)
     columns = ["regime", "metric", "contamination", "success", "ci_low", "ci_high", "n_seeds"]
     table = pd.DataFrame(rows, columns=[*columns, "change", "change_low", "change_high"])
-    return table.sort_values(["regime", "metric", "contamination"]).reset_index(drop=True)
+    order = {r: k for k, r in enumerate(regimes)}
+    table = table.sort_values(
+        ["regime", "metric", "contamination"], key=lambda c: c.map(order) if c.name == "regime" else c
+    )
+    return table.reset_index(drop=True)
+
+
+def _curve_rows(regime: str, metric: str, wide: pd.DataFrame, n_boot: int, seed: int) -> list[dict]:
+    """One row per contamination of a (seed x contamination) success table."""
+    rows = []
+    for level in wide.columns:
+        values = wide[level].dropna().to_numpy()
+        mean, lo, hi = _bootstrap_mean(values, n_boot, seed)
+        row = {"regime": regime, "metric": metric, "contamination": float(level), "success": mean}
+        row |= {"ci_low": lo, "ci_high": hi, "n_seeds": len(values)}
+        if 0.0 in wide.columns:
+            paired = (wide[level] - wide[0.0]).dropna().to_numpy()
+            change, c_lo, c_hi = _bootstrap_mean(paired, n_boot, seed)
+            row |= {"change": change, "change_low": c_lo, "change_high": c_hi}
+        rows.append(row)
+    return rows
 
 
 def onset_of_harm(dose: pd.DataFrame, metric: str = NO_CURATION) -> pd.DataFrame:
@@ -134,10 +229,70 @@ def severity_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT
     return pd.DataFrame(rows, columns=columns)
 
 
+def level_order(level: str) -> float:
+    """A severity level's sort key: its (first) number."""
+    found = re.search(r"-?\d+(\.\d+)?(e-?\d+)?", level)
+    return float(found.group()) if found else np.inf
+
+
+def default_level(key: str) -> str:
+    """The text of a `defects.*` parameter's default, as `severity_table` labels it."""
+    return str(_level(pd.Series([None], dtype=object), key).iloc[0])
+
+
+def severity_verdicts(table: pd.DataFrame) -> list[str]:
+    """Per injector: which metrics detect it solidly (CI above SOLID) at the default severity, and
+    whether each still does at every level swept; computed from `severity_table`."""
+    sentences = []
+    for regime in [r for r in INJECTORS if r in set(table["regime"])]:
+        part = table[table["regime"] == regime]
+        key = str(part["parameter"].iloc[0])
+        levels = sorted(set(part["level"]), key=level_order)
+        at_default = part[part["level"] == default_level(key)].set_index("metric")
+        span = f"{key} from {levels[0]} to {levels[-1]} ({len(levels)} levels)"
+        solid = [m for m in PAPER_DETECTORS if m in at_default.index and at_default.loc[m, "ci_low"] > SOLID]
+        if not solid:
+            best = at_default["auroc"].idxmax() if len(at_default) else None
+            text = f"no metric's AUROC CI lies above {SOLID:g} at the default {key}={default_level(key)}"
+            if best is not None:
+                text += f" (the best: {LABELS[best]}, {at_default.loc[best, 'auroc']:.3f})"
+            sentences.append(f"**{regime}** ({span}): {text}.")
+            continue
+        parts = []
+        for metric in solid:
+            cells = part[part["metric"] == metric]
+            worst = cells.loc[cells["ci_low"].idxmin()]
+            if worst["ci_low"] > SOLID:
+                parts.append(
+                    f"{LABELS[metric]} holds up (AUROC {cells['auroc'].min():.3f}–{cells['auroc'].max():.3f})"
+                )
+            else:
+                parts.append(
+                    f"{LABELS[metric]} does not (AUROC {worst['auroc']:.3f}, CI [{worst['ci_low']:.3f}, "
+                    f"{worst['ci_high']:.3f}] at {key}={worst['level']})"
+                )
+        head = f"**{regime}** ({span}): solid at the default {key}={default_level(key)}: "
+        sentences.append(head + "; ".join(parts) + ".")
+    return sentences
+
+
+def instrument_names() -> dict[str, str]:
+    """Job variant -> the `conf/instrument` option that makes it ("" -> "default"): the claims map's
+    column names. The variant is built as `study.pipeline.variant` builds a job's."""
+    names = {}
+    for path in sorted((CONF / "instrument").glob("*.yaml")):
+        choices = {}
+        for item in OmegaConf.load(path).get("defaults", []):
+            for key, value in item.items():  # `override /sim: default`
+                choices[str(key).removeprefix("override /")] = str(value)
+        names[variant_name({g: choices[g] for g in NAMED if g in choices})] = path.stem
+    return names
+
+
 def is_paper_grid(results: pd.DataFrame) -> bool:
     """True if the table holds every (paper regime, condition) of the paper's grid at least once."""
     have = set(zip(results["regime"], results["metric"], strict=True))
-    return {(r, m) for r in PAPER_REGIMES for m in PAPER_CONDITIONS} <= have
+    return {(r, m) for r in REGIMES for m in PAPER_CONDITIONS} <= have
 
 
 def claims_map(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
@@ -148,10 +303,12 @@ def claims_map(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEE
     """
     data = results if "stage" not in results else results[results["stage"].fillna("full") == "full"]
     data = data[data["success"].notna()] if "success" in data else data
-    columns = {}
+    columns, names = {}, instrument_names()
     for variant, part in data.groupby(data["variant"].fillna(""), sort=True):
         if not is_paper_grid(part):
             continue  # a dose or severity variant: not the paper's grid, so no claims to judge
         checked = check_claims(part, n_boot, seed).set_index("claim")
-        columns[variant or DEFAULT_VARIANT] = checked["holds"] + checked["n_seeds"].map(" ({} seeds)".format)
+        columns[names.get(variant, variant or DEFAULT_VARIANT)] = checked["holds"] + checked["n_seeds"].map(
+            " ({} seeds)".format
+        )
     return pd.DataFrame(columns)
