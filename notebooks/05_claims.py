@@ -28,6 +28,7 @@ import pandas as pd
 from IPython.display import Markdown, display
 
 from study import report
+from study.report import robustness as rb
 
 OUTPUTS, results = report.open_sweep(OUTPUTS)
 
@@ -115,3 +116,21 @@ if diff.empty:
     display(Markdown("Every condition that holds in the paper's tables also holds here, and vice versa."))
 else:
     display(Markdown(f"{len(diff)} condition(s) differ between the paper's tables and this sweep."))
+
+# %% [markdown]
+# ## Across instruments: the claims map
+# The same ten claims judged on the paper grid of every instrument variant this sweep ran in full
+# (`+experiment=robustness`, `make claims-map`; the options of `conf/instrument/`), each on its own
+# seeds with the same bootstrap ({numref}`tab-claims-by-instrument`). A claim that holds under one
+# instrument and fails under another depends on a choice the paper leaves open.
+
+# %%
+claims_map = rb.claims_map(report.load_results(OUTPUTS, variant=None))
+display(
+    report.table(
+        claims_map.rename_axis("claim"),
+        "tab-claims-by-instrument",
+        "The claims map: each claim's verdict under each instrument variant (its seeds in brackets)",
+    )
+)
+display(Markdown(rb.claims_map_sentence(claims_map)))

@@ -399,7 +399,8 @@ def test_the_target_note_says_when_a_regime_has_no_gap_to_recover(tmp_path: Path
 # ---------------------------------------------------------------- headline
 
 
-README = "# demo\n\nintro\n\n<!-- headline:start -->\nold table\n<!-- headline:end -->\n\nrest\n"
+MAP = "<!-- claims-map:start -->\nold map\n<!-- claims-map:end -->\n"
+README = "# demo\n\nintro\n\n<!-- headline:start -->\nold table\n<!-- headline:end -->\n\n" + MAP + "\nrest\n"
 
 
 def test_headline_rewrites_only_the_block(tmp_path: Path) -> None:
@@ -409,8 +410,9 @@ def test_headline_rewrites_only_the_block(tmp_path: Path) -> None:
     assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme)]) == 0
     text = readme.read_text()
     assert text.startswith("# demo\n\nintro\n\n<!-- headline:start -->\n")
-    assert text.endswith("<!-- headline:end -->\n\nrest\n")
-    assert "old table" not in text
+    assert text.endswith("<!-- claims-map:end -->\n\nrest\n")
+    assert "old table" not in text and "old map" not in text
+    assert "| claim | default |" in text and "| C1: " in text and "(3 seeds)" in text  # the claims map
     row = "| kNN | 0.871 ± 0.004 | 0.871 ± 0.003 | 0.863 ± 0.004 | 0.863 ± 0.025 | 48.0 ± 0.4 | 48.0 ± 4.3 |"
     assert row in text
     assert "3 seed(s)" in text and "scale `paper`" in text
@@ -430,5 +432,8 @@ def test_headline_refuses_smoke_and_missing_markers(
     readme.write_text("# no markers\n")
     assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme), "--allow-smoke"]) == 2
     assert "markers" in capsys.readouterr().err
+    readme.write_text(README.replace(MAP, ""))
+    assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme), "--allow-smoke"]) == 2
+    assert "claims-map:start" in capsys.readouterr().err and readme.read_text() == README.replace(MAP, "")
     with pytest.raises(headline.HeadlineError):
         headline.rewrite("<!-- headline:end --> <!-- headline:start -->", "x")

@@ -98,3 +98,87 @@ def test_the_severity_sweep_composes_five_levels_of_each_injector() -> None:
     levels = sorted(p.stem for p in (PROJECT_ROOT / "conf" / "severity").glob("*.yaml"))
     assert len(levels) == 25
     assert {name.rsplit("_", 1)[0] for name in levels} == set(robustness.INJECTORS)
+
+
+def _row(regime: str, metric: str, seed: int, success: float, variant: str = "", **values: str) -> dict:
+    return {"regime": regime, "metric": metric, "seed": seed, "success": success, "variant": variant} | values
+
+
+def test_the_clean_anchor_is_contamination_0_of_every_curve() -> None:
+    rows = [_row("clean", m, s, 80.0 + s % 2) for m in ("none", "oracle") for s in SEEDS]
+    rows += [
+        _row("tremor", "none", s, 60.0, "regime.contamination=0.2", **{"regime.contamination": "0.2"})
+        for s in SEEDS
+    ]
+    rows += [_row("early_release", "none", s, 10.0) for s in SEEDS]  # 0.4: the regime file's rate, no variant
+    dose = robustness.dose_table(pd.DataFrame(rows), n_boot=200).set_index(
+        ["regime", "metric", "contamination"]
+    )
+    assert "clean" not in dose.index.get_level_values("regime")
+    assert dose.loc[("tremor", "none", 0.0), "success"] == pytest.approx(80.5)
+    assert dose.loc[("tremor", "none", 0.2), "change"] == pytest.approx(-20.5)
+    assert dose.loc[("early_release", "none", 0.4), "change"] == pytest.approx(-70.5)
+    sentences = robustness.dose_sentences(dose.reset_index())
+    assert any(s.startswith("**early_release**") and "structural" in s for s in sentences)
+
+
+def test_dose_results_keep_only_the_dose_grid_and_count_what_is_missing() -> None:
+    rows = [_row("clean", m, s, 80.0) for m in ("none", "oracle") for s in SEEDS]
+    rows += [
+        _row("tremor", "knn", 0, 50.0),  # a curation metric: not a dose condition
+        _row("tremor", "none", 0, 50.0, "sim=default,policy=mlp"),  # another instrument
+        _row("tremor", "none", 0, 50.0, "stage=detect", stage="detect"),  # a severity job
+        _row("tremor", "none", 0, 50.0, "regime.contamination=0.1", **{"regime.contamination": "0.1"}),
+    ]
+    jobs = robustness.dose_results(pd.DataFrame(rows))
+    assert len(jobs) == 21 and set(jobs["metric"]) == {"none", "oracle"}
+    missing = robustness.dose_missing(jobs)
+    grid = robustness.experiment_params("dose")
+    expected = (
+        len(grid["seed"])
+        * len(grid["metric"])
+        * (1 + len(grid["regime"]) * len(grid["regime.contamination"]))
+    )
+    assert len(missing) == expected - 21
+    assert not (
+        (missing["regime"] == "tremor")
+        & (missing["contamination"] == 0.1)
+        & (missing["seed"] == 0)
+        & (missing["metric"] == "none")
+    ).any()
+    assert f"{expected - 21} job(s) of `conf/experiment/dose.yaml` missing" in robustness.dose_note(
+        jobs, missing
+    )
+
+
+def _severity(metric: str, levels: dict[str | None, float]) -> list[dict]:
+    rows = []
+    for level, auroc in levels.items():
+        for seed in SEEDS:
+            row = {"regime": "early_release", "metric": metric, "seed": seed, "auroc": auroc + 0.001 * seed}
+            rows.append(row | ({"defects.release_x": level} if level is not None else {}))
+    return rows
+
+
+def test_severity_verdicts_say_which_solid_detector_holds_up_and_where_one_breaks() -> None:
+    rows = _severity("entropy", {"0.0": 0.97, None: 0.99, "0.1": 0.98})
+    rows += _severity("knn", {"0.0": 0.6, None: 0.95, "0.1": 0.96})
+    rows += _severity("length", {"0.0": 0.5, None: 0.55, "0.1": 0.5})
+    table = robustness.severity_table(pd.DataFrame(rows).assign(variant=""), n_boot=200)
+    (sentence,) = robustness.severity_verdicts(table)
+    assert "Entropy holds up" in sentence or "entropy holds up" in sentence.lower()
+    assert "does not (AUROC 0.60" in sentence and "defects.release_x=0.0" in sentence
+    assert "ength" not in sentence.split("solid at the default")[1]  # length was never solid
+
+
+def test_variant_keys_and_instrument_names() -> None:
+    assert robustness.variant_keys(
+        "regime.contamination=0.1,defects.truncation_keep=[0.3,0.4],stage=detect"
+    ) == {
+        "regime.contamination",
+        "defects.truncation_keep",
+        "stage",
+    }
+    assert robustness.variant_keys("") == set()
+    names = robustness.instrument_names()
+    assert names[""] == "default" and names["sim=default,policy=mlp"] == "paper_literal"

@@ -17,6 +17,7 @@ from study.data.defects import INJECTORS, DefectParams
 from study.metrics import DETECTORS, LABELS, NO_CURATION, ORACLE, PAPER_CONDITIONS, PAPER_DETECTORS
 from study.pipeline.variant import CONF, NAMED, variant_name
 from study.report.bootstrap import BOOT_SEED, N_BOOT, ci
+from study.report.claims import MIN_SEEDS
 from study.report.results import REGIMES
 from study.report.verdicts import check_claims
 
@@ -173,6 +174,8 @@ def onset_of_harm(dose: pd.DataFrame, metric: str = NO_CURATION) -> pd.DataFrame
         onset = float(hurt["contamination"].min()) if len(hurt) else np.nan
         if not tested:
             text = "not measured (no contaminated pools)"
+        elif part["n_seeds"].min() < MIN_SEEDS:
+            onset, text = np.nan, f"inconclusive: fewer than {MIN_SEEDS} seeds at some contamination"
         elif np.isnan(onset):
             text = f"no clear harm up to contamination {max(tested):g}"
         else:
@@ -183,6 +186,47 @@ def onset_of_harm(dose: pd.DataFrame, metric: str = NO_CURATION) -> pd.DataFrame
             )
         rows.append({"regime": regime, "onset": onset, "verdict": text})
     return pd.DataFrame(rows, columns=["regime", "onset", "verdict"])
+
+
+def dose_note(jobs: pd.DataFrame, missing: pd.DataFrame) -> str:
+    """What the dose sweep holds and what it lacks, in one paragraph."""
+    if jobs.empty:
+        return "**No dose jobs** in this sweep: run `make dose` (`+experiment=dose` and its clean anchor)."
+    seeds = sorted(int(s) for s in jobs["seed"].dropna().unique())
+    head = f"{len(jobs)} dose jobs finished, seeds {seeds}."
+    if missing.empty:
+        return head + " The dose grid of `conf/experiment/dose.yaml` is complete."
+    by_regime = missing.groupby("regime").size()
+    listed = ", ".join(f"{r} {n}" for r, n in by_regime.items())
+    return (
+        head
+        + f" **{len(missing)} job(s) of `conf/experiment/dose.yaml` missing** ({listed});"
+        + " the page reports what is there."
+    )
+
+
+def dose_sentences(dose: pd.DataFrame) -> list[str]:
+    """Per curve: no curation from the clean pool to the highest contamination, and the oracle beside it."""
+    sentences = []
+    for regime in dict.fromkeys(dose["regime"]):
+        part = dose[(dose["regime"] == regime) & (dose["contamination"] > 0)]
+        ends = {m: p.loc[p["contamination"].idxmax()] for m, p in part.groupby("metric")}
+        if NO_CURATION not in ends:
+            continue
+        none = ends[NO_CURATION]
+        text = (
+            f"**{regime}**: without curation, {none['success'] - none['change']:.1f}% on the clean pool, "
+            f"{none['success']:.1f}% at contamination {none['contamination']:g} ({_change(none)})"
+        )
+        if ORACLE in ends:
+            text += f"; the oracle, on the clean demos of the same pools: {_change(ends[ORACLE])}"
+        same = [k for k, v in SAME_CURVE.items() if v == regime]
+        sentences.append(text + (f". This is also the {same[0]} regime's curve." if same else "."))
+    return sentences
+
+
+def _change(row: pd.Series) -> str:
+    return f"{row['change']:+.1f} points, CI [{row['change_low']:+.1f}, {row['change_high']:+.1f}]"
 
 
 def severity_parameter(results: pd.DataFrame, regime: str) -> str | None:
@@ -240,6 +284,22 @@ def default_level(key: str) -> str:
     return str(_level(pd.Series([None], dtype=object), key).iloc[0])
 
 
+def severity_note(jobs: pd.DataFrame) -> str:
+    """How many of `+experiment=severity`'s jobs the sweep holds, per injector."""
+    grid = experiment_params("severity")
+    levels = sorted(p.stem for p in (CONF / "severity").glob("*.yaml"))
+    per_level = len(grid["metric"]) * len(grid["seed"])
+    expected = {r: per_level * sum(name.rsplit("_", 1)[0] == r for name in levels) for r in INJECTORS}
+    if jobs.empty:
+        return "**No severity jobs** in this sweep: run `make severity` (`+experiment=severity`)."
+    have = jobs.groupby("regime").size()
+    counts = ", ".join(f"{r} {int(have.get(r, 0))}/{n}" for r, n in expected.items())
+    total, done = sum(expected.values()), int(have.sum())
+    state = "complete" if done >= total else f"**{total - done} missing**; the page reports what is there"
+    seeds = sorted(int(s) for s in jobs["seed"].dropna().unique())
+    return f"{done} of {total} severity jobs finished ({counts}; seeds {seeds}): {state}."
+
+
 def severity_verdicts(table: pd.DataFrame) -> list[str]:
     """Per injector: which metrics detect it solidly (CI above SOLID) at the default severity, and
     whether each still does at every level swept; computed from `severity_table`."""
@@ -250,6 +310,11 @@ def severity_verdicts(table: pd.DataFrame) -> list[str]:
         levels = sorted(set(part["level"]), key=level_order)
         at_default = part[part["level"] == default_level(key)].set_index("metric")
         span = f"{key} from {levels[0]} to {levels[-1]} ({len(levels)} levels)"
+        if at_default.empty:
+            sentences.append(
+                f"**{regime}** ({span}): its default level {default_level(key)} is not in this sweep."
+            )
+            continue
         solid = [m for m in PAPER_DETECTORS if m in at_default.index and at_default.loc[m, "ci_low"] > SOLID]
         if not solid:
             best = at_default["auroc"].idxmax() if len(at_default) else None
@@ -312,3 +377,20 @@ def claims_map(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEE
             " ({} seeds)".format
         )
     return pd.DataFrame(columns)
+
+
+def claims_map_sentence(table: pd.DataFrame) -> str:
+    """Which claims keep their verdict across the instruments of the map and which change it."""
+    if table.empty:
+        return "No instrument variant has a complete paper grid in this sweep: run `make claims-map`."
+    verdicts = table.apply(lambda col: col.str.split(" ").str[0])
+    stable = verdicts.nunique(axis=1) == 1
+    same = ", ".join(f"{c} ({verdicts.loc[c].iloc[0]})" for c in verdicts.index[stable]) or "none"
+    moved = ", ".join(
+        f"{c} ({', '.join(f'{v}: {verdicts.loc[c, v]}' for v in verdicts.columns)})"
+        for c in verdicts.index[~stable]
+    )
+    text = (
+        f"Over {len(table.columns)} instrument(s) ({', '.join(table.columns)}): the same verdict for {same}."
+    )
+    return text + (f" A different verdict for {moved}." if moved else "")

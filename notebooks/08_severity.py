@@ -1,0 +1,112 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+# ---
+
+# %% [markdown]
+# # Severity: does each detection verdict survive a milder or harsher defect?
+#
+# Each detection AUROC in the paper is measured at one severity per defect. Here each injector
+# alone contaminates 40% of the pool at five levels of its main parameter (`+experiment=severity`,
+# `conf/severity/`): where along the carry the gripper opens, the AR(1) noise sigma, the tremor
+# amplitude, how much of the episode truncation keeps, and how long the detour lasts. All seven
+# metrics score every pool over many seeds. Detection needs no policy, so these jobs stop after
+# scoring (`stage=detect`).
+#
+# A metric **holds up** over a sweep if the 95% bootstrap CI of its AUROC stays above
+# `SOLID` at every level (`study.report.robustness.severity_verdicts`); the page names where it
+# does not.
+
+# %% tags=["parameters"]
+OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
+
+# %%
+import matplotlib.pyplot as plt
+import seaborn as sns
+from IPython.display import Markdown, display
+
+from study import report
+from study.report import robustness as rb
+
+sns.set_theme(style="whitegrid", context="notebook")
+OUTPUTS = report.resolve_outputs(OUTPUTS)
+jobs = rb.severity_results(report.load_results(OUTPUTS, variant=None))
+severity = rb.severity_table(jobs)
+display(Markdown(rb.severity_note(jobs)))
+display(Markdown(f"`SOLID` = {rb.SOLID:g}."))
+
+# %% [markdown]
+# ## AUROC against severity
+# One panel per injector; each line a metric, with its 95% bootstrap CI over seeds
+# ({numref}`fig-severity`). The dashed line marks the default level, the one the paper's regimes use.
+
+# %%
+injectors = list(dict.fromkeys(severity["regime"]))
+columns = 3
+rows = max(1, -(-len(injectors) // columns))
+fig, axes = plt.subplots(rows, columns, figsize=(13, 3.4 * rows), sharey=True, squeeze=False)
+for ax in axes.flat[len(injectors) :]:
+    ax.set_visible(False)
+if not injectors:
+    axes.flat[0].set_visible(True)
+    report.note_figure(axes.flat[0], "no severity jobs in this sweep")
+for ax, regime in zip(axes.flat, injectors, strict=False):
+    part = severity[severity["regime"] == regime]
+    levels = sorted(set(part["level"]), key=rb.level_order)
+    x = {level: k for k, level in enumerate(levels)}
+    for metric, cells in part.groupby("metric", sort=False):
+        cells = cells.sort_values("level", key=lambda c: c.map(rb.level_order))
+        xs = cells["level"].map(x)
+        ax.errorbar(
+            xs,
+            cells["auroc"],
+            yerr=[cells["auroc"] - cells["ci_low"], cells["ci_high"] - cells["auroc"]],
+            marker="o",
+            capsize=2,
+            label=report.LABELS[metric],
+        )
+    key = str(part["parameter"].iloc[0])
+    if rb.default_level(key) in x:
+        ax.axvline(x[rb.default_level(key)], color="0.4", ls="--", lw=1)
+    ax.axhline(0.5, color="0.6", lw=0.8)
+    ax.set_xticks(range(len(levels)), levels, fontsize=8)
+    ax.set(
+        title=regime.replace("_", " "), xlabel=key.removeprefix("defects."), ylabel="AUROC", ylim=(0, 1.02)
+    )
+if injectors:
+    axes.flat[0].legend(fontsize=7, loc="lower left", ncol=2)
+fig.tight_layout()
+report.figure(fig, OUTPUTS, "severity_auroc")
+
+# %% [markdown]
+# :::{glue:figure} severity_auroc
+# :name: fig-severity
+#
+# Detection AUROC of the seven metrics at five severities of each injector alone (40% of the pool);
+# bars: 95% bootstrap CI over seeds; dashed: the default severity.
+# :::
+
+# %% [markdown]
+# ## Which verdicts survive
+# Computed from {numref}`tab-severity`; never typed.
+
+# %%
+sentences = rb.severity_verdicts(severity)
+display(Markdown("\n".join(f"- {s}" for s in sentences) if sentences else "_No severity jobs to judge._"))
+
+# %% [markdown]
+# ## Every cell
+
+# %%
+report.table(
+    severity.set_index(["regime", "level", "metric"]).drop(columns=["label"]),
+    "tab-severity",
+    "Detection AUROC (mean and 95% CI over seeds) per injector, severity level and metric",
+)
