@@ -27,7 +27,7 @@ pytestmark = pytest.mark.slow
 NOTEBOOKS = PROJECT_ROOT / "notebooks"
 SOURCES = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.py"))
 FIGURES = ["fig1_auroc", "fig2_structural_success", "fig3_auroc_vs_success", "testbed_demos", "roc_curves"]
-FIGURES += ["instrument"]
+FIGURES += ["instrument", "dose_response", "severity_auroc"]
 BOOK_BUDGET_S = 60.0  # the issue's bound: the book builds from the smoke sweep in under a minute
 
 
@@ -37,24 +37,32 @@ def _env() -> dict[str, str]:
     return env
 
 
+# The robustness experiments on a few of their cells (the full ones are hundreds of paper-scale
+# jobs): the paper-literal instrument's grid on two seeds, two injectors' dose curves at two rates
+# with their clean anchor, and three severity levels. Each leaves most of its grid missing on
+# purpose, so the pages must say what is missing and report the rest.
+ROBUSTNESS_SUBSETS = (
+    ("robustness", "+instrument=paper_literal", "seed=0,7"),
+    ("dose", "regime=tremor,early_release", "regime.contamination=0.2,0.6", "seed=0,1"),
+    ("dose", "regime=clean", "regime.contamination=0", "seed=0,1"),
+    ("severity", "+severity=early_release_0,early_release_4,tremor_0", "seed=0,1"),
+)
+
+
+def run_experiment(out: Path, experiment: str, *overrides: str) -> subprocess.CompletedProcess:
+    """`python -m study.pipeline.run -m +experiment=...` at smoke scale into `out`."""
+    cmd = [sys.executable, "-m", "study.pipeline.run", "-m", f"+experiment={experiment}", *overrides]
+    cmd += ["scale=smoke", "rerun=off", f"paths.outputs={out}", "hydra.launcher.n_jobs=2"]
+    return subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
+
+
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One real smoke sweep of the paper grid, then of the policy-aware metrics into the same outputs
-    (about two minutes on two cores), shared by this module."""
+    """One real smoke sweep of the paper grid, then of the policy-aware metrics and of a few cells of
+    each robustness experiment into the same outputs (a few minutes on two cores), shared by this module."""
     out = tmp_path_factory.mktemp("sweep")
-    for experiment in ("paper", "policy_aware"):
-        cmd = [
-            sys.executable,
-            "-m",
-            "study.pipeline.run",
-            "-m",
-            f"+experiment={experiment}",
-            "scale=smoke",
-            "rerun=off",
-            f"paths.outputs={out}",
-            "hydra.launcher.n_jobs=2",
-        ]
-        run = subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
+    for experiment, *overrides in (("paper",), ("policy_aware",), *ROBUSTNESS_SUBSETS):
+        run = run_experiment(out, experiment, *overrides)
         if run.returncode != 0:  # some job failed: the notebooks must still report on the rest
             warnings.warn(f"smoke sweep exited {run.returncode}: {run.stderr[-400:]}", stacklevel=1)
     aggregate(out)  # the sweep's own callback does not run if hydra aborted early
@@ -90,7 +98,7 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
 
 def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # noqa: ANN001
     html, run, seconds = book
-    assert len(SOURCES) == 7
+    assert len(SOURCES) == 9
     # a sweep without an instrument check: page 6 says so instead of failing
     assert "No instrument check found" in _outputs_text(
         nbformat.read(layout.book_source_dir(sweep) / "06_instrument.ipynb", as_version=4)
@@ -138,7 +146,7 @@ def test_the_claims_map_links_every_claim_to_its_page_and_figures(sweep: Path, b
 
     index = (html / "index.html").read_text()
     table = index[index.index('id="tab-claims-map"') :].split("</table>")[0]
-    verdicts = report.check_claims(report.load_results(sweep))
+    verdicts = report.check_claims(report.paper_grid(report.load_results(sweep)))
     rows = table.split("<tr")[2:]  # after the header row
     assert len(rows) == len(verdicts) == 10
     for row, (_, claim) in zip(rows, verdicts.iterrows(), strict=True):
@@ -244,3 +252,41 @@ def test_a_failing_notebook_is_named_and_exits_non_zero(
     page = layout.book_html_dir(outputs) / "01_broken.html"
     assert "on purpose" in page.read_text()  # the book shows the error where it happened
     assert captured.out.strip().splitlines()[-1] == str(layout.book_index(outputs))
+
+
+def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_resume(sweep: Path) -> None:
+    from study import report
+    from study.report import robustness
+
+    table = report.load_results(sweep, variant=None)
+    assert table["path"].is_unique  # no two jobs of the experiments share a folder
+    dose = robustness.dose_results(table)
+    assert (
+        len(dose) == 2 * 2 * 2 * 2 + 2 * 2
+    )  # 2 injectors x 2 rates x 2 conditions x 2 seeds, and the anchor
+    assert set(robustness.contamination_of(dose).round(2)) == {0.0, 0.2, 0.6}
+    literal = table[table["variant"] == "sim=default,policy=mlp"]
+    assert len(literal) == 2 * 9 * 2 and set(literal["policy"]) == {"mlp"}
+    severity = robustness.severity_results(table)
+    assert len(severity) == 3 * 7 * 2 and severity["success_rate"].isna().all()  # detect only: no policy
+    assert severity["variant"].str.contains("defects.release_x").any()
+
+    anchor = [sweep / p / layout.RESULT for p in dose.loc[dose["regime"] == "clean", "path"]]
+    stamps = [p.stat().st_mtime_ns for p in anchor]
+    again = run_experiment(sweep, *ROBUSTNESS_SUBSETS[2])
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert (again.stdout + again.stderr).count("already finished with this config, skipped") == len(anchor)
+    assert [p.stat().st_mtime_ns for p in anchor] == stamps
+
+
+def test_the_robustness_pages_report_what_is_there_and_what_is_missing(sweep: Path, book) -> None:  # noqa: ANN001
+    def page(stem: str) -> str:
+        return _outputs_text(nbformat.read(layout.book_source_dir(sweep) / f"{stem}.ipynb", as_version=4))
+
+    dose = page("07_dose")
+    assert "job(s) of `conf/experiment/dose.yaml` missing" in dose and "**tremor**" in dose
+    assert "This is also the structural regime's curve" in dose
+    severity = page("08_severity")
+    assert "of 1750 severity jobs finished" in severity and "**early_release**" in severity
+    claims = page("05_claims")
+    assert "paper_literal" in claims and "(2 seeds)" in claims and "(3 seeds)" in claims
