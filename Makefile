@@ -2,12 +2,13 @@
 SHELL := /bin/bash
 PY := .venv/bin/python
 OUT ?= outputs
-SEEDS ?= 3
+SEEDS ?= 10
 JOBS ?= 2
 export RERUN_ANALYTICS := 0
 export PYTHONHASHSEED := 0
 
-# SEEDS=3 is the paper's 42,0,7; any other N runs seeds 0..N-1.
+# The reported grid uses 10 seeds (0..9, issue 13); SEEDS=3 is the paper's protocol, seeds 42,0,7;
+# any other N runs seeds 0..N-1.
 ifeq ($(SEEDS),3)
 SEED_LIST := 42,0,7
 else
@@ -17,7 +18,7 @@ endif
 .PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose clean
 
 help:  ## list the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
 
 .venv/.installed: requirements.txt pyproject.toml
 	python3 -m venv .venv
@@ -44,7 +45,7 @@ bench: setup  ## speed and size benchmarks (ratios and medians)
 validate: setup  ## instrument check: each gripper model x learner, clean and each injector at 40% -> $(OUT)/validate
 	$(PY) -m study.validate --outputs $(abspath $(OUT)) --jobs $(JOBS)
 
-sweep: setup  ## the paper grid with the joblib launcher (SEEDS=3 -> 42,0,7)
+sweep: setup  ## the paper grid with the joblib launcher, seeds 0..9 (SEEDS=3 -> the paper's 42,0,7)
 	@echo "== [1/3] paper grid: 2 regimes x 9 conditions x seeds $(SEED_LIST) -> $(OUT)/runs"
 	$(PY) -m study.run -m +experiment=paper 'seed=$(SEED_LIST)' paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 

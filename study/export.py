@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from study.checks import require
 from study.data.defects import make_dataset
 from study.data.formats import FORMATS
-from study.data.formats.lerobot import Layout
+from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
 from study.pipeline.config import PROJECT_ROOT, StudyConfig, register
 from study.pipeline.layout import pool_name

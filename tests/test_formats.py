@@ -21,7 +21,7 @@ import pytest
 
 from study.data.demos import CLEAN, Dataset
 from study.data.formats import DatasetError, filter_keys, read_episodes, read_lerobot, read_robomimic
-from study.data.formats.lerobot import Layout
+from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool, label_masks, label_table
 from study.sim.env import ACTION_DIM, STATE_DIM, SimConfig
 

@@ -230,7 +230,7 @@ def test_a_notebook_reports_missing_jobs_instead_of_failing(sweep: Path, tmp_pat
     built = paper.build_book(partial, chapters)  # a partial sweep still gives a book
     from study import report
 
-    results = report.load_results(partial)
+    results = report.paper_grid(report.load_results(partial))
     grid = len(report.expected_grid(results))
     assert len(results) == grid - 6  # three jobs and a whole metric's three seeds are gone
     assert f"{len(results)} finished of {grid} in the grid" in built.index.read_text()  # says what is missing

@@ -20,7 +20,7 @@ from study.audit.config import DatasetConfig, ExportConfig
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_dataset
 from study.data.formats import FORMATS
-from study.data.formats.lerobot import Layout
+from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
 from study.metrics import PAPER_DETECTORS, build_metric
 from study.pipeline.layout import CURATED

@@ -11,7 +11,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from study.data.formats.episodes import DatasetError, Episodes, dataset_error
-from study.data.formats.lerobot import read_lerobot, write_lerobot
+from study.data.formats.lerobot import read_lerobot
+from study.data.formats.lerobot_write import write_lerobot
 from study.data.formats.robomimic import add_filter_key, filter_keys, read_robomimic, write_robomimic
 
 READERS = {"lerobot": read_lerobot, "robomimic": read_robomimic}

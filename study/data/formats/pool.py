@@ -20,7 +20,7 @@ import pandas as pd
 from study.atomic import atomic_dir, write_text
 from study.data.demos import CLEAN, Dataset
 from study.data.formats.episodes import Episodes
-from study.data.formats.lerobot import Layout, write_lerobot
+from study.data.formats.lerobot_write import Layout, write_lerobot
 from study.data.formats.robomimic import write_robomimic
 from study.sim.env import ACTION_NAMES, EE_ORIENTATION, EE_POSITION, GRIPPER, OBJECT_POSITION, SimConfig
 
