@@ -261,10 +261,9 @@ def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_
     table = report.load_results(sweep, variant=None)
     assert table["path"].is_unique  # no two jobs of the experiments share a folder
     dose = robustness.dose_results(table)
-    assert (
-        len(dose) == 2 * 2 * 2 * 2 + 2 * 2
-    )  # 2 injectors x 2 rates x 2 conditions x 2 seeds, and the anchor
-    assert set(robustness.contamination_of(dose).round(2)) == {0.0, 0.2, 0.6}
+    ours = dose[dose["regime"] != "subtle"]  # subtle at 0.4 under none and oracle: the paper grid's own jobs
+    assert len(ours) == 2 * 2 * 2 * 2 + 2 * 2  # 2 injectors x 2 rates x 2 conditions x 2 seeds; the anchor
+    assert set(robustness.contamination_of(ours).round(2)) == {0.0, 0.2, 0.6}
     literal = table[table["variant"] == "sim=default,policy=mlp"]
     assert len(literal) == 2 * 9 * 2 and set(literal["policy"]) == {"mlp"}
     severity = robustness.severity_results(table)

@@ -197,7 +197,9 @@ def job_pool(outputs: Path, results: pd.DataFrame, regime: str, seed: int | None
     from study.pipeline.job import load_pool
     from study.pipeline.run import build_spec
 
-    rows = results[results["regime"] == regime] if "path" in results else results.iloc[:0]
+    if "path" not in results:
+        return None
+    rows = results[results["regime"] == regime]
     if seed is not None:
         rows = rows[rows["seed"] == seed]
     for path in rows.sort_values("seed")["path"].dropna():

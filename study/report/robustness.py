@@ -18,7 +18,7 @@ from study.metrics import DETECTORS, LABELS, NO_CURATION, ORACLE, PAPER_CONDITIO
 from study.pipeline.variant import CONF, NAMED, variant_name
 from study.report.bootstrap import BOOT_SEED, N_BOOT, ci
 from study.report.claims import MIN_SEEDS
-from study.report.results import REGIMES
+from study.report.results import REGIMES, paper_grid
 from study.report.verdicts import check_claims
 
 # Each injector alone, then the subtle mix. The structural regime is early_release alone, so the
@@ -364,9 +364,10 @@ def claims_map(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEE
     """Claims C1..C10 (rows) x testbed/learner variants (columns) -> 'yes' / 'no' / 'inconclusive'.
 
     `results` holds every variant (load it with `variant=None`); only full jobs count, and each
-    variant is judged on its own seeds with the same bootstrap as the claims page.
+    variant is judged on its own paper-grid jobs and seeds with the same bootstrap as the claims page
+    (a dose sweep's anchor and single-injector regimes share the default variant but not its grid).
     """
-    data = results if "stage" not in results else results[results["stage"].fillna("full") == "full"]
+    data = paper_grid(results)
     data = data[data["success"].notna()] if "success" in data else data
     columns, names = {}, instrument_names()
     for variant, part in data.groupby(data["variant"].fillna(""), sort=True):
