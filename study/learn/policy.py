@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,6 +12,7 @@ from torch import nn
 
 from study.checks import require_all
 from study.data.demos import Demo
+from study.learn.precision import PRECISIONS
 
 
 @dataclass
@@ -26,6 +26,7 @@ class PolicyConfig:
     steps: int = 3000
     warmup_steps: int = 100
     std_floor: float = 1e-3
+    precision: str = "auto"  # matmul precision: auto (bf16 on AMX, else fp32), fp32, bf16; see precision.py
 
     def __post_init__(self) -> None:
         rules = {key: (getattr(self, key) >= 1, ">= 1") for key in ("hidden", "batch_size", "steps")}
@@ -34,6 +35,7 @@ class PolicyConfig:
             "weight_decay": (self.weight_decay >= 0, ">= 0"),
             "warmup_steps": (self.warmup_steps >= 0, ">= 0"),
             "std_floor": (self.std_floor > 0, "> 0 (it divides by the larger of it and each channel's std)"),
+            "precision": (self.precision in PRECISIONS, " | ".join(PRECISIONS)),
         }
         require_all("policy", self, rules)
 
@@ -83,8 +85,9 @@ class MLPPolicy(nn.Module):
 class TrainResult:
     policy: MLPPolicy
     losses: np.ndarray  # (steps,) training loss per step
-    seconds: float
+    seconds: float  # trained in a stack of K: this policy's share, 1/K of the stack's time
     samples: int
+    group_size: int = 1  # how many policies were trained in the same stack
 
 
 def training_arrays(demos: list[Demo]) -> tuple[np.ndarray, np.ndarray]:
@@ -95,46 +98,20 @@ def train_policy(
     demos: list[Demo],
     config: PolicyConfig,
     seed: int,
-    on_step: Callable[[int, float], None] | None = None,
+    on_progress: Callable[[int], None] | None = None,
 ) -> TrainResult:
-    """Fit an MLP by MSE on normalised actions; deterministic for a seed on CPU."""
-    torch.manual_seed(seed)
-    generator = torch.Generator().manual_seed(seed)
-    obs, actions = training_arrays(demos)
-    policy = MLPPolicy(obs, actions, config)
-    x = torch.as_tensor(obs, dtype=torch.float32)
-    y = policy.act_norm(torch.as_tensor(actions, dtype=torch.float32))
-    # fused: one kernel for the whole update instead of one per tensor (~25% faster here)
-    optimiser = torch.optim.AdamW(
-        policy.parameters(), lr=config.lr, weight_decay=config.weight_decay, fused=True
-    )
-    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, _warmup_cosine(config))
-    losses = np.empty(config.steps)
-    start = time.perf_counter()
-    batches = _epoch_batches(len(x), config.batch_size, generator)
-    for step in range(config.steps):
-        idx = next(batches)
-        loss = nn.functional.mse_loss(policy(x[idx]), y[idx])
-        optimiser.zero_grad(set_to_none=True)
-        loss.backward()
-        optimiser.step()
-        schedule.step()
-        losses[step] = loss.item()
-        if not math.isfinite(losses[step]):
-            raise FloatingPointError(
-                f"training loss became {losses[step]} at step {step}; lower policy.lr (now {config.lr})"
-            )
-        if on_step is not None:
-            on_step(step, losses[step])
-    return TrainResult(policy.eval(), losses, time.perf_counter() - start, config.steps * config.batch_size)
+    """Fit an MLP by MSE on normalised actions; deterministic for a seed on CPU.
 
+    The one training path is the stacked one (`study.learn.batched`), here with a
+    single policy: a policy trained alone and the same policy trained beside
+    others give the same numbers. `on_progress(n)` reports n more steps done.
+    """
+    from study.learn.batched import train_policies  # it builds on this module
 
-def _epoch_batches(n: int, batch_size: int, generator: torch.Generator) -> Iterator[torch.Tensor]:
-    """Index batches that visit every sample once per epoch, reshuffled each epoch."""
-    batch_size = min(batch_size, n)
-    while True:
-        order = torch.randperm(n, generator=generator)
-        yield from order[: n - n % batch_size].view(-1, batch_size)
+    outcome = train_policies([demos], config, [seed], on_progress)[0]
+    if isinstance(outcome, FloatingPointError):
+        raise outcome
+    return outcome
 
 
 def _warmup_cosine(config: PolicyConfig) -> Callable[[int], float]:

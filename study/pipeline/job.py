@@ -4,12 +4,19 @@ build (or load) the pool -> score -> detection AUROC -> curate -> sample N ->
 train -> evaluate -> write scores.csv, policy.pt, recording.rrd, result.json.
 `result.json` is written last and atomically: it exists only for a job that
 finished, so its presence is what "done" means.
+
+The steps come in three parts, `prepare_job` -> `train_jobs` -> `finish_job`, so
+that a launcher can train the policies of several prepared jobs that share a
+learner in one stacked model (`study.learn.batched`); `run_job` is the three in a
+row for one job, and gives the same numbers.
 """
 
 from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,7 +29,8 @@ from threadpoolctl import threadpool_limits
 from study.atomic import atomic_path, write_text
 from study.data.cache import cached_dataset
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
-from study.data.demos import Dataset
+from study.data.demos import Dataset, Demo
+from study.learn.batched import Outcome, train_policies
 from study.learn.curation import (
     CurationConfig,
     keep_top,
@@ -32,7 +40,8 @@ from study.learn.curation import (
     resolve_keep_fraction,
     sample_training,
 )
-from study.learn.policy import PolicyConfig, train_policy
+from study.learn.policy import PolicyConfig, TrainResult
+from study.learn.precision import resolve_precision
 from study.learn.rollouts import eval_episodes, evaluate
 from study.metrics import NO_CURATION, ORACLE
 from study.metrics.base import Metric, checked_scores
@@ -124,33 +133,83 @@ def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: f
     return table
 
 
+@contextmanager
+def job_threads(threads: int) -> Iterator[None]:
+    """One thread each for torch and BLAS/OpenMP: parallel jobs then never oversubscribe the cores."""
+    torch.set_num_threads(threads)
+    with threadpool_limits(threads):
+        yield
+
+
 def run_job(spec: JobSpec) -> JobResult:
     """Run one job and write its outputs into `spec.out_dir`; returns what result.json holds."""
-    # One thread each for torch and BLAS/OpenMP: parallel jobs then never oversubscribe the cores.
-    torch.set_num_threads(spec.threads)
-    with threadpool_limits(spec.threads):
-        return _run_job(spec)
+    with job_threads(spec.threads):
+        job = prepare_job(spec)
+        bar = progress(total=spec.policy.steps, desc=f"train {job.name}")
+        outcome = train_jobs([job], on_progress=bar.update)[0]
+        bar.close()
+        if isinstance(outcome, Exception):
+            raise outcome
+        return finish_job(job, outcome)
 
 
-def _run_job(spec: JobSpec) -> JobResult:
+@dataclass
+class PreparedJob:
+    """A job up to its training: the pool, the scores and the curation table."""
+
+    spec: JobSpec
+    dataset: Dataset
+    scores: np.ndarray
+    table: pd.DataFrame  # one row per demo: rank, kept, defect, trained
+    score_seconds: float
+    prepare_seconds: float
+
+    @property
+    def name(self) -> str:
+        return f"{self.spec.regime.name}/{self.spec.metric_name}/{self.spec.seed}"
+
+    @property
+    def train_ids(self) -> list[str]:
+        return sorted(self.table.loc[self.table["trained"], "demo_id"])  # canonical order for training
+
+    def train_demos(self) -> list[Demo]:
+        return self.dataset.by_id(self.train_ids)
+
+
+def prepare_job(spec: JobSpec) -> PreparedJob:
+    """Pool, scores and curation: everything before training."""
     started = time.perf_counter()
-    keep_fraction = spec.keep_fraction
     dataset = load_pool(spec)
     t0 = time.perf_counter()
     scores = score_pool(spec, dataset)
     score_seconds = time.perf_counter() - t0
+    table = curate(spec, dataset, scores, spec.keep_fraction)
+    return PreparedJob(spec, dataset, scores, table, score_seconds, time.perf_counter() - started)
 
+
+def train_jobs(
+    jobs: Sequence[PreparedJob], on_progress: Callable[[int], None] | None = None
+) -> list[Outcome]:
+    """The policies of jobs that share a learner, trained together; each outcome is the one it gets alone."""
+    learner = jobs[0].spec.policy
+    if any(job.spec.policy != learner for job in jobs):
+        raise ValueError("jobs trained together must share one policy config")
+    demos = [job.train_demos() for job in jobs]
+    return train_policies(demos, learner, [job.spec.seed for job in jobs], on_progress)
+
+
+def finish_job(job: PreparedJob, trained: TrainResult) -> JobResult:
+    """Evaluate the trained policy and write the job's files; result.json last."""
+    started = time.perf_counter()
+    spec, dataset, scores, table = job.spec, job.dataset, job.scores, job.table
+    keep_fraction = spec.keep_fraction
     is_clean = dataset.labels.is_clean(dataset.ids)
     defects = dataset.labels.defects(dataset.ids)
     # AUROC needs both classes; `none` scores nothing, so it has none to report.
     detect = spec.metric_name != NO_CURATION and is_clean.any() and not is_clean.all()
-    table = curate(spec, dataset, scores, keep_fraction)
     kept = list(table.loc[table["kept"], "demo_id"])
-    train_ids = sorted(table.loc[table["trained"], "demo_id"])  # canonical order for training
+    train_ids = job.train_ids
 
-    bar = progress(total=spec.policy.steps, desc=f"train {spec.regime.name}/{spec.metric_name}/{spec.seed}")
-    trained = train_policy(dataset.by_id(train_ids), spec.policy, spec.seed, on_step=lambda *_: bar.update())
-    bar.close()
     env = PickPlaceEnv(spec.sim)
     t0 = time.perf_counter()
     rollouts = evaluate(env, trained.policy.act, *eval_episodes(env, spec.seed, spec.scale.n_rollouts))
@@ -196,11 +255,14 @@ def _run_job(spec: JobSpec) -> JobResult:
         kept_defect_share=float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
         final_loss=float(trained.losses[-50:].mean()),
         train_samples_per_second=trained.samples / trained.seconds,
-        score_seconds=score_seconds,
+        score_seconds=job.score_seconds,
         train_seconds=trained.seconds,
         eval_seconds=eval_seconds,
         record_seconds=record_seconds,
-        total_seconds=time.perf_counter() - started,
+        # a policy trained in a group of K is charged 1/K of the group's training time
+        total_seconds=job.prepare_seconds + trained.seconds + time.perf_counter() - started,
+        precision=resolve_precision(spec.policy.precision),
+        train_group_size=trained.group_size,
     )
     result.save(spec.out_dir / RESULT)
     return result

@@ -48,6 +48,8 @@ class JobResult:
     total_seconds: float
     variant_values: dict[str, str] = field(default_factory=dict)  # the variant, one key per difference
     status: str = "ok"
+    precision: str = "fp32"  # what policy.precision resolved to on this machine (auto: bf16 on AMX)
+    train_group_size: int = 1  # policies trained in one stack with this one; train_seconds is its share
 
     def save(self, path: Path) -> None:
         write_text(path, json.dumps(asdict(self), indent=2))

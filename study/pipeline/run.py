@@ -26,11 +26,21 @@ from omegaconf import DictConfig, OmegaConf
 
 from study.atomic import write_text
 from study.checks import ConfigError
+from study.learn.batched import Outcome
 from study.pipeline import layout
 from study.pipeline.config import StudyConfig, job_variant, outputs_dir, register
-from study.pipeline.job import JobSpec, finished, run_job
+from study.pipeline.job import (
+    JobSpec,
+    PreparedJob,
+    finish_job,
+    finished,
+    job_threads,
+    prepare_job,
+    train_jobs,
+)
 from study.pipeline.result import JobResult
 from study.pipeline.variant import CONF, variant_name
+from study.progress import progress
 from study.provenance import code_digest, config_hash
 
 log = logging.getLogger("study")
@@ -124,7 +134,7 @@ def _record_failure(out_dir: Path, cfg: DictConfig, err: BaseException, *, keep_
     """failure.json and traceback.txt; a failed run of this config also invalidates its old result."""
     if not keep_result:
         (out_dir / layout.RESULT).unlink(missing_ok=True)
-    write_text(out_dir / layout.TRACEBACK, traceback.format_exc())
+    write_text(out_dir / layout.TRACEBACK, "".join(traceback.format_exception(err)))
     failure = {
         "regime": cfg.regime.name,
         "metric": cfg.metric.name,
@@ -144,11 +154,33 @@ def _write_config(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> None:
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="config")
 def main(cfg: DictConfig) -> str:
     """Run one job. In a multirun a failure is recorded and the sweep goes on
-    (the aggregate callback then exits non-zero); a single run re-raises."""
+    (the aggregate callback then exits non-zero); a single run re-raises.
+
+    The job runs as `begin_job` -> `train_group` -> `end_job`, the three steps the
+    batched launcher (`hydra/launcher=batched`) runs for a group of jobs at once.
+    """
+    job = begin_job(cfg)
+    if isinstance(job, str):
+        return job
+    return end_job(cfg, job, train_group([job])[0])
+
+
+def _is_multirun() -> bool:
+    return HydraConfig.get().mode == RunMode.MULTIRUN
+
+
+def _name(cfg: DictConfig) -> str:
+    return f"{cfg.regime.name}/{cfg.metric.name}/seed={cfg.seed}"
+
+
+def begin_job(cfg: DictConfig) -> PreparedJob | str:
+    """Validate, skip a finished job, write config.yaml, prepare (pool, scores, curation).
+
+    Returns the prepared job, or the job's status if it ends here ("skipped", "failed").
+    """
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)
-    multirun = hydra_cfg.mode == RunMode.MULTIRUN
-    name = f"{cfg.regime.name}/{cfg.metric.name}/seed={cfg.seed}"
+    multirun, name = _is_multirun(), _name(cfg)
     try:
         spec = build_spec(cfg, out_dir, hydra_cfg.runtime.choices)
     except Exception as err:
@@ -166,16 +198,48 @@ def main(cfg: DictConfig) -> str:
     (out_dir / layout.RESULT).unlink(missing_ok=True)  # a result of another config is stale
     _write_config(out_dir, cfg, list(hydra_cfg.overrides.task))
     try:
-        result = run_job(spec)
+        with job_threads(spec.threads):
+            return prepare_job(spec)
     except Exception as err:
-        _record_failure(out_dir, cfg, err, keep_result=False)
-        log.error("%s: FAILED: %s", name, err)
-        if not multirun:
-            raise
-        return "failed"
+        return _failed(out_dir, cfg, err)
+
+
+def train_group(jobs: list[PreparedJob]) -> list[Outcome | Exception]:
+    """Train the policies of prepared jobs that share a learner, together; an error fails them all."""
+    names = ", ".join(job.name for job in jobs[:3]) + (", ..." if len(jobs) > 3 else "")
+    bar = progress(total=jobs[0].spec.policy.steps * len(jobs), desc=f"train {names}")
+    try:
+        with job_threads(jobs[0].spec.threads):
+            return list(train_jobs(jobs, on_progress=bar.update))
+    except Exception as err:  # a policy that diverges fails alone; this is an error of the whole stack
+        log.error("training of %d job(s) failed: %s", len(jobs), err)
+        return [err] * len(jobs)
+    finally:
+        bar.close()
+
+
+def end_job(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception) -> str:
+    """Evaluate and write the job's outputs (result.json last), or record its training failure."""
+    out_dir = job.spec.out_dir
+    if isinstance(trained, Exception):
+        return _failed(out_dir, cfg, trained)
+    try:
+        with job_threads(job.spec.threads):
+            result = finish_job(job, trained)
+    except Exception as err:
+        return _failed(out_dir, cfg, err)
     (out_dir / layout.FAILURE).unlink(missing_ok=True)
     log.info(_summary(result))
     return "ok"
+
+
+def _failed(out_dir: Path, cfg: DictConfig, err: Exception) -> str:
+    """Record a job that failed after it was accepted; a single run re-raises, a multirun goes on."""
+    _record_failure(out_dir, cfg, err, keep_result=False)
+    log.error("%s: FAILED: %s", _name(cfg), err)
+    if not _is_multirun():
+        raise err
+    return "failed"
 
 
 if __name__ == "__main__":

@@ -1,0 +1,155 @@
+"""A Hydra launcher that trains the policies of a sweep's jobs in stacks, and is otherwise a job launcher.
+
+    python -m study.run -m +experiment=paper            # selects it
+    python -m study.run -m hydra/launcher=batched metric=knn,iforest ...
+
+It composes every job of the sweep, groups the jobs that share a learner (the
+resolved `policy` config and `threads`: nothing else shapes a policy's training)
+into balanced groups of at most `group_size`, and runs each group in a worker
+process: every job of the group goes through `begin_job` (validate, skip if
+finished, prepare) under its own Hydra job context, the prepared jobs' policies
+are trained together (`train_group`), and every job then goes through `end_job`
+(evaluate, write its folder) in its context again. These are the very steps a
+single job runs (`study.pipeline.run.main`), and a policy's numbers do not depend
+on the stack it was trained in, so job folders and results are the same as under
+any other launcher. Study code is imported inside the workers only: Hydra imports
+every plugin module at start-up, and this one stays light.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import logging
+from collections.abc import Callable, Hashable, Sequence
+from pathlib import Path
+from typing import Any
+
+from hydra.core.singleton import Singleton
+from hydra.core.utils import JobReturn, JobStatus, configure_log, filter_overrides, run_job, setup_globals
+from hydra.plugins.launcher import Launcher
+from hydra.types import HydraContext, TaskFunction
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+log = logging.getLogger(__name__)
+
+
+def learner_key(cfg: DictConfig) -> Hashable:
+    """What a job's training depends on besides its demos and seed; an unresolvable config stands alone."""
+    try:
+        policy = OmegaConf.to_container(cfg.policy, resolve=True)
+        return json.dumps({"policy": policy, "threads": cfg.threads}, sort_keys=True, default=str)
+    except Exception:  # the job's own validation reports it; here it only must not share a stack
+        return object()
+
+
+def balanced_groups(keys: Sequence[Hashable], size: int, workers: int) -> list[list[int]]:
+    """Job indices in groups of at most `size` sharing a key, in sweep order.
+
+    Each key's jobs are split into near-equal groups whose count is a multiple of
+    `workers` where it can be, so the workers finish together.
+    """
+    buckets: dict[Hashable, list[int]] = {}
+    for index, key in enumerate(keys):
+        buckets.setdefault(key, []).append(index)
+    groups = []
+    for members in buckets.values():
+        count = -(-len(members) // size)
+        if count % workers:
+            count = min(len(members), -(-count // workers) * workers)
+        base, extra = divmod(len(members), count)
+        start = 0
+        for g in range(count):
+            stop = start + base + (g < extra)
+            groups.append(members[start:stop])
+            start = stop
+    return groups
+
+
+def _run(context: HydraContext, cfg: DictConfig, task: Callable[[DictConfig], Any]) -> JobReturn:
+    return run_job(
+        hydra_context=context,
+        task_function=task,
+        config=cfg,
+        job_dir_key="hydra.sweep.dir",
+        job_subdir_key="hydra.sweep.subdir",
+    )
+
+
+def _end(end_job: Callable[..., str], job: Any, outcome: Any, cfg: DictConfig) -> str:
+    return end_job(cfg, job, outcome)
+
+
+def run_group(configs: list[DictConfig], context: HydraContext, state: dict[Any, Any]) -> list[JobReturn]:
+    """One group: begin every job, train the prepared ones together, end each (in a worker process)."""
+    setup_globals()
+    Singleton.set_state(state)
+    from study.pipeline.run import begin_job, end_job, train_group  # heavy: only where jobs run
+
+    returns: list[JobReturn | None] = [None] * len(configs)
+    prepared = []
+    for i, cfg in enumerate(configs):
+        begun = _run(context, cfg, begin_job)
+        if begun.status == JobStatus.COMPLETED and not isinstance(begun.return_value, str):
+            prepared.append((i, begun.return_value))
+        else:
+            returns[i] = begun  # skipped, rejected or failed while preparing: done
+    if prepared:
+        outcomes = train_group([job for _, job in prepared])
+        for (i, job), outcome in zip(prepared, outcomes, strict=True):
+            returns[i] = _run(context, configs[i], functools.partial(_end, end_job, job, outcome))
+    return returns  # type: ignore[return-value]  # every slot is filled above
+
+
+class BatchedLauncher(Launcher):
+    def __init__(self, n_jobs: int = 2, group_size: int = 9) -> None:
+        for key, value in {"n_jobs": n_jobs, "group_size": group_size}.items():
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"hydra.launcher.{key}={value!r} is out of range: allowed integers >= 1")
+        self.n_jobs, self.group_size = n_jobs, group_size
+        self.config: DictConfig | None = None
+        self.hydra_context: HydraContext | None = None
+        self.task_function: TaskFunction | None = None
+
+    def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:
+        self.config, self.hydra_context, self.task_function = config, hydra_context, task_function
+
+    def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
+        assert self.config is not None and self.hydra_context is not None
+        setup_globals()
+        configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
+        Path(str(self.config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
+        configs = [self._compose(list(o), initial_job_idx + i) for i, o in enumerate(job_overrides)]
+        groups = balanced_groups([learner_key(c) for c in configs], self.group_size, self.n_jobs)
+        log.info(
+            "Batched launcher: %d jobs in %d group(s) of at most %d, %d worker(s)",
+            len(configs),
+            len(groups),
+            self.group_size,
+            min(self.n_jobs, len(groups)),
+        )
+        for i, overrides in enumerate(job_overrides):
+            log.info("\t#%d : %s", initial_job_idx + i, " ".join(filter_overrides(overrides)))
+        state = Singleton.get_state()
+        batches = [[configs[i] for i in group] for group in groups]
+        if min(self.n_jobs, len(groups)) == 1:
+            results = [run_group(batch, self.hydra_context, state) for batch in batches]
+        else:
+            from joblib import Parallel, delayed  # loky processes, as hydra-joblib-launcher uses
+
+            results = Parallel(n_jobs=min(self.n_jobs, len(groups)), backend="loky")(
+                delayed(run_group)(batch, self.hydra_context, state) for batch in batches
+            )
+        returns: list[JobReturn | None] = [None] * len(configs)
+        for group, result in zip(groups, results, strict=True):
+            for i, ret in zip(group, result, strict=True):
+                returns[i] = ret
+        return returns  # type: ignore[return-value]  # every job is in exactly one group
+
+    def _compose(self, overrides: list[str], idx: int) -> DictConfig:
+        assert self.config is not None and self.hydra_context is not None
+        cfg = self.hydra_context.config_loader.load_sweep_config(self.config, overrides)
+        with open_dict(cfg):
+            cfg.hydra.job.id = f"{cfg.hydra.job.name}_{idx}"
+            cfg.hydra.job.num = idx
+        return cfg
