@@ -39,7 +39,7 @@ lint: setup  ## ruff check and ruff format --check
 bench: setup  ## speed and size benchmarks (ratios and medians)
 	$(PY) -m study.bench --outputs $(OUT)/bench
 
-sweep: setup  ## the paper grid with the joblib launcher (SEEDS=3 -> 42,0,7)
+sweep: setup  ## the paper grid with the batched launcher (SEEDS=3 -> 42,0,7)
 	@echo "== [1/3] paper grid: 2 regimes x 9 conditions x seeds $(SEED_LIST) -> $(OUT)/runs"
 	$(PY) -m study.run -m +experiment=paper 'seed=$(SEED_LIST)' paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 

@@ -6,3 +6,4 @@ batch_size: 512     # 512 rows per step: same generalisation as 256 in a seed ch
 steps: 3000        # 100 epochs of the 15k training samples: the loss has flattened by then
 warmup_steps: 100   # a short warm-up keeps the first steps from overshooting
 std_floor: 1.0e-3   # never divide by a near-zero std (rotation channels can be constant)
+precision: auto     # bf16 matmuls where the CPU has AMX-BF16 (training ~3x faster here), fp32 elsewhere; see notes/issue-12

@@ -5,7 +5,8 @@
 
 It composes every job of the sweep, groups the jobs that share a learner (the
 resolved `policy` config and `threads`: nothing else shapes a policy's training)
-into balanced groups of at most `group_size`, and runs each group in a worker
+into balanced groups of at most `group_size`, jobs of one pool side by side (the
+9 conditions of a (regime, seed) in the paper grid), and runs each group in a worker
 process: every job of the group goes through `begin_job` (validate, skip if
 finished, prepare) under its own Hydra job context, the prepared jobs' policies
 are trained together (`train_group`), and every job then goes through `end_job`
@@ -34,24 +35,42 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 log = logging.getLogger(__name__)
 
 
-def learner_key(cfg: DictConfig) -> Hashable:
-    """What a job's training depends on besides its demos and seed; an unresolvable config stands alone."""
+def _key(cfg: DictConfig, keys: Sequence[str]) -> Hashable:
+    """The resolved values at `keys`; a config that does not resolve gets a key of its own."""
     try:
-        policy = OmegaConf.to_container(cfg.policy, resolve=True)
-        return json.dumps({"policy": policy, "threads": cfg.threads}, sort_keys=True, default=str)
+        values = {
+            key: OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
+            for key in keys
+        }
+        return json.dumps(values, sort_keys=True, default=str)
     except Exception:  # the job's own validation reports it; here it only must not share a stack
         return object()
 
 
-def balanced_groups(keys: Sequence[Hashable], size: int, workers: int) -> list[list[int]]:
-    """Job indices in groups of at most `size` sharing a key, in sweep order.
+def learner_key(cfg: DictConfig) -> Hashable:
+    """What a job's training depends on besides its demos and seed: the policy config and threads."""
+    return _key(cfg, ("policy", "threads"))
+
+
+def pool_key(cfg: DictConfig) -> str:
+    """What a job's pool depends on (`study.pipeline.job.dataset_key` and the scale): jobs that share a
+    pool go side by side, so a group loads one cached pool and two workers rarely build the same one."""
+    key = _key(cfg, ("regime", "defects", "sim", "scale", "seed"))
+    return key if isinstance(key, str) else ""
+
+
+def balanced_groups(
+    keys: Sequence[Hashable], size: int, workers: int, order: Sequence[str] | None = None
+) -> list[list[int]]:
+    """Job indices in groups of at most `size` sharing a key, in sweep order or stably by `order`.
 
     Each key's jobs are split into near-equal groups whose count is a multiple of
     `workers` where it can be, so the workers finish together.
     """
     buckets: dict[Hashable, list[int]] = {}
-    for index, key in enumerate(keys):
-        buckets.setdefault(key, []).append(index)
+    ranked = range(len(keys)) if order is None else sorted(range(len(keys)), key=lambda i: order[i])
+    for index in ranked:
+        buckets.setdefault(keys[index], []).append(index)
     groups = []
     for members in buckets.values():
         count = -(-len(members) // size)
@@ -120,7 +139,8 @@ class BatchedLauncher(Launcher):
         configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
         Path(str(self.config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
         configs = [self._compose(list(o), initial_job_idx + i) for i, o in enumerate(job_overrides)]
-        groups = balanced_groups([learner_key(c) for c in configs], self.group_size, self.n_jobs)
+        keys, pools = [learner_key(c) for c in configs], [pool_key(c) for c in configs]
+        groups = balanced_groups(keys, self.group_size, self.n_jobs, order=pools)
         log.info(
             "Batched launcher: %d jobs in %d group(s) of at most %d, %d worker(s)",
             len(configs),
