@@ -3,7 +3,8 @@
     python -m study.bench [--outputs outputs/bench] [--repeats 5] [--quick]
 
 Everything runs on one thread (the setting each job uses). Timings on a
-shared machine are noisy: read the ratios, and the medians over repeats.
+shared machine are noisy: read the ratios, and the medians over repeats; the
+training figures are CPU seconds (`study/bench/training.py`).
 """
 
 from __future__ import annotations
@@ -12,27 +13,21 @@ import argparse
 import json
 import os
 import statistics
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import torch
 
 from study.bench.metrics import bench as bench_metrics
+from study.bench.training import bench_group, bench_training, grid_estimates
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
-from study.learn.curation import CurationConfig
-from study.learn.policy import MLPPolicy, PolicyConfig, train_policy
-from study.metrics import METRICS
-from study.pipeline.config import ScaleConfig, project_path
-from study.pipeline.job import JobSpec, run_job
-from study.pipeline.layout import RECORDING
-from study.recording import RerunConfig
+from study.pipeline.config import project_path
 from study.sim.env import PickPlaceEnv, SimConfig
 
 SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
-STRUCTURAL = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
 
 
 def median_seconds(fn: Callable[[], object], repeats: int) -> float:
@@ -62,73 +57,6 @@ def bench_sim(repeats: int) -> dict[str, float]:
     }
 
 
-def matmul_gflops(n: int = 1024, seconds: float = 1.0) -> float:
-    a, b = torch.randn(n, n), torch.randn(n, n)
-    a @ b
-    count, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        a @ b
-        count += 1
-    return 2 * n**3 * count / (time.perf_counter() - t0) / 1e9
-
-
-def bench_training(repeats: int) -> dict[str, float]:
-    dataset = make_dataset(SUBTLE, DefectParams(), SimConfig(), 400, 42)
-    demos = [d for d in dataset.demos if dataset.labels[d.demo_id].is_clean][:150]
-    config = PolicyConfig(steps=600)
-    runs = [train_policy(demos, config, seed=0) for _ in range(repeats)]
-    samples_per_s = statistics.median(r.samples / r.seconds for r in runs)
-    flops_per_sample = 3 * MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), config).flops_per_sample()
-    achieved = samples_per_s * flops_per_sample / 1e9
-    peak = matmul_gflops()
-    return {
-        "train_samples_per_s": samples_per_s,
-        "train_gflops": achieved,
-        "matmul_gflops": peak,
-        "train_to_matmul_ratio": achieved / peak,
-    }
-
-
-def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
-    """Paper-scale structural/knn jobs with recording on; medians over repeats."""
-    results = []
-    for r in range(repeats):
-        with tempfile.TemporaryDirectory(dir=outputs) as tmp:
-            spec = JobSpec(
-                regime=STRUCTURAL,
-                metric_name="knn",
-                metric=METRICS["knn"](),
-                seed=42,
-                sim=SimConfig(),
-                defects=DefectParams(),
-                policy=PolicyConfig(),
-                scale=ScaleConfig(),
-                curation=CurationConfig(),
-                rerun=RerunConfig(),
-                out_dir=Path(tmp) / "job",
-                cache_dir=outputs / "cache",
-                config_hash=f"bench{r}",
-            )
-            result = run_job(spec)
-            result["recording_mb"] = (spec.out_dir / RECORDING).stat().st_size / 1e6
-            results.append(result)
-
-    def med(key: str) -> float:
-        return statistics.median(r[key] for r in results)
-
-    return {
-        "job_seconds": med("total_seconds"),
-        "job_train_plus_eval_seconds": statistics.median(
-            r["train_seconds"] + r["eval_seconds"] for r in results
-        ),
-        "recording_mb": med("recording_mb"),
-        "recording_share_of_job": statistics.median(
-            r["record_seconds"] / r["total_seconds"] for r in results
-        ),
-        "grid_minutes_estimate_2_cores": 54 * med("total_seconds") / 2 / 60,
-    }
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -152,12 +80,20 @@ def main(argv: list[str] | None = None) -> int:
     print(table.pivot(index="metric", columns="n_demos", values="seconds").round(3).to_string())
     report["metrics_400_total_seconds"] = float(table.loc[table.n_demos == 400, "seconds"].sum())
     print(f"total on 400 demos: {report['metrics_400_total_seconds']:.3f} s")
-    print("== training (target: train / matmul GFLOP/s >= 0.5)")
-    report["training"] = bench_training(args.repeats)
-    print(json.dumps(report["training"], indent=2))
-    print("== paper-scale job (targets: train + eval <= 15 s, recording < 25 MB and < 10% of the job)")
-    report["job"] = bench_job(outputs, max(1, args.repeats // 2))
-    print(json.dumps(report["job"], indent=2))
+    print("== matmul peaks and training (target: training >= 0.5 of the best matmul peak)")
+    training = bench_training(args.repeats)
+    report["peaks"] = training["peaks"]
+    report["training"] = training["rows"]
+    print(json.dumps(training["peaks"], indent=2))
+    rows = pd.DataFrame(training["rows"]).T.rename_axis("precision x stack")
+    print(rows.round(3).to_string())
+    print(f"best matmul peak {training['best_peak_gflops']:.0f} GFLOP/s (CPU time, one thread)")
+    print("== paper-scale group: the 9 conditions of structural/seed=42, recording on (CPU s per job)")
+    report["group"] = bench_group(outputs)
+    print(json.dumps(report["group"], indent=2))
+    print("== paper grid (54 jobs) on 2 cores, before (fp32, one policy per job) and after (stacks of 9)")
+    report["grid"] = grid_estimates(training, report["group"])
+    print(json.dumps(report["grid"], indent=2))
     (outputs / "bench.json").write_text(json.dumps(report, indent=2))
     print(f"written {outputs / 'bench.json'}")
     return 0

@@ -1,0 +1,172 @@
+"""Training speed against this CPU's matmul peak, and the paper grid's time before and after stacking.
+
+All timings are CPU seconds of this one-threaded process (`time.process_time`), so
+other work on a shared machine slows the figures less than it would wall time; the
+training rows and the matmul peaks are measured in the same run, and repeated runs
+are interleaved so that a busy spell slows every row alike.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_dataset
+from study.learn.batched import train_policies
+from study.learn.curation import CurationConfig
+from study.learn.policy import MLPPolicy, PolicyConfig
+from study.learn.precision import has_amx_bf16
+from study.metrics import CONDITIONS, DETECTORS, build_metric
+from study.pipeline.config import ScaleConfig
+from study.pipeline.job import JobSpec, finish_job, prepare_job, train_jobs
+from study.pipeline.layout import RECORDING
+from study.recording import RerunConfig
+from study.sim.env import SimConfig
+
+GRID_JOBS, CORES = 54, 2
+BEFORE = ("fp32", 1)  # the training before stacking: fp32, one policy per job
+STACK = 9  # the 9 conditions of one (regime, seed)
+ROWS = [BEFORE, ("bf16", 1), ("fp32", STACK), ("bf16", STACK)]
+
+
+def cpu_seconds(fn: Callable[[], object]) -> float:
+    start = time.process_time()
+    fn()
+    return time.process_time() - start
+
+
+def _products(a: torch.Tensor, b: torch.Tensor, count: int) -> None:
+    for _ in range(count):
+        a @ b
+
+
+def matmul_peaks(sizes: tuple[int, ...] = (1024, 2048), repeats: int = 5) -> dict[str, float]:
+    """Best GFLOP/s of an n x n matmul per dtype and size; bf16 only where the CPU has AMX-BF16."""
+    dtypes = {"fp32": torch.float32} | ({"bf16": torch.bfloat16} if has_amx_bf16() else {})
+    peaks = {}
+    for name, dtype in dtypes.items():
+        for n in sizes:
+            a, b = torch.randn(n, n).to(dtype), torch.randn(n, n).to(dtype)
+            count = max(1, int(4e9 // n**3))  # ~0.1-0.5 s per repeat
+            best = max(
+                count / cpu_seconds(lambda a=a, b=b, c=count: [a @ b for _ in range(c)])
+                for _ in range(repeats)
+            )
+            peaks[f"matmul_{name}_{n}_gflops"] = 2 * n**3 * best / 1e9
+    return peaks
+
+
+def clean_sets(k: int, seed: int = 42) -> list:
+    """k training sets of 150 demos drawn from one 400-demo pool (as k curation conditions would)."""
+    pool = make_dataset(
+        RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4), DefectParams(), SimConfig(), 400, seed
+    )
+    rng = np.random.default_rng(seed)
+    return [pool.by_id(sorted(rng.choice(pool.ids, 150, replace=False))) for _ in range(k)]
+
+
+def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
+    """CPU ms per policy-step of each (precision, stack size), as GFLOP/s and as a share of the best peak."""
+    sets = clean_sets(STACK)
+    rows = [r for r in ROWS if r[0] == "fp32" or has_amx_bf16()]
+    times: dict[tuple[str, int], list[float]] = {row: [] for row in rows}
+    peaks: list[dict[str, float]] = []
+    for _ in range(repeats):
+        peaks.append(matmul_peaks(repeats=2))
+        for precision, k in rows:
+            config = PolicyConfig(steps=steps, precision=precision)
+            seconds = cpu_seconds(lambda c=config, k=k: train_policies(sets[:k], c, list(range(k))))
+            times[(precision, k)].append(seconds / (steps * k))
+    peak_values = {key: max(p[key] for p in peaks) for key in peaks[0]}
+    best_peak = max(peak_values.values())
+    flops = 3 * MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), PolicyConfig()).flops_per_sample() * 512
+    table = {}
+    before = statistics.median(times[BEFORE])
+    for (precision, k), values in times.items():
+        step = statistics.median(values)
+        table[f"{precision} x{k}"] = {
+            "ms_per_policy_step": 1e3 * step,
+            "gflops": flops / step / 1e9,
+            "ratio_to_best_peak": flops / step / 1e9 / best_peak,
+            "speedup_vs_before": before / step,
+        }
+    return {"peaks": peak_values, "best_peak_gflops": best_peak, "rows": table, "seconds_per_step": times}
+
+
+def _group_specs(outputs: Path, cache: Path, seed: int) -> list[JobSpec]:
+    regime = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
+    return [
+        JobSpec(
+            regime=regime,
+            metric_name=name,
+            metric=build_metric(name) if name in DETECTORS else None,
+            seed=seed,
+            sim=SimConfig(),
+            defects=DefectParams(),
+            policy=PolicyConfig(),
+            scale=ScaleConfig(),
+            curation=CurationConfig(),
+            rerun=RerunConfig(),
+            out_dir=outputs / name,
+            cache_dir=cache,
+            config_hash=f"bench-{name}",
+        )
+        for name in CONDITIONS
+    ]
+
+
+def bench_group(outputs: Path, seed: int = 42) -> dict[str, float]:
+    """One paper-scale group (the 9 conditions of structural/seed), recording on: CPU seconds per job."""
+    with tempfile.TemporaryDirectory(dir=outputs) as tmp:
+        specs = _group_specs(Path(tmp), outputs / "cache", seed)
+        prepare_job(specs[0])  # build the pool into the cache first: a grid builds it once per 9 jobs
+        start = time.process_time()
+        jobs = [prepare_job(spec) for spec in specs]
+        prepared = time.process_time()
+        outcomes = train_jobs(jobs)
+        trained = time.process_time()
+        results = [finish_job(job, outcome) for job, outcome in zip(jobs, outcomes, strict=True)]
+        finished = time.process_time()
+        recording_mb = statistics.median((s.out_dir / RECORDING).stat().st_size / 1e6 for s in specs)
+    n = len(specs)
+    prepare, train, finish = prepared - start, trained - prepared, finished - trained
+    job = (prepare + train + finish) / n
+    return {
+        "jobs": n,
+        "prepare_cpu_s_per_job": prepare / n,
+        "train_cpu_s_per_job": train / n,
+        "finish_cpu_s_per_job": finish / n,
+        "other_cpu_s_per_job": (prepare + finish) / n,
+        "job_cpu_s": job,
+        "recording_mb": recording_mb,
+        "recording_share_of_job": statistics.median(r.record_seconds for r in results) / job,
+    }
+
+
+def grid_minutes(seconds_per_job: float) -> float:
+    """The paper grid on 2 cores, jobs spread evenly (start-up and the pools' first build left out)."""
+    return GRID_JOBS * seconds_per_job / CORES / 60
+
+
+def grid_estimates(
+    training: dict[str, object], group: dict[str, float], steps: int = 3000
+) -> dict[str, float]:
+    """Before: every job trains alone in fp32; after: stacks of 9 at the run's precision (bf16 on AMX)."""
+    per_step = training["seconds_per_step"]
+    after_key = ("bf16", STACK) if ("bf16", STACK) in per_step else ("fp32", STACK)
+    before_job = group["other_cpu_s_per_job"] + steps * statistics.median(per_step[BEFORE])
+    after_job = group["job_cpu_s"]
+    return {
+        "job_cpu_s_before": before_job,
+        "job_cpu_s_after": after_job,
+        "after_stack": f"{after_key[0]} x{after_key[1]}",
+        "grid_minutes_2_cores_before": grid_minutes(before_job),
+        "grid_minutes_2_cores_after": grid_minutes(after_job),
+        "grid_after_over_before": after_job / before_job,
+    }

@@ -1,0 +1,94 @@
+"""Stacked training: a policy trained beside others is the policy trained alone, bit for bit."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from study.data.defects import DefectParams, make_dataset
+from study.data.demos import Dataset
+from study.learn.batched import StackedNet, train_policies
+from study.learn.policy import PolicyConfig, train_policy
+from study.sim.env import SimConfig
+
+from .conftest import SUBTLE
+
+# The paper's layer sizes and batch (the kernels must be the real ones); few steps, but two check blocks.
+CONFIG = {"steps": 105, "warmup_steps": 10}
+
+
+@pytest.fixture(scope="module")
+def pool() -> Dataset:
+    return make_dataset(SUBTLE, DefectParams(), SimConfig(), 60, seed=11)
+
+
+def _sets(pool: Dataset) -> list:
+    ids = pool.ids
+    return [pool.by_id(ids[:20]), pool.by_id(ids[15:45]), pool.by_id(ids[40:60])]  # three sizes
+
+
+def _same(a, b) -> bool:
+    sa, sb = a.policy.state_dict(), b.policy.state_dict()
+    weights = sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)
+    return weights and np.array_equal(a.losses, b.losses)
+
+
+@pytest.mark.parametrize("precision", ["fp32", "bf16"])
+def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str) -> None:
+    config = PolicyConfig(precision=precision, **CONFIG)
+    sets, seeds = _sets(pool), [3, 1, 4]
+    stacked = train_policies(sets, config, seeds)
+    alone = [train_policy(demos, config, seed) for demos, seed in zip(sets, seeds, strict=True)]
+    assert all(_same(s, a) for s, a in zip(stacked, alone, strict=True))
+    assert stacked[0].group_size == 3 and alone[0].group_size == 1
+    assert not torch.equal(stacked[0].policy.net[0].weight, stacked[1].policy.net[0].weight)
+    if precision == "bf16":  # stack-mates and their order do not matter either
+        assert _same(train_policies([sets[2], sets[0]], config, [seeds[2], seeds[0]])[1], stacked[0])
+
+
+def test_a_policy_with_fewer_samples_than_a_batch_trains_in_its_own_stack(pool: Dataset) -> None:
+    config = PolicyConfig(batch_size=1500, precision="bf16", steps=20, warmup_steps=3)
+    small, big = pool.by_id(pool.ids[:10]), pool.by_id(pool.ids[:30])  # < and > 1500 samples
+    assert sum(d.length for d in small) < 1500 < sum(d.length for d in big)
+    stacked = train_policies([small, big], config, [0, 0])
+    assert _same(stacked[0], train_policy(small, config, 0))
+    assert _same(stacked[1], train_policy(big, config, 0))
+
+
+def test_a_diverging_policy_fails_alone_and_its_stack_mates_finish(pool: Dataset) -> None:
+    config = PolicyConfig(precision="bf16", **CONFIG)
+    good = pool.by_id(pool.ids[:20])
+    broken = pool.by_id(pool.ids[20:40])
+    observations = broken[0].observations.copy()
+    observations[5, 0] = np.nan  # a NaN in the data: this policy's loss is NaN from step 0
+    broken[0] = dataclasses.replace(broken[0], observations=observations)
+    progress: list[int] = []
+    outcomes = train_policies([good, broken], config, [0, 1], on_progress=progress.append)
+    assert isinstance(outcomes[1], FloatingPointError) and "step 0" in str(outcomes[1])
+    assert "policy.lr" in str(outcomes[1])
+    assert _same(outcomes[0], train_policy(good, config, 0))
+    assert sum(progress) == 2 * config.steps
+
+
+def test_the_stack_computes_each_policys_network() -> None:
+    torch.manual_seed(0)
+    nets = [nn.Sequential(nn.Linear(5, 8), nn.ReLU(), nn.Linear(8, 3), nn.Tanh()) for _ in range(3)]
+    stack = StackedNet(nets)
+    x = torch.randn(3, 16, 5)
+    out = stack.forward(stack.flat, x)
+    for k, net in enumerate(nets):
+        torch.testing.assert_close(out[k], net(x[k]), rtol=1e-5, atol=1e-6)
+    stack.flat.data.mul_(2.0)  # training moves the flat buffer; write_back puts it in the modules
+    stack.write_back(nets)
+    torch.testing.assert_close(stack.forward(stack.flat, x)[1], nets[1](x[1]), rtol=1e-5, atol=1e-6)
+
+
+def test_layers_the_stack_cannot_batch_are_named() -> None:
+    with pytest.raises(ValueError, match="LayerNorm"):
+        StackedNet([nn.Sequential(nn.Linear(4, 4), nn.LayerNorm(4))])
+    with pytest.raises(ValueError, match="one architecture"):
+        StackedNet([nn.Sequential(nn.Linear(4, 4)), nn.Sequential(nn.Linear(4, 5))])

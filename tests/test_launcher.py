@@ -1,0 +1,105 @@
+"""hydra/launcher=batched: its groups, and through the real CLI the folders and numbers of single jobs."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import torch
+import yaml
+from hydra import compose, initialize_config_dir
+
+from hydra_plugins.study_batched_launcher.launcher import balanced_groups
+from study.pipeline.config import register
+
+from .test_run import CONF, cli, job_dir
+
+TIMINGS = {"score_seconds", "train_seconds", "eval_seconds", "record_seconds", "total_seconds"}
+EXECUTION = TIMINGS | {"train_samples_per_second", "train_group_size", "path"}
+ARGS = ("-m", "metric=knn,oracle,none", "regime=structural", "scale=smoke")
+
+
+def test_groups_are_balanced_and_never_mix_learners() -> None:
+    assert [len(g) for g in balanced_groups(["a"] * 54, 9, 2)] == [9] * 6
+    assert balanced_groups(["a", "a"], 9, 2) == [[0], [1]]  # two cores beat one stack of two
+    assert [len(g) for g in balanced_groups(["a"] * 27, 9, 2)] == [7, 7, 7, 6]
+    groups = balanced_groups(["a", "b", "a", "b", "a"], 9, 1)
+    assert groups == [[0, 2, 4], [1, 3]]
+    pools = ["p1", "p2", "p1", "p2"]  # jobs of one pool go side by side
+    assert balanced_groups(["a"] * 4, 2, 1, order=pools) == [[0, 2], [1, 3]]
+
+
+def test_the_paper_experiment_selects_the_batched_launcher() -> None:
+    register()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("config", overrides=["+experiment=paper"], return_hydra_config=True)
+    assert cfg.hydra.launcher._target_.endswith("BatchedLauncher")
+    assert cfg.hydra.launcher.n_jobs == 2 and cfg.hydra.launcher.group_size == 9
+
+
+@pytest.fixture(scope="module")
+def sweeps(tmp_path_factory) -> tuple[Path, Path, subprocess.CompletedProcess[str]]:
+    batched, default = tmp_path_factory.mktemp("batched"), tmp_path_factory.mktemp("default")
+    done = cli(*ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}")
+    assert done.returncode == 0, done.stderr
+    reference = cli(*ARGS, f"paths.outputs={default}")
+    assert reference.returncode == 0, reference.stderr
+    return batched, default, done
+
+
+def _files(outputs: Path) -> list[str]:
+    return sorted(str(p.relative_to(outputs)) for p in (outputs / "runs").rglob("*") if p.is_file())
+
+
+def test_batched_jobs_have_the_folders_and_numbers_of_single_jobs(sweeps) -> None:
+    batched, default, done = sweeps
+    assert "3 jobs in 1 group(s)" in done.stdout + done.stderr
+    assert _files(batched) == _files(default)
+    ours, theirs = (pd.read_parquet(o / "results.parquet") for o in (batched, default))
+    assert set(ours["train_group_size"]) == {3} and set(theirs["train_group_size"]) == {1}
+    columns = [c for c in ours.columns if c not in EXECUTION]
+    pd.testing.assert_frame_equal(ours[columns], theirs[columns])
+    for metric in ("knn", "oracle", "none"):
+        a, b = job_dir(batched, "structural", metric), job_dir(default, "structural", metric)
+        assert (a / "scores.csv").read_bytes() == (b / "scores.csv").read_bytes()
+        wa, wb = torch.load(a / "policy.pt"), torch.load(b / "policy.pt")
+        assert all(torch.equal(wa[k], wb[k]) for k in wb)
+        ca, cb = (yaml.safe_load((d / "config.yaml").read_text()) for d in (a, b))
+        assert {k: v for k, v in ca.items() if k != "paths"} == {k: v for k, v in cb.items() if k != "paths"}
+        result = json.loads((a / "result.json").read_text())
+        assert result["status"] == "ok" and result["train_seconds"] > 0
+
+
+def test_a_batched_rerun_skips_finished_jobs(sweeps) -> None:
+    batched, _, _ = sweeps
+    result = job_dir(batched, "structural", "knn") / "result.json"
+    before = result.stat().st_mtime_ns
+    again = cli(*ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}")
+    assert again.returncode == 0, again.stderr
+    assert (again.stdout + again.stderr).count("already finished with this config, skipped") == 3
+    assert result.stat().st_mtime_ns == before
+
+
+def test_a_failing_job_in_a_group_is_recorded_and_the_others_finish(tmp_path: Path) -> None:
+    # One learner and one worker, so one group; n_train=30 fits the 40-demo pool under `none`
+    # but not the 24 demos `oracle` keeps.
+    done = cli(
+        "-m",
+        "metric=oracle,none",
+        "scale=smoke",
+        "scale.n_train=30",
+        "rerun=off",
+        "hydra/launcher=batched",
+        "hydra.launcher.n_jobs=1",
+        f"paths.outputs={tmp_path}",
+    )
+    assert done.returncode != 0
+    assert "2 jobs in 1 group(s)" in done.stdout + done.stderr
+    failed = job_dir(tmp_path, "subtle", "oracle", variant="scale.n_train=30")
+    assert json.loads((failed / "failure.json").read_text())["status"] == "rejected"
+    assert not (failed / "result.json").exists()
+    table = pd.read_csv(tmp_path / "results.csv")
+    assert list(table["metric"]) == ["none"]
