@@ -22,7 +22,8 @@ from __future__ import annotations
 import functools
 import json
 import logging
-from collections.abc import Callable, Hashable, Sequence
+from collections.abc import Callable, Hashable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -138,38 +139,60 @@ class BatchedLauncher(Launcher):
         setup_globals()
         configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
         Path(str(self.config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
-        configs = [self._compose(list(o), initial_job_idx + i) for i, o in enumerate(job_overrides)]
-        keys, pools = [learner_key(c) for c in configs], [pool_key(c) for c in configs]
-        groups = balanced_groups(keys, self.group_size, self.n_jobs, order=pools)
-        log.info(
-            "Batched launcher: %d jobs in %d group(s) of at most %d, %d worker(s)",
-            len(configs),
-            len(groups),
-            self.group_size,
-            min(self.n_jobs, len(groups)),
-        )
         for i, overrides in enumerate(job_overrides):
             log.info("\t#%d : %s", initial_job_idx + i, " ".join(filter_overrides(overrides)))
         state = Singleton.get_state()
-        batches = [[configs[i] for i in group] for group in groups]
-        if min(self.n_jobs, len(groups)) == 1:
-            results = [run_group(batch, self.hydra_context, state) for batch in batches]
-        else:
-            from joblib import Parallel, delayed  # loky processes, as hydra-joblib-launcher uses
-
-            results = Parallel(n_jobs=min(self.n_jobs, len(groups)), backend="loky")(
-                delayed(run_group)(batch, self.hydra_context, state) for batch in batches
+        jobs = [(initial_job_idx + i, list(overrides)) for i, overrides in enumerate(job_overrides)]
+        workers = min(self.n_jobs, len(jobs))
+        with _workers(workers) as run:
+            # Composing costs ~0.1 s a job: the workers do it in parallel, and the parent groups.
+            parts = run(
+                compose_jobs,
+                [(jobs[w::workers], self.hydra_context, self.config, state) for w in range(workers)],
             )
+            configs = sorted((c for part in parts for c in part), key=lambda c: c.hydra.job.num)
+            keys, pools = [learner_key(c) for c in configs], [pool_key(c) for c in configs]
+            groups = balanced_groups(keys, self.group_size, self.n_jobs, order=pools)
+            log.info(
+                "Batched launcher: %d jobs in %d group(s) of at most %d, %d worker(s)",
+                len(configs),
+                len(groups),
+                self.group_size,
+                min(workers, len(groups)),
+            )
+            batches = [[configs[i] for i in group] for group in groups]
+            results = run(run_group, [(batch, self.hydra_context, state) for batch in batches])
         returns: list[JobReturn | None] = [None] * len(configs)
         for group, result in zip(groups, results, strict=True):
             for i, ret in zip(group, result, strict=True):
                 returns[i] = ret
         return returns  # type: ignore[return-value]  # every job is in exactly one group
 
-    def _compose(self, overrides: list[str], idx: int) -> DictConfig:
-        assert self.config is not None and self.hydra_context is not None
-        cfg = self.hydra_context.config_loader.load_sweep_config(self.config, overrides)
+
+def compose_jobs(
+    jobs: list[tuple[int, list[str]]], context: HydraContext, base: DictConfig, state: dict[Any, Any]
+) -> list[DictConfig]:
+    """The sweep configs of (index, overrides) pairs, as hydra-joblib-launcher composes them."""
+    setup_globals()
+    Singleton.set_state(state)
+    configs = []
+    for idx, overrides in jobs:
+        cfg = context.config_loader.load_sweep_config(base, overrides)
         with open_dict(cfg):
             cfg.hydra.job.id = f"{cfg.hydra.job.name}_{idx}"
             cfg.hydra.job.num = idx
-        return cfg
+        configs.append(cfg)
+    return configs
+
+
+@contextmanager
+def _workers(n: int) -> Iterator[Callable[[Callable[..., Any], list[tuple]], list[Any]]]:
+    """`run(fn, argument tuples)` -> results in order: in this process for n = 1, else in n loky
+    processes (as hydra-joblib-launcher uses), kept for both of the launcher's rounds."""
+    if n == 1:
+        yield lambda fn, calls: [fn(*args) for args in calls]
+        return
+    from joblib import Parallel, delayed
+
+    with Parallel(n_jobs=n, backend="loky") as parallel:
+        yield lambda fn, calls: parallel(delayed(fn)(*args) for args in calls)
