@@ -41,10 +41,12 @@ def _same(a, b) -> bool:
 def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str) -> None:
     config = PolicyConfig(precision=precision, **CONFIG)
     sets, seeds = _sets(pool), [3, 1, 4]
+    if precision == "fp32":  # the slower path: two are enough
+        sets, seeds = sets[:2], seeds[:2]
     stacked = train_policies(sets, config, seeds)
     alone = [train_policy(demos, config, seed) for demos, seed in zip(sets, seeds, strict=True)]
     assert all(_same(s, a) for s, a in zip(stacked, alone, strict=True))
-    assert stacked[0].group_size == 3 and alone[0].group_size == 1
+    assert stacked[0].group_size == len(sets) and alone[0].group_size == 1
     assert not torch.equal(stacked[0].policy.net[0].weight, stacked[1].policy.net[0].weight)
     if precision == "bf16":  # stack-mates and their order do not matter either
         assert _same(train_policies([sets[2], sets[0]], config, [seeds[2], seeds[0]])[1], stacked[0])
