@@ -14,7 +14,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench paper sweep aggregate notebooks view headline clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -28,6 +28,8 @@ help:  ## list the targets
 	touch $@
 
 setup: .venv/.installed  ## create .venv with the pinned dependencies
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+		echo "note: the book's browser test (part of make test) needs the system Chromium; as root: apt-get install -y chromium"
 
 test: setup  ## run the test suite (what CI runs)
 	$(PY) -m pytest -q
@@ -39,6 +41,9 @@ lint: setup  ## ruff check and ruff format --check
 bench: setup  ## speed and size benchmarks (ratios and medians)
 	$(PY) -m study.bench --outputs $(OUT)/bench
 
+validate: setup  ## instrument check: each gripper model x learner, clean and each injector at 40% -> $(OUT)/validate
+	$(PY) -m study.validate --outputs $(abspath $(OUT)) --jobs $(JOBS)
+
 sweep: setup  ## the paper grid with the batched launcher (SEEDS=3 -> 42,0,7)
 	@echo "== [1/3] paper grid: 2 regimes x 9 conditions x seeds $(SEED_LIST) -> $(OUT)/runs"
 	$(PY) -m study.run -m +experiment=paper 'seed=$(SEED_LIST)' paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
@@ -46,15 +51,14 @@ sweep: setup  ## the paper grid with the batched launcher (SEEDS=3 -> 42,0,7)
 aggregate: setup  ## gather results into $(OUT)/results.parquet
 	$(PY) -m study.aggregate --outputs $(abspath $(OUT))
 
-notebooks: setup  ## execute the notebooks on $(OUT) and export HTML to $(OUT)/paper
-	@echo "== [3/3] notebooks -> $(OUT)/paper"
+notebooks: setup  ## execute the notebooks on $(OUT) and build the book; prints its index.html
+	@echo "== [3/3] notebooks -> the book in $(OUT)/paper/html"
 	$(PY) -m study.report.book --outputs $(abspath $(OUT))
 
-paper: sweep  ## set up, run the paper grid, aggregate, execute and export the notebooks
+paper: sweep  ## set up, run the paper grid, aggregate, build the book (the last line: its index.html)
 	@echo "== [2/3] aggregate"
 	$(MAKE) --no-print-directory aggregate OUT=$(OUT)
 	$(MAKE) --no-print-directory notebooks OUT=$(OUT)
-	@echo "== done: open $(OUT)/paper/index.html"
 
 view: setup  ## open a job's recording: make view RUN=outputs/runs/paper/structural/knn/seed=42
 	@test -n "$(RUN)" || { echo "usage: make view RUN=<job folder>"; exit 2; }
@@ -62,6 +66,22 @@ view: setup  ## open a job's recording: make view RUN=outputs/runs/paper/structu
 
 headline: setup  ## rewrite the README's headline table from $(OUT)/results.parquet
 	$(PY) -m study.report.headline --outputs $(abspath $(OUT)) --readme README.md
+
+robustness: claims-map severity dose  ## the robustness study (issue 13): claims map, severity, dose; resumable
+	@echo "== robustness: done; make notebooks OUT=$(OUT) draws its pages"
+
+claims-map: setup  ## the paper grid at 10 seeds under each instrument variant (360 jobs)
+	@echo "== claims map: 2 instruments x 2 regimes x 9 conditions x seeds 0..9 -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=robustness paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+
+severity: setup  ## detection only: 5 injectors x 5 severities x 7 metrics x seeds 0..9 (1750 jobs)
+	@echo "== severity: stage=detect -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=severity paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+
+dose: setup  ## 6 regimes x 6 contamination rates x {none, oracle} x seeds 0..9, and the clean anchor (740 jobs)
+	@echo "== dose: the clean anchor, then the contaminated rates -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=dose regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=dose paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

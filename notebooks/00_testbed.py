@@ -1,9 +1,11 @@
 # %% [markdown]
-# # 0 · The testbed and the protocol
+# # The testbed and the protocol
 #
-# This page sets the stage for the rest of the executable paper. Everything on it is read from a
-# finished sweep's saved files: the cached demonstration pools and the per-job results. Nothing is
-# simulated or trained here.
+# This page sets the stage for the rest of the executable paper: the task
+# ({numref}`tab-sim`), the defects and what they look like ({numref}`fig-testbed-demos`), and the
+# sizes of this sweep ({numref}`tab-sweep`, {numref}`tab-pool-composition`). Everything on it is
+# read from a finished sweep's saved files: the cached demonstration pools and the per-job results.
+# Nothing is simulated or trained here.
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -12,17 +14,12 @@ OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTP
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-import seaborn as sns
-from IPython.display import Markdown, display
 
 from study import report
-from study.data import CLEAN, Dataset
+from study.data import CLEAN
 from study.sim import EE_POSITION, GRIPPER, GRIPPER_TARGET, OBJECT_POSITION, SimConfig
 
-sns.set_theme(style="whitegrid", context="notebook")
-OUTPUTS = report.resolve_outputs(OUTPUTS)
-results = report.load_results(OUTPUTS)
-display(Markdown(report.missing_note(results, OUTPUTS)))
+OUTPUTS, results = report.open_sweep(OUTPUTS)
 
 # %% [markdown]
 # ## The task
@@ -41,16 +38,18 @@ display(Markdown(report.missing_note(results, OUTPUTS)))
 
 # %%
 sim = SimConfig()
-pd.Series(
+constants = pd.Series(
     {
         "control step dt (s)": sim.dt,
         "horizon (steps)": sim.horizon,
-        "target centre (x, y) m": sim.goal,
+        "target centre (x, y) m": str(tuple(sim.goal)),
         "target radius (m)": sim.goal_radius,
         "object-position noise sd (m)": sim.obs_noise,
     },
     name="value",
 ).to_frame()
+constants.index.name = "constant"
+report.table(constants.astype(str), "tab-sim", "The simulated task's constants (`SimConfig`)")
 
 # %% [markdown]
 # ## Defects, metrics and the two scores of a metric
@@ -70,29 +69,28 @@ pd.Series(
 #   from it, train a behaviour-cloning MLP, and count successes over fresh rollouts.
 #
 # Two references frame the downstream number: the *oracle* keeps exactly the clean demos, *none*
-# trains on the contaminated pool as it is. The sizes of this sweep:
+# trains on the contaminated pool as it is. The sizes of this sweep are in {numref}`tab-sweep`.
 
 # %%
-pd.Series(report.run_info(OUTPUTS, results), name="this sweep").astype(str).to_frame()
+sizes = pd.Series(report.run_info(OUTPUTS, results), name="this sweep").astype(str).to_frame()
+sizes.index.name = "quantity"
+report.table(sizes, "tab-sweep", "The sizes of this sweep, read from its results table")
 
 # %% [markdown]
 # ## What the defects look like
 #
-# One demonstration of each kind, taken from the cached pools of this sweep. Left: the top-down path
-# of the gripper (line) and the block (dots) with the target disc. Middle: heights over time.
-# Right: gripper closure and its commanded target. The shaded band (and the thick segment on the
-# path) is the span the injector touched; for truncation it is the part that was cut off.
+# {numref}`fig-testbed-demos` shows one demonstration of each kind, taken from the cached pools of
+# this sweep.
 
 
 # %%
-def pick_examples(outputs):
-    """First demo of each label (clean, then every injector) across the regimes' cached pools."""
+def pick_examples(outputs, results):
+    """First demo of each label (clean, then every injector) across the pools the regimes' jobs used."""
     picks = []
     for regime in report.REGIMES:
-        path = report.find_pool(outputs, regime)
-        if path is None:
+        pool = report.job_pool(outputs, results, regime)
+        if pool is None:
             continue
-        pool = Dataset.load(path)
         wanted = ([CLEAN] if not picks else []) + list(report.DEFECTS[regime])
         for name in wanted:
             demo = next((d for d in pool.demos if pool.labels[d.demo_id].defect == name), None)
@@ -134,7 +132,7 @@ def draw_demo(axes, title, demo, label, sim):
             ax.axvspan(label.start * sim.dt, label.stop * sim.dt, color="tab:red", alpha=0.12)
 
 
-examples = pick_examples(OUTPUTS)
+examples = pick_examples(OUTPUTS, results)
 if examples:
     fig, grid = plt.subplots(len(examples), 3, figsize=(12, 2.6 * len(examples)), squeeze=False)
     for row, (title, demo, label) in zip(grid, examples, strict=True):
@@ -145,19 +143,29 @@ else:
     fig, ax = plt.subplots(figsize=(6, 2))
     report.note_figure(ax, f"no cached demo pools under {OUTPUTS}/cache/datasets")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "testbed_demos")
-plt.show()
+report.figure(fig, OUTPUTS, "testbed_demos")
+
+# %% [markdown]
+# :::{glue:figure} testbed_demos
+# :name: fig-testbed-demos
+#
+# One demonstration of each kind. Left: the top-down path of the gripper (line) and the block
+# (dots) with the target disc. Middle: heights over time. Right: gripper closure and its commanded
+# target. The shaded band (and the thick segment on the path) is the span the injector touched; for
+# truncation it is the part that was cut off.
+# :::
 
 # %% [markdown]
 # ## Composition of the pools
 #
-# How many demonstrations of each kind a pool of this sweep holds (one seed per regime).
+# How many demonstrations of each kind a pool of this sweep holds ({numref}`tab-pool-composition`).
 
 # %%
 counts = {}
 for regime in report.REGIMES:
-    path = report.find_pool(OUTPUTS, regime)
-    if path is not None:
-        pool = Dataset.load(path)
+    pool = report.job_pool(OUTPUTS, results, regime)
+    if pool is not None:
         counts[regime] = pd.Series([pool.labels[i].defect for i in pool.ids]).value_counts()
-pd.DataFrame(counts).fillna(0).astype(int) if counts else Markdown("_No cached pools found._")
+composition = pd.DataFrame(counts).fillna(0).astype(int) if counts else pd.DataFrame()
+composition.index.name = "kind"
+report.table(composition, "tab-pool-composition", "Demonstrations of each kind in one pool per regime")

@@ -1,11 +1,14 @@
 # %% [markdown]
-# # 1 · Detection: does a metric tell defective demos from clean ones?
+# # Detection: does a metric tell defective demos from clean ones?
 #
 # For every metric, regime and seed the sweep stored the AUROC of the metric's quality score
 # against the hidden clean/defective label (clean = positive; 0.5 = chance; below 0.5 = the metric
 # ranks defective demos as *better*). The paper reports that no metric is good in both regimes.
-# Here we recompute its Tables I and II and its Figure 1 from our own sweep, with the paper's
-# numbers (from `study/reference.py`) beside ours.
+# Here we recompute its Tables I and II ({numref}`tab-auroc-subtle`, {numref}`tab-auroc-structural`)
+# and its Figure 1 ({numref}`fig-auroc`) from our own sweep, with the paper's numbers (from
+# `study/report/reference.py`) beside ours. If the sweep also ran the policy-aware metrics
+# (`+experiment=policy_aware`: BC loss, policy disagreement, DemInf, Demo-SCORE), they appear after
+# the paper's seven, marked as a third family beside "action-only" and "state-aware".
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -17,36 +20,47 @@ from IPython.display import Markdown, display
 
 from study import report
 
-sns.set_theme(style="whitegrid", context="notebook")
-OUTPUTS = report.resolve_outputs(OUTPUTS)
-results = report.load_results(OUTPUTS)
-display(Markdown(report.missing_note(results, OUTPUTS)))
+OUTPUTS, results = report.open_sweep(OUTPUTS)
 
 # %% [markdown]
-# ## Table I — subtle perturbations
+# ## Does it reproduce here?
+# The paper's claims this page bears on, checked from this sweep (rules and thresholds:
+# {doc}`05_claims`). The sentences are built from the computed verdicts, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ["C1", "C2", "C3", "C4", "C10"])))
+
+# %% [markdown]
+# ## Subtle perturbations (the paper's Table I)
 # Mean ± sd over seeds (population sd, as in the paper); rows in the paper's order.
 
 # %%
 table1 = report.comparison_table(results, "auroc", "subtle")
-report.shown(table1)
+report.table(
+    report.shown(table1), "tab-auroc-subtle", "Detection AUROC on the subtle regime, ours beside the paper's"
+)
 
 # %% [markdown]
-# ## Table II — structural defect
+# ## The structural defect (the paper's Table II)
 
 # %%
 table2 = report.comparison_table(results, "auroc", "structural")
-report.shown(table2)
+report.table(
+    report.shown(table2),
+    "tab-auroc-structural",
+    "Detection AUROC on the structural regime, ours beside the paper's",
+)
 
 # %% [markdown]
-# ## Figure 1 — AUROC by metric and regime
-# Bars are our seed means with the seed sd as error bars; black diamonds mark the paper's values;
-# the dashed line is chance.
+# ## AUROC by metric and regime (the paper's Figure 1)
+# {numref}`fig-auroc` puts both regimes side by side.
 
 # %%
-detect = results[results["metric"].isin(report.DETECTORS)].dropna(subset=["auroc"]).copy()
+keys = list(report.reported_detectors(results))  # the paper's seven, then any other metric run
+detect = results[results["metric"].isin(keys)].dropna(subset=["auroc"]).copy()
 detect["label"] = detect["metric"].map(report.LABELS)
-order = [report.LABELS[m] for m in report.DETECTORS]
-fig, ax = plt.subplots(figsize=(9, 4))
+order = [report.LABELS[m] for m in keys]
+fig, ax = plt.subplots(figsize=(9 + 0.6 * (len(keys) - 7), 4))
 if detect.empty:
     report.note_figure(ax, "no detection results in this sweep")
 else:
@@ -64,7 +78,7 @@ else:
     paper = [
         (report.LABELS[m], r, v.mean)
         for r in report.REGIMES
-        for m in report.DETECTORS
+        for m in keys
         if (v := report.ref.reference("auroc", r, m)) is not None
     ]
     width = 0.8 / len(report.REGIMES)
@@ -84,29 +98,45 @@ else:
     ax.set_xlabel("")
     ax.set_ylabel("AUROC (clean = positive)")
     ax.legend(loc="upper right", fontsize=9)
+    report.mark_families(ax, keys)
     plt.setp(ax.get_xticklabels(), rotation=20, ha="right")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "fig1_auroc")
-plt.show()
+report.figure(fig, OUTPUTS, "fig1_auroc")
+
+# %% [markdown]
+# :::{glue:figure} fig1_auroc
+# :name: fig-auroc
+#
+# Detection AUROC by metric and regime. Bars are our seed means with the seed sd as error bars;
+# black diamonds mark the paper's values; the dashed line is chance.
+# :::
 
 # %% [markdown]
 # ## Which metrics flip between regimes?
-# The sign of (AUROC − 0.5) in each regime, from our means; "flips" marks a metric that is on the
-# useful side of chance in one regime and on the inverted side in the other.
+# {numref}`tab-auroc-flips` gives the sign of (AUROC − 0.5) in each regime, from our means; "flips"
+# marks a metric that is on the useful side of chance in one regime and on the inverted side in the
+# other.
 
 # %%
 wide = report.summary(results, "auroc").pivot(index="metric", columns="regime", values="mean")
-wide = wide.reindex([m for m in report.DETECTORS if m in wide.index])
+wide = wide.reindex([m for m in keys if m in wide.index])
 if not wide.empty and set(report.REGIMES) <= set(wide.columns):
     wide["flips"] = (wide["subtle"] - 0.5) * (wide["structural"] - 0.5) < 0
     wide["useful in both (> 0.6)"] = (wide[list(report.REGIMES)] > report.CLEAR_DETECTOR).all(axis=1)
-    display(wide.rename(index=report.LABELS).round(3))
+    wide.insert(0, "family", [report.family_of(m) for m in wide.index])
+    display(
+        report.table(
+            wide.rename(index=report.LABELS),
+            "tab-auroc-flips",
+            "Mean AUROC per regime, and whether a metric flips sides of chance between them",
+        )
+    )
     both = [report.LABELS[m] for m in wide.index[wide["useful in both (> 0.6)"]]]
     display(
         Markdown(
             "Metrics above the clear-detector line in both regimes: "
             + (", ".join(both) if both else "none")
-            + " (the paper found none)."
+            + " (the paper found none among its seven)."
         )
     )
 else:
@@ -114,14 +144,19 @@ else:
 
 # %% [markdown]
 # ## Per-defect AUROC, subtle regime
-# Clean demos against each injector's demos alone: which perturbation each metric actually sees.
+# Clean demos against each injector's demos alone ({numref}`tab-per-defect`): which perturbation
+# each metric actually sees.
 
 # %%
-report.per_defect_table(results, "subtle")
+report.table(
+    report.per_defect_table(results, "subtle"),
+    "tab-per-defect",
+    "Subtle regime: AUROC of clean demos against each injector's demos alone",
+)
 
 # %% [markdown]
 # ## ROC curves from the per-demo scores
-# From each job's `scores.csv` (one thin line per seed); the diagonal is chance.
+# {numref}`fig-roc` draws them from each job's `scores.csv`.
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=True)
@@ -141,11 +176,15 @@ for ax, regime in zip(axes, report.REGIMES, strict=True):
     ax.legend(fontsize=8, loc="lower right")
 axes[0].set_ylabel("true-positive rate (clean kept)")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "roc_curves")
-plt.show()
+report.figure(fig, OUTPUTS, "roc_curves")
 
 # %% [markdown]
-# The detection claims (C1–C4, C10) are checked with confidence intervals in notebook 5.
+# :::{glue:figure} roc_curves
+# :name: fig-roc
+#
+# ROC curves of every detector, one thin line per seed, clean demos as the positive class; the
+# diagonal is chance.
+# :::
 
 
 # %% [markdown]
@@ -162,11 +201,3 @@ plt.show()
 #   sequence of reaches with pauses; tremor and noise fill the pauses, which raises the spectrum's
 #   low-frequency peak and shortens the adaptive cut-off, so SPARC calls the perturbed demos
 #   *smoother*. Truncation removes sub-movements and scores as smoother too.
-
-# %% [markdown]
-# ## Does it reproduce here?
-# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
-# The sentences are built from the computed verdicts, never typed.
-
-# %%
-display(Markdown(report.verdict_note(results, ["C1", "C2", "C3", "C4", "C10"])))

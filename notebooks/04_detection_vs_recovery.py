@@ -1,10 +1,11 @@
 # %% [markdown]
-# # 4 · Detecting a defect is not the same as recovering from it
+# # Detecting a defect is not the same as recovering from it
 #
 # A metric can rank defective demos low and still yield a weak policy: what matters downstream is
 # which demos it removes and how many clean ones go with them. The paper's Figure 3 puts structural
-# detection (AUROC) against structural success; here is ours, then the share of the
-# oracle-vs-contaminated gap each metric recovers in each regime.
+# detection (AUROC) against structural success; here is ours ({numref}`fig-auroc-vs-success`), then
+# the share of the oracle-vs-contaminated gap each metric recovers in each regime
+# ({numref}`tab-gap-recovered`).
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -17,33 +18,37 @@ from IPython.display import Markdown, display
 
 from study import report
 
-sns.set_theme(style="whitegrid", context="notebook")
-OUTPUTS = report.resolve_outputs(OUTPUTS)
-results = report.load_results(OUTPUTS)
-display(Markdown(report.missing_note(results, OUTPUTS)))
+OUTPUTS, results = report.open_sweep(OUTPUTS)
 
 # %% [markdown]
-# ## Figure 3 — structural AUROC vs success
-# One point per metric at its seed means; error bars are the seed sd on both axes. Hollow gray
-# markers are the paper's values. Dashed lines: our oracle (green) and no-curation (gray) success.
+# ## Does it reproduce here?
+# The paper's claim this page bears on, checked from this sweep (rules and thresholds:
+# {doc}`05_claims`). The sentence is built from the computed verdict, never typed.
+
+# %%
+display(Markdown(report.verdict_note(results, ["C9"])))
+
+# %% [markdown]
+# ## Structural AUROC against success (the paper's Figure 3)
 
 # %%
 auroc = report.summary(results, "auroc").query("regime == 'structural'").set_index("metric")
 success = report.summary(results, "success").query("regime == 'structural'").set_index("metric")
 both = auroc.add_suffix("_auroc").join(success.add_suffix("_success"), how="inner")
-both = both.loc[[m for m in report.DETECTORS if m in both.index]]
+detectors = report.reported_detectors(results)  # the paper's seven, then any other metric run
+both = both.loc[[m for m in detectors if m in both.index]]
 fig, ax = plt.subplots(figsize=(7, 5))
 if both.empty:
     report.note_figure(ax, "no structural jobs with both AUROC and success")
 else:
-    palette = dict(zip(report.DETECTORS, sns.color_palette("tab10"), strict=False))
+    palette = dict(zip(detectors, sns.color_palette("tab20"), strict=False))
     for i, (metric, row) in enumerate(both.sort_values("mean_auroc").iterrows()):
         ax.errorbar(
             row["mean_auroc"],
             row["mean_success"],
             xerr=row["sd_auroc"],
             yerr=row["sd_success"],
-            fmt="o",
+            fmt=report.FAMILY_MARKERS[report.family_of(metric)],
             color=palette[metric],
             capsize=3,
         )
@@ -62,12 +67,22 @@ else:
             ax.axhline(success.loc[metric, "mean"], ls="--", color=color, lw=1.2, label=report.LABELS[metric])
     ax.axvline(0.5, ls=":", color="0.6", lw=1)
     ax.scatter([], [], marker="o", facecolors="none", edgecolors="0.5", label="paper")
+    for name in dict.fromkeys(report.family_of(m) for m in both.index):  # marker shape = family
+        ax.scatter([], [], marker=report.FAMILY_MARKERS[name], color="0.3", label=name)
     ax.set_xlabel("detection AUROC (structural)")
     ax.set_ylabel("success (%) (structural)")
     ax.legend(fontsize=9, loc="best")
 fig.tight_layout()
-report.save_figure(fig, OUTPUTS, "fig3_auroc_vs_success")
-plt.show()
+report.figure(fig, OUTPUTS, "fig3_auroc_vs_success")
+
+# %% [markdown]
+# :::{glue:figure} fig3_auroc_vs_success
+# :name: fig-auroc-vs-success
+#
+# Structural regime: detection AUROC against success, one point per metric at its seed means, with
+# the seed sd on both axes. Hollow gray markers are the paper's values; dashed lines: our oracle
+# (green) and no-curation (gray) success.
+# :::
 
 # %% [markdown]
 # ## Gap recovered
@@ -84,8 +99,14 @@ view = gaps.assign(
     ),
     paper=gaps["paper"].round(2),
 )
-view.pivot(index="label", columns="regime", values=["ours", "ci", "paper"]).reindex(
-    [report.LABELS[m] for m in report.DETECTORS]
+wide = view.pivot(index=["family", "label"], columns="regime", values=["ours", "ci", "paper"])
+wide = wide.reindex([(report.family_of(m), report.LABELS[m]) for m in detectors])
+wide.index.names = ["family", "metric"]
+report.table(
+    wide,
+    "tab-gap-recovered",
+    "Share of the oracle-vs-none gap each metric recovers, per regime, ours (with a 95% CI) and the paper's",
+    digits=2,
 )
 
 # %% [markdown]
@@ -98,8 +119,8 @@ if len(both) >= 3 and both["mean_auroc"].nunique() > 1 and both["mean_success"].
     display(
         Markdown(
             f"Spearman ρ over {len(both)} metrics: **{rho:.2f}**. A high ρ alone would not settle "
-            "the question: claim C9 in notebook 5 asks whether metrics with *similar* AUROC "
-            "recover *different* shares."
+            "the question: claim C9 ({ref}`C9 <claim-c9>`) asks whether metrics with *similar* "
+            "AUROC recover *different* shares."
         )
     )
 else:
@@ -107,9 +128,19 @@ else:
 
 
 # %% [markdown]
-# ## Does it reproduce here?
-# The paper's claims this page bears on, checked from this sweep (rules and thresholds: notebook 5).
-# The sentences are built from the computed verdicts, never typed.
+# ## The target: good in both regimes, under both judges
+# What the paper says no metric does (and issue 14 asks of the policy-aware ones): detection AUROC
+# ≥ 0.95 in the subtle *and* the structural regime, and at least 2/3 of the oracle-vs-contaminated
+# gap recovered downstream in both. Judged on seed means for every metric of this sweep; `margin`
+# is the smallest of the four (value − threshold), its CI from resampling seeds, `verdict` as for
+# the claims (yes: the CI lies above 0).
 
 # %%
-display(Markdown(report.verdict_note(results, ["C9"])))
+target = report.target_table(results)
+display(Markdown(report.target_note(target, report.oracle_gaps(results))))
+report.table(
+    target.drop(columns="key").set_index(["family", "metric"]),
+    "tab-target",
+    "The target: AUROC >= 0.95 and >= 2/3 of the gap recovered in both regimes, per metric",
+    digits=3,
+)

@@ -12,13 +12,22 @@ from torch import nn
 from study.data.defects import DefectParams, make_dataset
 from study.data.demos import Dataset
 from study.learn.batched import StackedNet, train_policies
-from study.learn.policy import PolicyConfig, train_policy
+from study.learn.policy import PolicyConfig
+from study.learn.train import train_policy
 from study.sim.env import SimConfig
 
 from .conftest import SUBTLE
 
 # The paper's layer sizes and batch (the kernels must be the real ones); few steps, but two check blocks.
 CONFIG = {"steps": 105, "warmup_steps": 10}
+CHUNK = {"chunk": 10}  # the default learner (conf/policy/chunk.yaml): a 256 -> 70 output layer
+# Every other learner option, each through the stack: history frames with tanh, the EMA, the held-out
+# checkpoint (evaluated twice within the 105 steps and at the last one).
+OPTIONS = {
+    "history_tanh": {"history": 4, "tanh": True, **CHUNK},
+    "ema": {"ema_decay": 0.9, **CHUNK},
+    "holdout": {"holdout": 0.2, "eval_every": 40, **CHUNK},
+}
 
 
 @pytest.fixture(scope="module")
@@ -34,12 +43,14 @@ def _sets(pool: Dataset) -> list:
 def _same(a, b) -> bool:
     sa, sb = a.policy.state_dict(), b.policy.state_dict()
     weights = sa.keys() == sb.keys() and all(torch.equal(sa[k], sb[k]) for k in sa)
-    return weights and np.array_equal(a.losses, b.losses)
+    selection = a.selected_step == b.selected_step and np.array_equal(a.val_losses, b.val_losses)
+    return weights and selection and np.array_equal(a.losses, b.losses)
 
 
+@pytest.mark.parametrize("learner", [{}, CHUNK], ids=["mlp", "chunk"])
 @pytest.mark.parametrize("precision", ["fp32", "bf16"])
-def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str) -> None:
-    config = PolicyConfig(precision=precision, **CONFIG)
+def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str, learner: dict) -> None:
+    config = PolicyConfig(precision=precision, **CONFIG, **learner)
     sets, seeds = _sets(pool), [3, 1, 4]
     if precision == "fp32":  # the slower path: two are enough
         sets, seeds = sets[:2], seeds[:2]
@@ -50,6 +61,19 @@ def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str) -> N
     assert not torch.equal(stacked[0].policy.net[0].weight, stacked[1].policy.net[0].weight)
     if precision == "bf16":  # stack-mates and their order do not matter either
         assert _same(train_policies([sets[2], sets[0]], config, [seeds[2], seeds[0]])[1], stacked[0])
+
+
+@pytest.mark.parametrize("option", list(OPTIONS))
+def test_every_learner_option_trains_in_the_stack_as_alone(pool: Dataset, option: str) -> None:
+    config = PolicyConfig(precision="bf16", **CONFIG, **OPTIONS[option])
+    sets, seeds = _sets(pool)[:2], [3, 1]
+    stacked = train_policies(sets, config, seeds)
+    alone = [train_policy(demos, config, seed) for demos, seed in zip(sets, seeds, strict=True)]
+    assert all(_same(s, a) for s, a in zip(stacked, alone, strict=True))
+    if option == "holdout":  # each policy has its own split and checkpoints: 40, 80 and the last step
+        assert [len(s.val_losses) for s in stacked] == [3, 3]
+        assert {s.selected_step for s in stacked} <= {40, 80, 105}
+        assert not np.array_equal(stacked[0].val_losses, stacked[1].val_losses)
 
 
 def test_a_policy_with_fewer_samples_than_a_batch_trains_in_its_own_stack(pool: Dataset) -> None:

@@ -1,11 +1,14 @@
-"""End to end: a real smoke sweep through the CLI, then every notebook executed on it."""
+"""End to end: a real smoke sweep through the CLI, every notebook executed on it, the book built
+from them, and the book read in headless Chromium (the system package)."""
 
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -13,14 +16,19 @@ import nbformat
 import pandas as pd
 import pytest
 
+from study.pipeline import layout
 from study.pipeline.aggregate import aggregate
 from study.pipeline.config import PROJECT_ROOT
 from study.report import book as paper
+from study.report import browser
+from study.report.landing import BOX_CLASS
 
 pytestmark = pytest.mark.slow
 NOTEBOOKS = PROJECT_ROOT / "notebooks"
 SOURCES = sorted(p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.py"))
 FIGURES = ["fig1_auroc", "fig2_structural_success", "fig3_auroc_vs_success", "testbed_demos", "roc_curves"]
+FIGURES += ["instrument", "dose_response", "severity_auroc"]
+BOOK_BUDGET_S = 60.0  # the issue's bound: the book builds from the smoke sweep in under a minute
 
 
 def _env() -> dict[str, str]:
@@ -29,28 +37,54 @@ def _env() -> dict[str, str]:
     return env
 
 
+# The robustness experiments on a few of their cells (the full ones are hundreds of paper-scale
+# jobs): the paper-literal instrument's grid on two seeds, two injectors' dose curves at two rates
+# with their clean anchor, and three severity levels. Each leaves most of its grid missing on
+# purpose, so the pages must say what is missing and report the rest.
+ROBUSTNESS_SUBSETS = (
+    ("robustness", "+instrument=paper_literal", "seed=0,7"),
+    ("dose", "regime=tremor,early_release", "regime.contamination=0.2,0.6", "seed=0,1"),
+    ("dose", "regime=clean", "regime.contamination=0", "seed=0,1"),
+    ("severity", "+severity=early_release_0,early_release_4,tremor_0", "seed=0,1"),
+)
+
+
+def run_experiment(out: Path, experiment: str, *overrides: str) -> subprocess.CompletedProcess:
+    """`python -m study.pipeline.run -m +experiment=...` at smoke scale into `out`."""
+    cmd = [sys.executable, "-m", "study.pipeline.run", "-m", f"+experiment={experiment}", *overrides]
+    cmd += ["scale=smoke", "rerun=off", f"paths.outputs={out}", "hydra.launcher.n_jobs=2"]
+    return subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
+
+
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One real smoke sweep of the paper grid (about a minute on two cores), shared by this module."""
+    """One real smoke sweep of the paper grid, then of the policy-aware metrics and of a few cells of
+    each robustness experiment into the same outputs (a few minutes on two cores), shared by this module."""
     out = tmp_path_factory.mktemp("sweep")
-    cmd = [
-        sys.executable,
-        "-m",
-        "study.pipeline.run",
-        "-m",
-        "+experiment=paper",
-        "scale=smoke",
-        "rerun=off",
-        f"paths.outputs={out}",
-        "hydra.launcher.n_jobs=2",
-    ]
-    run = subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
-    if run.returncode != 0:  # some job failed: the notebooks must still report on the rest
-        warnings.warn(f"smoke sweep exited {run.returncode}: {run.stderr[-400:]}", stacklevel=1)
+    for experiment, *overrides in (("paper",), ("policy_aware",), *ROBUSTNESS_SUBSETS):
+        run = run_experiment(out, experiment, *overrides)
+        if run.returncode != 0:  # some job failed: the notebooks must still report on the rest
+            warnings.warn(f"smoke sweep exited {run.returncode}: {run.stderr[-400:]}", stacklevel=1)
     aggregate(out)  # the sweep's own callback does not run if hydra aborted early
     table = pd.read_parquet(out / "results.parquet")
     assert len(table) > 0, run.stderr[-2000:]
     return out
+
+
+@pytest.fixture(scope="module")
+def book(sweep: Path) -> tuple[Path, subprocess.CompletedProcess, float]:
+    """`python -m study.report.book` on the sweep, as `make notebooks` runs it: (html dir, run, s)."""
+    started = time.perf_counter()
+    run = subprocess.run(
+        [sys.executable, "-m", "study.report.book", "--outputs", str(sweep)],
+        cwd=PROJECT_ROOT,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert run.returncode == 0, run.stdout + run.stderr[-3000:]
+    return layout.book_html_dir(sweep), run, time.perf_counter() - started
 
 
 def _outputs_text(nb: nbformat.NotebookNode) -> str:
@@ -62,30 +96,112 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
     return "\n".join(chunks)
 
 
-def test_every_notebook_executes_and_exports(sweep: Path) -> None:
-    run = subprocess.run(
-        [sys.executable, "-m", "study.report.book", "--outputs", str(sweep)],
-        cwd=PROJECT_ROOT,
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=900,
+def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # noqa: ANN001
+    html, run, seconds = book
+    assert len(SOURCES) == 9
+    # a sweep without an instrument check: page 6 says so instead of failing
+    assert "No instrument check found" in _outputs_text(
+        nbformat.read(layout.book_source_dir(sweep) / "06_instrument.ipynb", as_version=4)
     )
-    assert run.returncode == 0, run.stdout + run.stderr[-3000:]
-    assert len(SOURCES) == 6
+    assert run.stdout.strip().splitlines()[-1] == str(html / "index.html")  # make paper ends with it
+    assert "0 warning(s)" in run.stdout, run.stderr[-3000:]  # every label the prose points at exists
+    built = float(re.search(r"book built in ([\d.]+) s", run.stdout).group(1))
+    # the Sphinx build itself; executing the notebooks adds ~30 s on an idle 2-core machine, more
+    # on a shared one, so the whole run is printed rather than held to the bound
+    assert built < BOOK_BUDGET_S, f"the book took {built:.0f} s to build ({seconds:.0f} s with the notebooks)"
+    print(f"notebooks + book: {seconds:.1f} s, of which the book {built:.1f} s")
     for stem in SOURCES:
         assert f"{stem}: ok" in run.stdout
-        nb = nbformat.read(sweep / "paper" / f"{stem}.ipynb", as_version=4)
+        nb = nbformat.read(layout.book_source_dir(sweep) / f"{stem}.ipynb", as_version=4)
         assert not [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
-        assert (sweep / "paper" / f"{stem}.html").stat().st_size > 10_000
-    index = (sweep / "paper" / "index.html").read_text()
-    assert all(f'href="{stem}.html"' in index for stem in SOURCES)
+        assert (html / f"{stem}.html").stat().st_size > 10_000
+    index = (html / "index.html").read_text()
+    assert all(f'href="{stem}.html"' in index for stem in SOURCES)  # one chapter per notebook, in order
+    assert [index.index(f'href="{stem}.html"') for stem in SOURCES] == sorted(
+        index.index(f'href="{stem}.html"') for stem in SOURCES
+    )
     for name in FIGURES:
         for ext in ("png", "pdf"):
             assert (sweep / "figures" / f"{name}.{ext}").stat().st_size > 0, name
-    claims = nbformat.read(sweep / "paper" / "05_claims.ipynb", as_version=4)
+    claims = nbformat.read(layout.book_source_dir(sweep) / "05_claims.ipynb", as_version=4)
     text = _outputs_text(claims)
     assert all(f"C{i}" in text for i in range(1, 11))
+    detection = _outputs_text(
+        nbformat.read(layout.book_source_dir(sweep) / "01_detection.ipynb", as_version=4)
+    )
+    assert "policy-aware" in detection and "Demo-SCORE" in detection  # the third family, beside the paper's
+    recovery = _outputs_text(
+        nbformat.read(layout.book_source_dir(sweep) / "04_detection_vs_recovery.ipynb", as_version=4)
+    )
+    assert "meet the target" in recovery or "meets the target" in recovery
+
+
+def _anchors(page: Path) -> set[str]:
+    return set(re.findall(r'id="([^"]+)"', page.read_text()))
+
+
+def test_the_claims_map_links_every_claim_to_its_page_and_figures(sweep: Path, book) -> None:  # noqa: ANN001
+    html, _, _ = book
+    from study import report
+
+    index = (html / "index.html").read_text()
+    table = index[index.index('id="tab-claims-map"') :].split("</table>")[0]
+    verdicts = report.check_claims(report.paper_grid(report.load_results(sweep)))
+    rows = table.split("<tr")[2:]  # after the header row
+    assert len(rows) == len(verdicts) == 10
+    for row, (_, claim) in zip(rows, verdicts.iterrows(), strict=True):
+        assert f"<strong>{claim['claim']}</strong>" in row and f"<strong>{claim['holds']}</strong>" in row
+        links = re.findall(r'href="([^"#]+)#([^"]+)"', row)
+        assert len(links) == 1 + len(claim["evidence"]), row  # the page, then each figure or table
+        assert links[0][1] == f"claim-{claim['claim'].lower()}"
+        for page, anchor in links:
+            assert anchor in _anchors(html / page), (claim["claim"], page, anchor)
+        assert re.search(r"(Figure|Table) \d+\.\d+", row)  # numbered, as the prose cites them
+
+
+FOLDED_JS = """(() => {
+  const box = document.querySelector('details.hide.above-input');
+  const code = box.querySelector('.cell_input, pre');
+  box.scrollIntoView({block: 'center'});
+  const r = box.querySelector('summary').getBoundingClientRect();
+  return {open: box.open, visible: code.checkVisibility(), text: code.innerText.length,
+          x: r.left + r.width / 2, y: r.top + r.height / 2};
+})()"""
+
+
+def test_the_book_reads_in_headless_chromium(sweep: Path, book) -> None:  # noqa: ANN001
+    """Every page renders without console errors or remote requests, every figure's image loads,
+    and a folded code cell opens on a real click."""
+    html, _, _ = book
+    try:
+        browser.find_chromium()
+    except browser.BrowserMissing as exc:
+        pytest.fail(f"{exc} (then rerun the tests)")
+    pages = ["index", *SOURCES]
+    with browser.chromium() as chrome:
+        for name in pages:
+            page = chrome.open((html / f"{name}.html").as_uri())
+            assert page.errors == [], (name, page.errors)
+            assert page.remote == [], (name, page.remote)  # offline: nothing but local files
+            assert page.broken_images == [], (name, page.broken_images)
+            assert chrome.evaluate(f"document.querySelectorAll('.{BOX_CLASS}').length") == 1, name
+            if name == "index":
+                continue
+            source = (layout.book_source_dir(sweep) / f"{name}.ipynb").read_text()
+            expected = source.count("{glue:figure}")
+            shown = [i for i in page.images if i["inFigure"]]
+            assert len(shown) == expected, (name, shown)
+            numbered = chrome.evaluate("document.querySelectorAll('figure .caption-number').length")
+            assert numbered == expected, name
+            assert chrome.evaluate("document.querySelectorAll('details.hide.above-input').length") > 0
+        chrome.open((html / "01_detection.html").as_uri())
+        before = chrome.evaluate(FOLDED_JS)
+        assert before["open"] is False and before["visible"] is False  # folded by default
+        chrome.click(before["x"], before["y"])
+        after = chrome.evaluate(FOLDED_JS)
+        assert after["open"] is True and after["visible"] is True and after["text"] > 0  # one click away
+        chrome.screenshot(sweep / "book.png")
+    assert (sweep / "book.png").stat().st_size > 10_000
 
 
 def test_claims_table_of_the_sweep_has_ten_rows(sweep: Path) -> None:
@@ -104,13 +220,20 @@ def test_a_notebook_reports_missing_jobs_instead_of_failing(sweep: Path, tmp_pat
         shutil.rmtree(partial / "runs" / "smoke" / job, ignore_errors=True)
     shutil.rmtree(partial / "runs" / "smoke" / "structural" / "alignment", ignore_errors=True)  # a metric
     aggregate(partial)
-    failed = paper.run_notebooks(partial, NOTEBOOKS, only=["01", "03", "05"])
-    assert failed == []
-    text = _outputs_text(nbformat.read(partial / "paper" / "05_claims.ipynb", as_version=4))
+    chapters = paper.run_notebooks(partial, NOTEBOOKS, only=["01", "03", "05"])
+    assert [c.stem for c in chapters if c.error] == []
+    text = _outputs_text(nbformat.read(layout.book_source_dir(partial) / "05_claims.ipynb", as_version=4))
     assert "job(s) missing" in text
     for job in gone:
         assert job in text
     assert "structural/alignment/seed=42" in text
+    built = paper.build_book(partial, chapters)  # a partial sweep still gives a book
+    from study import report
+
+    results = report.load_results(partial)
+    grid = len(report.expected_grid(results))
+    assert len(results) == grid - 6  # three jobs and a whole metric's three seeds are gone
+    assert f"{len(results)} finished of {grid} in the grid" in built.index.read_text()  # says what is missing
 
 
 def test_a_failing_notebook_is_named_and_exits_non_zero(
@@ -126,4 +249,44 @@ def test_a_failing_notebook_is_named_and_exits_non_zero(
     captured = capsys.readouterr()
     assert "00_ok: ok" in captured.out and "01_broken: FAILED" in captured.out
     assert "01_broken" in captured.err
-    assert (outputs / "paper" / "01_broken.html").exists()  # the partial run is still saved
+    page = layout.book_html_dir(outputs) / "01_broken.html"
+    assert "on purpose" in page.read_text()  # the book shows the error where it happened
+    assert captured.out.strip().splitlines()[-1] == str(layout.book_index(outputs))
+
+
+def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_resume(sweep: Path) -> None:
+    from study import report
+    from study.report import robustness
+
+    table = report.load_results(sweep, variant=None)
+    assert table["path"].is_unique  # no two jobs of the experiments share a folder
+    dose = robustness.dose_results(table)
+    assert (
+        len(dose) == 2 * 2 * 2 * 2 + 2 * 2
+    )  # 2 injectors x 2 rates x 2 conditions x 2 seeds, and the anchor
+    assert set(robustness.contamination_of(dose).round(2)) == {0.0, 0.2, 0.6}
+    literal = table[table["variant"] == "sim=default,policy=mlp"]
+    assert len(literal) == 2 * 9 * 2 and set(literal["policy"]) == {"mlp"}
+    severity = robustness.severity_results(table)
+    assert len(severity) == 3 * 7 * 2 and severity["success_rate"].isna().all()  # detect only: no policy
+    assert severity["variant"].str.contains("defects.release_x").any()
+
+    anchor = [sweep / p / layout.RESULT for p in dose.loc[dose["regime"] == "clean", "path"]]
+    stamps = [p.stat().st_mtime_ns for p in anchor]
+    again = run_experiment(sweep, *ROBUSTNESS_SUBSETS[2])
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert (again.stdout + again.stderr).count("already finished with this config, skipped") == len(anchor)
+    assert [p.stat().st_mtime_ns for p in anchor] == stamps
+
+
+def test_the_robustness_pages_report_what_is_there_and_what_is_missing(sweep: Path, book) -> None:  # noqa: ANN001
+    def page(stem: str) -> str:
+        return _outputs_text(nbformat.read(layout.book_source_dir(sweep) / f"{stem}.ipynb", as_version=4))
+
+    dose = page("07_dose")
+    assert "job(s) of `conf/experiment/dose.yaml` missing" in dose and "**tremor**" in dose
+    assert "This is also the structural regime's curve" in dose
+    severity = page("08_severity")
+    assert "of 1750 severity jobs finished" in severity and "**early_release**" in severity
+    claims = page("05_claims")
+    assert "paper_literal" in claims and "(2 seeds)" in claims and "(3 seeds)" in claims

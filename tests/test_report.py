@@ -22,7 +22,7 @@ def synthetic(auroc_wobble: float = 0.005, success_wobble: float = 0.5, scale: s
     """A full results table centred on the paper's numbers (60% subtle success where the paper has none)."""
     rows = []
     for regime in report.REGIMES:
-        for k, metric in enumerate(report.CONDITIONS):
+        for k, metric in enumerate(report.PAPER_CONDITIONS):
             sign = 1.0 if k % 2 else -1.0  # metrics wobble in opposite directions: differences vary by seed
             a = ref.reference("auroc", regime, metric)
             s = ref.reference("success", regime, metric)
@@ -220,17 +220,187 @@ def test_one_seed_is_always_inconclusive(results: pd.DataFrame) -> None:
     assert set(report.check_claims(one, n_boot=50)["holds"]) == {"inconclusive"}
 
 
-def test_claim_sentence_follows_the_verdict(results: pd.DataFrame) -> None:
-    row = report.check_claims(results, n_boot=100).iloc[0].copy()
-    assert "reproduces" in report.claim_sentence(row)
-    row["holds"] = "no"
-    assert "does not reproduce" in report.claim_sentence(row)
+def set_success(
+    table: pd.DataFrame, regime: str, metric: str, value: float, wobble: float = 1.0
+) -> pd.DataFrame:
+    """Success of one condition centred on `value`, with a per-seed spread of `wobble` points."""
+    out = table.copy()
+    pick = (out["regime"] == regime) & (out["metric"] == metric)
+    out.loc[pick, "success"] = value + wobble * out.loc[pick, "seed"].map(OFFSETS).astype(float)
+    return out
+
+
+def test_c5_fails_on_its_gap_even_when_the_share_cannot_be_evaluated(results: pd.DataFrame) -> None:
+    """The 3-seed case of the issue: no oracle-vs-none gap (CI wholly below the 5-point bar) and
+    an undefined recovered share. One condition clearly fails, so the claim is "no", and the
+    sentence names that condition and its CI instead of calling the claim inconclusive."""
+    table = set_success(results, "subtle", "oracle", 58.0, wobble=1.0)
+    table = set_success(table, "subtle", "none", 60.0, wobble=-1.0)  # a -2 point gap: no share
+    parts = report.check_claim_parts(table, n_boot=500).query("claim == 'C5'")
+    assert list(parts["holds"]) == ["no", "inconclusive"]
+    assert np.isnan(parts["ours"].iloc[1])
+    claims = report.check_claims(table, n_boot=500)
+    row = claims[claims["claim"] == "C5"].iloc[0]
+    assert row["holds"] == "no"
+    assert row["decided_by"] == parts["condition"].iloc[0]
+    sentence = report.claim_sentence(row)
+    assert "does not reproduce" in sentence and "clearly fails" in sentence
+    assert "inconclusive" not in sentence and "straddles" not in sentence
+    assert parts["condition"].iloc[0] in sentence  # the deciding condition, by name
+    ci_text = sentence.split("95% CI [")[1].split("]")[0]
+    lo, hi = (float(x) for x in ci_text.split(", "))
+    assert lo <= hi < 0  # the CI quoted is the failing condition's, and it lies below 0
+
+
+def test_conjunction_margin_is_a_three_valued_and() -> None:
+    margins = np.array(
+        [
+            [0.2, -0.1, np.nan, 0.3, np.nan],
+            [0.5, np.nan, 0.4, 0.1, np.nan],
+        ]
+    )
+    got = report.conjunction_margin(margins)
+    assert got[0] == 0.2 and got[1] == -0.1 and got[3] == 0.1  # smallest; a failure wins over NaN
+    assert np.isnan(got[2]) and np.isnan(got[4])  # holds so far, but one condition is unknown
+
+
+def test_c5_on_the_paper_seeds_is_no_when_every_resample_fails_one_way_or_the_other(
+    results: pd.DataFrame,
+) -> None:
+    """The 3-seed paper run: oracle below none on average (gap -17 points), so the share is
+    undefined on the seed means and in every resample without a positive gap; the resamples
+    with a gap have a share far below 0.5. Every resample fails a condition: the verdict is "no"."""
+    table = results.copy()
+    per_seed = {"oracle": (60.0, 20.0, 72.0), "none": (74.0, 68.0, 62.0), "iforest": (70.0, 16.0, 48.0)}
+    for metric, values in per_seed.items():
+        for seed, value in zip((0, 7, 42), values, strict=True):
+            pick = (table["regime"] == "subtle") & (table["metric"] == metric) & (table["seed"] == seed)
+            table.loc[pick, "success"] = value
+    claims = report.check_claims(table, n_boot=2000)
+    row = claims[claims["claim"] == "C5"].iloc[0]
+    assert row["holds"] == "no" and row["ci_high"] <= 0 and np.isfinite(row["ours"])
+    sentence = report.claim_sentence(row)
+    assert "does not reproduce" in sentence and "cannot be evaluated" not in sentence
+    assert "oracle − none success gap" in sentence  # the weakest condition on the seed means
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda t: t,
+        lambda t: set_auroc(t, "subtle", "iforest", 0.5),
+        lambda t: set_auroc(t, "structural", "knn", 0.62),
+        lambda t: set_success(set_success(t, "subtle", "oracle", 58.0), "subtle", "none", 60.0),
+        lambda t: set_success(t, "structural", "knn", 40.0),
+        lambda t: t[~((t["regime"] == "structural") & (t["metric"] == "alignment"))],
+        lambda t: t[t["seed"] == 42],
+    ],
+    ids=["paper-like", "iforest-chance", "knn-borderline", "no-subtle-gap", "knn-none", "gone", "one-seed"],
+)
+def test_every_verdict_agrees_with_its_sentence(results: pd.DataFrame, change) -> None:  # noqa: ANN001
+    table = change(results)
+    claims = report.check_claims(table, n_boot=300)
+    parts = report.check_claim_parts(table, n_boot=300)
+    seen = set()
+    for _, row in claims.iterrows():
+        cid, sentence = row["claim"], report.claim_sentence(row)
+        seen.add(row["holds"])
+        verb = {"yes": " reproduces:", "no": " does not reproduce:", "inconclusive": " is inconclusive:"}
+        assert verb[row["holds"]] in sentence, (cid, sentence)
+        assert [v for k, v in verb.items() if k != row["holds"] and v in sentence] == [], sentence
+        own = parts[parts["claim"] == cid]["holds"]
+        if "no" in set(own):  # a conjunction that clearly fails one condition is "no"
+            assert row["holds"] == "no", (cid, sentence)
+        if row["holds"] == "yes":
+            assert row["ci_low"] > 0 and set(own) == {"yes"}, (cid, sentence)
+        if row["holds"] == "no":
+            assert "at or below 0" in sentence and "straddles" not in sentence, sentence
+    assert seen  # at least one verdict was checked
+
+
+def test_verdict_note_anchors_each_claim_and_links_its_evidence(results: pd.DataFrame) -> None:
+    note = report.verdict_note(results, ["C1", "C5"])
+    assert note.startswith("(claim-c1)=\n**C1**") and "\n\n(claim-c5)=\n**C5**" in note
+    assert "{numref}`fig-auroc`" in note and "{numref}`tab-gap-subtle`" in note
+    assert "(claim-" not in report.verdict_note(results, ["C1"], anchor=False)
+    assert all(c.evidence for c in report.claims())  # every claim points at what shows it
+
+
+# ---------------------------------------------------------------- the policy-aware family beside the paper's
+
+
+def with_policy_aware(table: pd.DataFrame, auroc: float = 0.99, success: float = 0.62) -> pd.DataFrame:
+    """The synthetic table plus bc_loss and demo_score rows on every regime and seed."""
+    extra = []
+    for metric in ("bc_loss", "demo_score"):
+        rows = table[table["metric"] == "knn"].copy()
+        extra.append(rows.assign(metric=metric, auroc=auroc, success_rate=success))
+    return pd.concat([table, *extra], ignore_index=True)
+
+
+def test_a_paper_only_sweep_reports_exactly_the_papers_rows(results: pd.DataFrame) -> None:
+    assert report.reported_detectors(results) == report.PAPER_DETECTORS
+    table = report.comparison_table(results, "auroc", "subtle")
+    assert sorted(table["key"]) == sorted(report.PAPER_DETECTORS)
+    assert set(table["family"]) == {"action-only", "state-aware"}
+
+
+def test_policy_aware_metrics_are_reported_beside_the_paper_as_a_third_family(tmp_path: Path) -> None:
+    table = as_loaded(with_policy_aware(synthetic()), tmp_path)
+    assert report.reported_detectors(table) == (*report.PAPER_DETECTORS, "bc_loss", "demo_score")
+    auroc = report.comparison_table(table, "auroc", "structural").set_index("key")
+    assert auroc.loc["demo_score", "family"] == "policy-aware" and auroc.loc["demo_score", "paper"] == "—"
+    assert auroc.loc["demo_score", "ours"].startswith("0.990")
+    assert "family" in report.shown(report.comparison_table(table, "success", "subtle")).columns
+    gaps = report.gap_table(table).set_index(["regime", "metric"])
+    assert gaps.loc[("structural", "bc_loss"), "family"] == "policy-aware"
+    assert len(report.expected_grid(table)) == 2 * 11 * 3 and report.missing_jobs(table, tmp_path).empty
+
+
+def test_the_papers_claims_ignore_a_better_policy_aware_metric(tmp_path: Path) -> None:
+    # bc_loss at AUROC 0.99 beats iforest on subtle; C1 is about the paper's seven and still holds.
+    (tmp_path / "plain").mkdir()
+    table = as_loaded(with_policy_aware(synthetic()), tmp_path)
+    assert (
+        report.comparison_table(table, "auroc", "subtle").set_index("key").loc["bc_loss", "ours_mean"] > 0.97
+    )
+    assert verdicts(table) == verdicts(as_loaded(synthetic(), tmp_path / "plain"))
+
+
+def test_the_target_is_met_only_by_a_metric_good_in_both_regimes_and_both_judges(tmp_path: Path) -> None:
+    def target(auroc: float, success: float, folder: str) -> pd.DataFrame:
+        (tmp_path / folder).mkdir()
+        table = as_loaded(with_policy_aware(synthetic(), auroc, success), tmp_path / folder)
+        return report.target_table(table, n_boot=200).set_index("key")
+
+    # Oracle / none success: 72.0 / 55.3 on subtle, 62.7 / 36.0 on structural (the paper's).
+    good = target(0.99, 0.70, "good")  # recovers (70 - 55.3) / 16.7 = 0.88 and (70 - 36) / 26.7 > 1
+    assert good.loc["bc_loss", "recovered subtle"] == pytest.approx((70 - 55.3) / (72 - 55.3))
+    assert good.loc["bc_loss", "meets"] and good.loc["bc_loss", "verdict"] == "yes"
+    assert not good.loc[list(report.PAPER_DETECTORS), "meets"].any()  # the paper: no metric does
+    assert "2 of 9 metrics meet the target" in report.target_note(good.reset_index())
+    assert not target(0.94, 0.70, "detects_less")["meets"].any()  # AUROC below 0.95
+    weak = target(0.99, 0.62, "recovers_less")  # subtle: (62 - 55.3) / 16.7 = 0.40 < 2/3
+    assert not weak["meets"].any()
+    assert "No metric meets the target" in report.target_note(weak.reset_index())
+
+
+def test_the_target_note_says_when_a_regime_has_no_gap_to_recover(tmp_path: Path) -> None:
+    table = synthetic()
+    flat = (table["regime"] == "subtle") & (table["metric"] == "oracle")
+    table.loc[flat, "success_rate"] = 0.50  # below no curation's 55.3%: no subtle gap
+    table = as_loaded(with_policy_aware(table, 0.99, 0.70), tmp_path)
+    target = report.target_table(table, n_boot=50)
+    assert not target["meets"].any() and target["recovered subtle"].isna().all()
+    note = report.target_note(target, report.oracle_gaps(table))
+    assert "No metric meets the target" in note and "On subtle the oracle does not beat no curation" in note
 
 
 # ---------------------------------------------------------------- headline
 
 
-README = "# demo\n\nintro\n\n<!-- headline:start -->\nold table\n<!-- headline:end -->\n\nrest\n"
+MAP = "<!-- claims-map:start -->\nold map\n<!-- claims-map:end -->\n"
+README = "# demo\n\nintro\n\n<!-- headline:start -->\nold table\n<!-- headline:end -->\n\n" + MAP + "\nrest\n"
 
 
 def test_headline_rewrites_only_the_block(tmp_path: Path) -> None:
@@ -240,8 +410,9 @@ def test_headline_rewrites_only_the_block(tmp_path: Path) -> None:
     assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme)]) == 0
     text = readme.read_text()
     assert text.startswith("# demo\n\nintro\n\n<!-- headline:start -->\n")
-    assert text.endswith("<!-- headline:end -->\n\nrest\n")
-    assert "old table" not in text
+    assert text.endswith("<!-- claims-map:end -->\n\nrest\n")
+    assert "old table" not in text and "old map" not in text
+    assert "| claim | default |" in text and "| C1: " in text and "(3 seeds)" in text  # the claims map
     row = "| kNN | 0.871 ± 0.004 | 0.871 ± 0.003 | 0.863 ± 0.004 | 0.863 ± 0.025 | 48.0 ± 0.4 | 48.0 ± 4.3 |"
     assert row in text
     assert "3 seed(s)" in text and "scale `paper`" in text
@@ -261,5 +432,8 @@ def test_headline_refuses_smoke_and_missing_markers(
     readme.write_text("# no markers\n")
     assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme), "--allow-smoke"]) == 2
     assert "markers" in capsys.readouterr().err
+    readme.write_text(README.replace(MAP, ""))
+    assert headline.main(["--outputs", str(tmp_path), "--readme", str(readme), "--allow-smoke"]) == 2
+    assert "claims-map:start" in capsys.readouterr().err and readme.read_text() == README.replace(MAP, "")
     with pytest.raises(headline.HeadlineError):
         headline.rewrite("<!-- headline:end --> <!-- headline:start -->", "x")

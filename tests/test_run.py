@@ -50,10 +50,9 @@ def compose_cfg():
     return _compose
 
 
-def test_the_nine_conditions_exist() -> None:
-    assert METRICS == sorted(
-        ["smoothness", "entropy", "length", "iforest", "ensemble", "knn", "alignment", "oracle", "none"]
-    )
+def test_the_nine_conditions_and_the_policy_aware_metrics_exist() -> None:
+    paper = ["smoothness", "entropy", "length", "iforest", "ensemble", "knn", "alignment", "oracle", "none"]
+    assert METRICS == sorted([*paper, "bc_loss", "policy_disagreement", "deminf", "demo_score"])
 
 
 @pytest.mark.parametrize("metric", METRICS)
@@ -69,7 +68,15 @@ def test_every_metric_and_regime_composes_into_a_typed_job(
 
 
 @pytest.mark.parametrize(
-    "group", ["rerun=off", "rerun=save", "rerun=spawn", "scale=paper", "+experiment=paper"]
+    "group",
+    [
+        "rerun=off",
+        "rerun=save",
+        "rerun=spawn",
+        "scale=paper",
+        "+experiment=paper",
+        "+experiment=policy_aware",
+    ],
 )
 def test_other_groups_compose(compose_cfg, tmp_path: Path, group: str) -> None:
     spec = build_spec(compose_cfg(group), tmp_path)
@@ -236,7 +243,9 @@ def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
 
 def test_help_and_cfg_job_work() -> None:
     helped = cli("--help")
-    assert helped.returncode == 0 and "regime: structural, subtle" in helped.stdout
+    assert helped.returncode == 0
+    regimes = next(line for line in helped.stdout.splitlines() if line.startswith("regime: "))
+    assert {"structural", "subtle", "early_release"} <= set(regimes.removeprefix("regime: ").split(", "))
     shown = cli("--cfg", "job", "metric=knn", "regime=structural")
     assert shown.returncode == 0
     cfg = OmegaConf.create(shown.stdout)

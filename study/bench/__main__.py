@@ -13,6 +13,7 @@ import argparse
 import json
 import os
 import statistics
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -21,13 +22,21 @@ import numpy as np
 import pandas as pd
 import torch
 
+from study.bench.audit import bench as bench_audit
+from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
 from study.bench.metrics import bench as bench_metrics
-from study.bench.training import bench_group, bench_training, grid_estimates
+from study.bench.training import bench_group, bench_training, composed_defaults, grid_estimates
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
-from study.pipeline.config import project_path
+from study.learn.curation import CurationConfig
+from study.metrics import METRICS, PAPER_DETECTORS, POLICY_AWARE_METRICS
+from study.pipeline.config import ScaleConfig, project_path
+from study.pipeline.job import JobSpec, run_job
+from study.pipeline.layout import RECORDING
+from study.recording import RerunConfig
 from study.sim.env import PickPlaceEnv, SimConfig
 
 SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
+STRUCTURAL = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
 
 
 def median_seconds(fn: Callable[[], object], repeats: int) -> float:
@@ -57,6 +66,64 @@ def bench_sim(repeats: int) -> dict[str, float]:
     }
 
 
+def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
+    """Paper-scale structural/knn jobs with recording on, default testbed and learner; medians."""
+    sim, policy = composed_defaults()
+    results, sizes, cpu = [], [], []
+    for r in range(repeats):
+        with tempfile.TemporaryDirectory(dir=outputs) as tmp:
+            spec = JobSpec(
+                regime=STRUCTURAL,
+                metric_name="knn",
+                metric=METRICS["knn"](),
+                seed=42,
+                sim=sim,
+                defects=DefectParams(),
+                policy=policy,
+                scale=ScaleConfig(),
+                curation=CurationConfig(),
+                rerun=RerunConfig(),
+                out_dir=Path(tmp) / "job",
+                cache_dir=outputs / "cache",
+                config_hash=f"bench{r}",
+            )
+            started = time.process_time()
+            results.append(run_job(spec))
+            cpu.append(time.process_time() - started)  # on one thread: the job's time on an idle core
+            sizes.append((spec.out_dir / RECORDING).stat().st_size / 1e6)
+
+    def med(key: str) -> float:
+        return statistics.median(getattr(r, key) for r in results)
+
+    return {
+        "job_seconds": med("total_seconds"),
+        "job_cpu_seconds": statistics.median(cpu),
+        "job_train_plus_eval_seconds": statistics.median(r.train_seconds + r.eval_seconds for r in results),
+        "job_eval_seconds": med("eval_seconds"),
+        "eval_episodes": float(results[0].n_eval_large),
+        "recording_mb": statistics.median(sizes),
+        "recording_share_of_job": statistics.median(r.record_seconds / r.total_seconds for r in results),
+        "grid_minutes_estimate_2_cores": 54 * med("total_seconds") / 2 / 60,
+    }
+
+
+def run_audit_bench(outputs: Path, n_episodes: int) -> dict[str, object]:
+    """Seven audits per format of one simulated dataset, in a scratch folder removed afterwards."""
+    with tempfile.TemporaryDirectory(dir=outputs) as tmp:
+        table, costs = bench_audit(Path(tmp), n_episodes)
+    print(table.pivot(index="metric", columns="format", values="seconds").round(2).to_string())
+    totals = table.groupby("format")["seconds"].sum()
+    return {
+        "n_episodes": n_episodes,
+        **{f"{fmt}_all_metrics_seconds": float(v) for fmt, v in totals.items()},
+        **{
+            f"{fmt}_read_seconds": float(v)
+            for fmt, v in table.groupby("format")["read_seconds"].sum().items()
+        },
+        **costs,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -64,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--outputs", default="outputs/bench")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="skip the 100k-demo metric pool")
+    parser.add_argument("--audit-episodes", type=int, default=10_000, help="episodes of the audited dataset")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     os.environ.setdefault("RERUN_ANALYTICS", "0")
@@ -74,12 +142,23 @@ def main(argv: list[str] | None = None) -> int:
     print("== simulator (target: dataset < 1 s, batch speed-up >= 50x)")
     report["sim"] = bench_sim(args.repeats)
     print(json.dumps(report["sim"], indent=2))
-    print("== metrics (target: all seven on 400 demos < 2 s in total)")
+    print(
+        "== metrics (targets: the paper's seven on 400 demos < 2 s in total; "
+        f"each policy-aware one on 400 demos <= {POLICY_AWARE_BUDGET_SECONDS:g} s)"
+    )
     sizes = (400, 1000, 10000) if args.quick else (400, 1000, 10000, 100000)
     table = bench_metrics(sizes)
     print(table.pivot(index="metric", columns="n_demos", values="seconds").round(3).to_string())
-    report["metrics_400_total_seconds"] = float(table.loc[table.n_demos == 400, "seconds"].sum())
-    print(f"total on 400 demos: {report['metrics_400_total_seconds']:.3f} s")
+    at_400 = table[table.n_demos == 400].set_index("metric")
+    report["metrics_400_total_seconds"] = float(at_400.loc[list(PAPER_DETECTORS), "seconds"].sum())
+    report["policy_aware_400_seconds"] = {
+        k: {"wall": float(at_400.loc[k, "seconds"]), "cpu": float(at_400.loc[k, "cpu_seconds"])}
+        for k in POLICY_AWARE_METRICS
+    }
+    print(f"the paper's seven, total on 400 demos: {report['metrics_400_total_seconds']:.3f} s")
+    for name, seconds in report["policy_aware_400_seconds"].items():
+        verdict = "ok" if seconds["cpu"] <= POLICY_AWARE_BUDGET_SECONDS else "OVER BUDGET"
+        print(f"{name} on 400 demos: {seconds['cpu']:.1f} CPU s, {seconds['wall']:.1f} s wall ({verdict})")
     print("== matmul peaks and training (target: training >= 0.5 of the best matmul peak)")
     training = bench_training(args.repeats)
     report["peaks"] = training["peaks"]
@@ -88,12 +167,18 @@ def main(argv: list[str] | None = None) -> int:
     rows = pd.DataFrame(training["rows"]).T.rename_axis("precision x stack")
     print(rows.round(3).to_string())
     print(f"best matmul peak {training['best_peak_gflops']:.0f} GFLOP/s (CPU time, one thread)")
+    print("== paper-scale job (targets: train + eval <= 15 s, recording < 25 MB and < 10% of the job)")
+    report["job"] = bench_job(outputs, max(1, args.repeats // 2))
+    print(json.dumps(report["job"], indent=2))
     print("== paper-scale group: the 9 conditions of structural/seed=42, recording on (CPU s per job)")
     report["group"] = bench_group(outputs)
     print(json.dumps(report["group"], indent=2))
     print("== paper grid (54 jobs) on 2 cores, before (fp32, one policy per job) and after (stacks of 9)")
     report["grid"] = grid_estimates(training, report["group"])
     print(json.dumps(report["grid"], indent=2))
+    print(f"== audit (target: {args.audit_episodes} episodes through all seven metrics <= 60 s per format)")
+    report["audit"] = run_audit_bench(outputs, args.audit_episodes)
+    print(json.dumps(report["audit"], indent=2))
     (outputs / "bench.json").write_text(json.dumps(report, indent=2))
     print(f"written {outputs / 'bench.json'}")
     return 0

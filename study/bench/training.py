@@ -8,6 +8,7 @@ are interleaved so that a busy spell slows every row alike.
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import tempfile
 import time
@@ -26,6 +27,7 @@ from study.metrics import CONDITIONS, DETECTORS, build_metric
 from study.pipeline.config import ScaleConfig
 from study.pipeline.job import JobSpec, finish_job, prepare_job, train_jobs
 from study.pipeline.layout import RECORDING
+from study.pipeline.variant import default_choices
 from study.recording import RerunConfig
 from study.sim.env import SimConfig
 
@@ -33,6 +35,15 @@ GRID_JOBS, CORES = 54, 2
 BEFORE = ("fp32", 1)  # the training before stacking: fp32, one policy per job
 STACK = 9  # the 9 conditions of one (regime, seed)
 ROWS = [BEFORE, ("bf16", 1), ("fp32", STACK), ("bf16", STACK)]
+
+
+def composed_defaults() -> tuple[SimConfig, PolicyConfig]:
+    """The sim and policy conf/config.yaml's defaults list composes (what a default job runs)."""
+    from study.validate.grid import composed
+
+    choices = default_choices()
+    sim, policy, _, _ = composed(choices["sim"], choices["policy"], "paper")
+    return sim, policy
 
 
 def cpu_seconds(fn: Callable[[], object]) -> float:
@@ -62,30 +73,34 @@ def matmul_peaks(sizes: tuple[int, ...] = (1024, 2048), repeats: int = 5) -> dic
     return peaks
 
 
-def clean_sets(k: int, seed: int = 42) -> list:
+def clean_sets(k: int, sim: SimConfig, seed: int = 42) -> list:
     """k training sets of 150 demos drawn from one 400-demo pool (as k curation conditions would)."""
     pool = make_dataset(
-        RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4), DefectParams(), SimConfig(), 400, seed
+        RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4), DefectParams(), sim, 400, seed
     )
     rng = np.random.default_rng(seed)
     return [pool.by_id(sorted(rng.choice(pool.ids, 150, replace=False))) for _ in range(k)]
 
 
 def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
-    """CPU ms per policy-step of each (precision, stack size), as GFLOP/s and as a share of the best peak."""
-    sets = clean_sets(STACK)
+    """CPU ms per policy-step of each (precision, stack size), as GFLOP/s and as a share of the best peak.
+
+    The learner is the default one (conf/config.yaml's sim and policy)."""
+    sim, learner = composed_defaults()
+    sets = clean_sets(STACK, sim)
     rows = [r for r in ROWS if r[0] == "fp32" or has_amx_bf16()]
     times: dict[tuple[str, int], list[float]] = {row: [] for row in rows}
     peaks: list[dict[str, float]] = []
     for _ in range(repeats):
         peaks.append(matmul_peaks(repeats=2))
         for precision, k in rows:
-            config = PolicyConfig(steps=steps, precision=precision)
+            config = dataclasses.replace(learner, steps=steps, precision=precision)
             seconds = cpu_seconds(lambda c=config, k=k: train_policies(sets[:k], c, list(range(k))))
             times[(precision, k)].append(seconds / (steps * k))
     peak_values = {key: max(p[key] for p in peaks) for key in peaks[0]}
     best_peak = max(peak_values.values())
-    flops = 3 * MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), PolicyConfig()).flops_per_sample() * 512
+    net = MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), learner)  # history and chunk set its in/out sizes
+    flops = 3 * net.flops_per_sample() * learner.batch_size
     table = {}
     before = statistics.median(times[BEFORE])
     for (precision, k), values in times.items():
@@ -100,6 +115,7 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
 
 
 def _group_specs(outputs: Path, cache: Path, seed: int) -> list[JobSpec]:
+    sim, policy = composed_defaults()
     regime = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
     return [
         JobSpec(
@@ -107,9 +123,9 @@ def _group_specs(outputs: Path, cache: Path, seed: int) -> list[JobSpec]:
             metric_name=name,
             metric=build_metric(name) if name in DETECTORS else None,
             seed=seed,
-            sim=SimConfig(),
+            sim=sim,
             defects=DefectParams(),
-            policy=PolicyConfig(),
+            policy=policy,
             scale=ScaleConfig(),
             curation=CurationConfig(),
             rerun=RerunConfig(),

@@ -1,14 +1,16 @@
 """One study job, from config values to its saved outputs; no Hydra in here.
 
 build (or load) the pool -> score -> detection AUROC -> curate -> sample N ->
-train -> evaluate -> write scores.csv, policy.pt, recording.rrd, result.json.
+train -> evaluate (the large set in one batch; its first n_rollouts episodes are the
+protocol's) -> write scores.csv, policy.pt, recording.rrd, result.json.
 `result.json` is written last and atomically: it exists only for a job that
 finished, so its presence is what "done" means.
 
 The steps come in three parts, `prepare_job` -> `train_jobs` -> `finish_job`, so
 that a launcher can train the policies of several prepared jobs that share a
 learner in one stacked model (`study.learn.batched`); `run_job` is the three in a
-row for one job, and gives the same numbers.
+row for one job, and gives the same numbers. A `stage=detect` job has nothing to
+train: `train_jobs` passes it by and `finish_job` writes its scores and result.
 """
 
 from __future__ import annotations
@@ -29,8 +31,9 @@ from threadpoolctl import threadpool_limits
 from study.atomic import atomic_path, write_text
 from study.data.cache import cached_dataset
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
-from study.data.demos import Dataset, Demo
+from study.data.demos import Dataset
 from study.learn.batched import Outcome, train_policies
+from study.learn.control import controller
 from study.learn.curation import (
     CurationConfig,
     keep_top,
@@ -40,13 +43,14 @@ from study.learn.curation import (
     resolve_keep_fraction,
     sample_training,
 )
-from study.learn.policy import PolicyConfig, TrainResult
+from study.learn.policy import PolicyConfig
 from study.learn.precision import resolve_precision
 from study.learn.rollouts import eval_episodes, evaluate
+from study.learn.train import TrainResult
 from study.metrics import NO_CURATION, ORACLE
-from study.metrics.base import Metric, checked_scores
+from study.metrics.base import EnvHandle, Metric, checked_scores, with_env
 from study.metrics.detection import auroc, per_defect_auroc
-from study.pipeline.config import ScaleConfig
+from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
 from study.pipeline.result import CorruptResult, JobResult
 from study.progress import progress
@@ -76,6 +80,7 @@ class JobSpec:
     cache_dir: Path
     config_hash: str
     threads: int = 1
+    stage: str = FULL  # "detect" stops after scoring: detection sweeps need no policy
     variant: str = ""  # the job folder's variant segment; "" for the defaults
     variant_values: dict[str, str] = field(default_factory=dict)
 
@@ -120,7 +125,9 @@ def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
         return oracle_scores(dataset.ids, dataset.labels)
     if spec.metric is None:
         return np.zeros(len(dataset.ids))
-    return checked_scores(spec.metric, dataset.views(), dataset.ids)  # every metric is order-invariant
+    # A metric that declares `needs_env` (Demo-SCORE) gets the simulator, never the labels.
+    metric = with_env(spec.metric, EnvHandle.for_job(spec.sim, spec.seed))
+    return checked_scores(metric, dataset.views(), dataset.ids)  # every metric is order-invariant
 
 
 def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: float) -> pd.DataFrame:
@@ -145,6 +152,8 @@ def run_job(spec: JobSpec) -> JobResult:
     """Run one job and write its outputs into `spec.out_dir`; returns what result.json holds."""
     with job_threads(spec.threads):
         job = prepare_job(spec)
+        if not job.trains:
+            return finish_job(job, None)
         bar = progress(total=spec.policy.steps, desc=f"train {job.name}")
         outcome = train_jobs([job], on_progress=bar.update)[0]
         bar.close()
@@ -154,14 +163,65 @@ def run_job(spec: JobSpec) -> JobResult:
 
 
 @dataclass
-class PreparedJob:
-    """A job up to its training: the pool, the scores and the curation table."""
+class Curated:
+    """The detection stage's outputs: the pool, its scores and the per-demo curation table."""
 
-    spec: JobSpec
     dataset: Dataset
     scores: np.ndarray
-    table: pd.DataFrame  # one row per demo: rank, kept, defect, trained
+    table: pd.DataFrame
     score_seconds: float
+
+    @property
+    def train_ids(self) -> list[str]:
+        return sorted(self.table.loc[self.table["trained"], "demo_id"])  # canonical order for training
+
+
+def detection_stage(spec: JobSpec) -> Curated:
+    """Pool -> scores -> curation table (rank, kept, defect, trained); no policy involved."""
+    dataset = load_pool(spec)
+    t0 = time.perf_counter()
+    scores = score_pool(spec, dataset)
+    score_seconds = time.perf_counter() - t0
+    return Curated(dataset, scores, curate(spec, dataset, scores, spec.keep_fraction), score_seconds)
+
+
+def _detection_fields(spec: JobSpec, curated: Curated) -> dict[str, Any]:
+    dataset, table = curated.dataset, curated.table
+    is_clean = dataset.labels.is_clean(dataset.ids)
+    # AUROC needs both classes; `none` scores nothing, so it has none to report.
+    detect = spec.metric_name != NO_CURATION and is_clean.any() and not is_clean.all()
+    kept = list(table.loc[table["kept"], "demo_id"])
+    train_ids = curated.train_ids
+    return {
+        "regime": spec.regime.name,
+        "metric": spec.metric_name,
+        "seed": spec.seed,
+        "scale": spec.scale.name,
+        "stage": spec.stage,
+        "variant": spec.variant,
+        "variant_values": spec.variant_values,
+        "config_hash": spec.config_hash,
+        "auroc": auroc(curated.scores, is_clean) if detect else None,
+        "auroc_by_defect": per_defect_auroc(curated.scores, dataset.labels.defects(dataset.ids))
+        if detect
+        else {},
+        "n_train_demos": len(train_ids),
+        "n_kept": len(kept),
+        "pool_size": len(dataset.ids),
+        "keep_fraction": spec.keep_fraction,
+        "train_defect_share": float(np.mean([not dataset.labels[i].is_clean for i in train_ids])),
+        "kept_defect_share": float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
+        "score_seconds": curated.score_seconds,
+    }
+
+
+@dataclass
+class PreparedJob:
+    """A job up to its training: the detection stage's outputs and the result fields they give."""
+
+    spec: JobSpec
+    curated: Curated
+    fields: dict[str, Any]  # _detection_fields
     prepare_seconds: float
 
     @property
@@ -169,53 +229,56 @@ class PreparedJob:
         return f"{self.spec.regime.name}/{self.spec.metric_name}/{self.spec.seed}"
 
     @property
-    def train_ids(self) -> list[str]:
-        return sorted(self.table.loc[self.table["trained"], "demo_id"])  # canonical order for training
-
-    def train_demos(self) -> list[Demo]:
-        return self.dataset.by_id(self.train_ids)
+    def trains(self) -> bool:
+        return self.spec.stage != DETECT
 
 
 def prepare_job(spec: JobSpec) -> PreparedJob:
     """Pool, scores and curation: everything before training."""
     started = time.perf_counter()
-    dataset = load_pool(spec)
-    t0 = time.perf_counter()
-    scores = score_pool(spec, dataset)
-    score_seconds = time.perf_counter() - t0
-    table = curate(spec, dataset, scores, spec.keep_fraction)
-    return PreparedJob(spec, dataset, scores, table, score_seconds, time.perf_counter() - started)
+    curated = detection_stage(spec)
+    return PreparedJob(spec, curated, _detection_fields(spec, curated), time.perf_counter() - started)
 
 
 def train_jobs(
     jobs: Sequence[PreparedJob], on_progress: Callable[[int], None] | None = None
-) -> list[Outcome]:
-    """The policies of jobs that share a learner, trained together; each outcome is the one it gets alone."""
-    learner = jobs[0].spec.policy
-    if any(job.spec.policy != learner for job in jobs):
+) -> list[Outcome | None]:
+    """The policies of jobs that share a learner, trained together; each outcome is the one it gets
+    alone. A detect job trains nothing: its outcome is None."""
+    training = [job for job in jobs if job.trains]
+    if not training:
+        return [None] * len(jobs)
+    learner = training[0].spec.policy
+    if any(job.spec.policy != learner for job in training):
         raise ValueError("jobs trained together must share one policy config")
-    demos = [job.train_demos() for job in jobs]
-    return train_policies(demos, learner, [job.spec.seed for job in jobs], on_progress)
+    demos = [job.curated.dataset.by_id(job.curated.train_ids) for job in training]
+    outcomes = iter(train_policies(demos, learner, [job.spec.seed for job in training], on_progress))
+    return [next(outcomes) if job.trains else None for job in jobs]
 
 
-def finish_job(job: PreparedJob, trained: TrainResult) -> JobResult:
-    """Evaluate the trained policy and write the job's files; result.json last."""
+def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
+    """Evaluate the trained policy and write the job's files; result.json last.
+
+    A detect job (trained is None) writes its scores and detection fields only."""
     started = time.perf_counter()
-    spec, dataset, scores, table = job.spec, job.dataset, job.scores, job.table
-    keep_fraction = spec.keep_fraction
-    is_clean = dataset.labels.is_clean(dataset.ids)
-    defects = dataset.labels.defects(dataset.ids)
-    # AUROC needs both classes; `none` scores nothing, so it has none to report.
-    detect = spec.metric_name != NO_CURATION and is_clean.any() and not is_clean.all()
-    kept = list(table.loc[table["kept"], "demo_id"])
-    train_ids = job.train_ids
+    spec, fields = job.spec, job.fields
+    if not job.trains:
+        write_text(spec.out_dir / SCORES, job.curated.table.to_csv(index=False))
+        result = JobResult(**fields, total_seconds=job.prepare_seconds + time.perf_counter() - started)
+        result.save(spec.out_dir / RESULT)
+        return result
+    if trained is None:
+        raise ValueError(f"job {job.name} (stage={spec.stage}) needs a trained policy to finish")
 
+    dataset, table = job.curated.dataset, job.curated.table
     env = PickPlaceEnv(spec.sim)
     t0 = time.perf_counter()
-    rollouts = evaluate(env, trained.policy.act, *eval_episodes(env, spec.seed, spec.scale.n_rollouts))
+    # One batch: the large evaluation, whose first n_rollouts episodes are the paper's protocol.
+    large = evaluate(env, controller(trained.policy), *eval_episodes(env, spec.seed, spec.scale.n_eval))
+    rollouts = large.head(spec.scale.n_rollouts)
     eval_seconds = time.perf_counter() - t0
 
-    spec.out_dir.mkdir(parents=True, exist_ok=True)
+    # Outputs only once the policy is evaluated: a job killed in training leaves nothing behind.
     write_text(spec.out_dir / SCORES, table.to_csv(index=False))
     with atomic_path(spec.out_dir / POLICY) as tmp:
         torch.save(trained.policy.state_dict(), tmp)
@@ -233,34 +296,22 @@ def finish_job(job: PreparedJob, trained: TrainResult) -> JobResult:
         )
     record_seconds = time.perf_counter() - t0
 
-    defective_trained = int(sum(not dataset.labels[i].is_clean for i in train_ids))
     result = JobResult(
-        regime=spec.regime.name,
-        metric=spec.metric_name,
-        seed=spec.seed,
-        scale=spec.scale.name,
-        variant=spec.variant,
-        variant_values=spec.variant_values,
-        config_hash=spec.config_hash,
-        auroc=auroc(scores, is_clean) if detect else None,
-        auroc_by_defect=per_defect_auroc(scores, defects) if detect else {},
+        **fields,
         success_rate=rollouts.success_rate,
         rollout_success=[bool(s) for s in rollouts.success],
-        n_train_demos=len(train_ids),
         n_rollouts=spec.scale.n_rollouts,
-        n_kept=len(kept),
-        pool_size=len(dataset.ids),
-        keep_fraction=keep_fraction,
-        train_defect_share=defective_trained / len(train_ids),
-        kept_defect_share=float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
         final_loss=float(trained.losses[-50:].mean()),
         train_samples_per_second=trained.samples / trained.seconds,
-        score_seconds=job.score_seconds,
         train_seconds=trained.seconds,
         eval_seconds=eval_seconds,
         record_seconds=record_seconds,
         # a policy trained in a group of K is charged 1/K of the group's training time
         total_seconds=job.prepare_seconds + trained.seconds + time.perf_counter() - started,
+        success_rate_large=large.success_rate,
+        n_eval_large=spec.scale.n_eval,
+        failure_modes=large.failure_shares(),
+        selected_step=trained.selected_step,
         precision=resolve_precision(spec.policy.precision),
         train_group_size=trained.group_size,
     )

@@ -5,7 +5,10 @@
 <outputs>/results.parquet, results.csv                         every finished job, one row each
 <outputs>/cache/datasets/                                      contaminated pools, keyed by hash
 <outputs>/figures/                                             the notebooks' figures
-<outputs>/paper/                                               the executed notebooks (the book)
+<outputs>/paper/                                               the book (Sphinx, myst-nb):
+    source/  executed notebooks + landing page    html/index.html  the site    jupyter_execute/  scratch
+<outputs>/validate/                                            the instrument check (study.validate):
+    runs/..., cache/datasets/, instrument.parquet/.csv, jobs.parquet/.csv, expert.parquet/.csv
 """
 
 from __future__ import annotations
@@ -56,3 +59,45 @@ def figures_dir(outputs: Path) -> Path:
 
 def paper_dir(outputs: Path) -> Path:
     return Path(outputs) / "paper"
+
+
+def validate_dir(outputs: Path) -> Path:
+    """The instrument check's own outputs folder, laid out like a sweep's."""
+    return Path(outputs) / "validate"
+
+
+def book_source_dir(outputs: Path) -> Path:
+    """The executed notebooks and the generated landing page: what Sphinx reads."""
+    return paper_dir(outputs) / "source"
+
+
+def book_html_dir(outputs: Path) -> Path:
+    """The built site (myst-nb puts its scratch `jupyter_execute/` beside it)."""
+    return paper_dir(outputs) / "html"
+
+
+def book_index(outputs: Path) -> Path:
+    return book_html_dir(outputs) / "index.html"
+
+
+# --- dataset audits and exports (`python -m study.audit`, `python -m study.export`) ---
+# <outputs>/audit/<dataset>/<metric>/   scores.csv  keep.txt  audit.json  recording.rrd  config.yaml
+#                                       drop_episodes.json (LeRobot) | curated.hdf5 (robomimic copy)
+# <outputs>/export/<regime>-seed<seed>-n<pool>/   <pool>_lerobot/  <pool>_robomimic.hdf5  labels.csv
+AUDIT, EXPORT = "audit", "export"
+KEEP_LIST = "keep.txt"
+DROP_LIST = "drop_episodes.json"
+AUDIT_RESULT = "audit.json"
+CURATED = "curated.hdf5"
+
+
+def audit_dir(outputs: Path, dataset: str, metric: str) -> Path:
+    return Path(outputs) / AUDIT / dataset / metric
+
+
+def pool_name(regime: str, seed: int, pool_size: int) -> str:
+    return f"{regime}-seed{seed}-n{pool_size}"
+
+
+def export_dir(outputs: Path, pool: str) -> Path:
+    return Path(outputs) / EXPORT / pool

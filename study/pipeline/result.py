@@ -30,26 +30,33 @@ class JobResult:
     config_hash: str
     auroc: float | None  # clean vs defective, clean = positive; None where there is nothing to detect
     auroc_by_defect: dict[str, float]
-    success_rate: float  # the paper's protocol: share of scale.n_rollouts fresh episodes that succeed
-    rollout_success: list[bool]
-    n_train_demos: int
-    n_rollouts: int
+    n_train_demos: int  # the N demos sampled from the kept ones (trained on, unless stage is detect)
     n_kept: int
     pool_size: int
     keep_fraction: float
     train_defect_share: float
     kept_defect_share: float
-    final_loss: float
-    train_samples_per_second: float
     score_seconds: float
-    train_seconds: float
-    eval_seconds: float
-    record_seconds: float
     total_seconds: float
+    stage: str = "full"  # "detect": the job stopped after scoring, and every downstream field is None
     variant_values: dict[str, str] = field(default_factory=dict)  # the variant, one key per difference
+    success_rate: float | None = None  # the paper's protocol: share of n_rollouts fresh episodes that succeed
+    rollout_success: list[bool] = field(default_factory=list)
+    n_rollouts: int = 0
+    final_loss: float | None = None
+    train_samples_per_second: float | None = None
+    train_seconds: float = 0.0
+    eval_seconds: float = 0.0
+    record_seconds: float = 0.0
+    # The large evaluation: scale.n_eval episodes of the same evaluation stream (its first
+    # n_rollouts are the protocol's), for a precise success rate and how the failures end.
+    success_rate_large: float | None = None  # share of the n_eval_large episodes that succeed
+    n_eval_large: int = 0
+    failure_modes: dict[str, float] = field(default_factory=dict)  # share of them per failure mode
+    selected_step: int | None = None  # training step whose weights are the policy (held-out choice)
     status: str = "ok"
-    precision: str = "fp32"  # what policy.precision resolved to on this machine (auto: bf16 on AMX)
-    train_group_size: int = 1  # policies trained in one stack with this one; train_seconds is its share
+    precision: str | None = None  # what policy.precision resolved to on this machine (auto: bf16 on AMX)
+    train_group_size: int = 0  # policies trained in one stack with this one (0: detect, none trained)
 
     def save(self, path: Path) -> None:
         write_text(path, json.dumps(asdict(self), indent=2))
@@ -65,7 +72,9 @@ class JobResult:
             raise CorruptResult(f"{path} is not a readable result record ({err}); rerun its job") from err
 
     def row(self) -> dict[str, Any]:
-        """One flat row of the results table: scalars, AUROC per defect, and the variant's keys."""
+        """One flat row of the results table: scalars, AUROC per defect, failure-mode shares
+        (`failure_<mode>`), and the variant's keys."""
         row = {k: v for k, v in asdict(self).items() if not isinstance(v, list | dict)}
         row |= {f"auroc_{defect}": value for defect, value in self.auroc_by_defect.items()}
+        row |= {f"failure_{mode}": share for mode, share in self.failure_modes.items()}
         return row | self.variant_values

@@ -104,6 +104,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         cache_dir=layout.cache_dir(outputs_dir(cfg)),
         config_hash=job_hash(cfg),
         threads=typed.threads,
+        stage=typed.stage,
         variant=variant_name(variant),
         variant_values=variant,
     )
@@ -111,9 +112,10 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
 
 def _summary(result: JobResult) -> str:
     auroc = "  n/a" if result.auroc is None else f"{result.auroc:.3f}"
+    success = "n/a (detect only)" if result.success_rate is None else f"{result.success_rate:.2f}"
     return (
         f"{result.regime}/{result.metric}/seed={result.seed}: AUROC {auroc}  "
-        f"success {result.success_rate:.2f}  {result.total_seconds:.1f} s"
+        f"success {success}  {result.total_seconds:.1f} s"
     )
 
 
@@ -204,21 +206,26 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
         return _failed(out_dir, cfg, err)
 
 
-def train_group(jobs: list[PreparedJob]) -> list[Outcome | Exception]:
-    """Train the policies of prepared jobs that share a learner, together; an error fails them all."""
-    names = ", ".join(job.name for job in jobs[:3]) + (", ..." if len(jobs) > 3 else "")
-    bar = progress(total=jobs[0].spec.policy.steps * len(jobs), desc=f"train {names}")
+def train_group(jobs: list[PreparedJob]) -> list[Outcome | Exception | None]:
+    """Train the policies of prepared jobs that share a learner, together; an error fails them all.
+
+    A detect job (`stage=detect`) has nothing to train: its entry is None."""
+    training = [job for job in jobs if job.trains]
+    if not training:
+        return [None] * len(jobs)
+    names = ", ".join(job.name for job in training[:3]) + (", ..." if len(training) > 3 else "")
+    bar = progress(total=training[0].spec.policy.steps * len(training), desc=f"train {names}")
     try:
-        with job_threads(jobs[0].spec.threads):
+        with job_threads(training[0].spec.threads):
             return list(train_jobs(jobs, on_progress=bar.update))
     except Exception as err:  # a policy that diverges fails alone; this is an error of the whole stack
-        log.error("training of %d job(s) failed: %s", len(jobs), err)
-        return [err] * len(jobs)
+        log.error("training of %d job(s) failed: %s", len(training), err)
+        return [err if job.trains else None for job in jobs]
     finally:
         bar.close()
 
 
-def end_job(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception) -> str:
+def end_job(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception | None) -> str:
     """Evaluate and write the job's outputs (result.json last), or record its training failure."""
     out_dir = job.spec.out_dir
     if isinstance(trained, Exception):

@@ -23,6 +23,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
 SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale")  # what shapes the numbers
+TOP_LEVEL = ("stage",)  # top-level values that shape them too
 IN_PATH = {"regime.name", "metric.name", "scale.name"}  # already folder names
 NAMED = ("sim", "defects", "policy")  # groups whose non-default choice is named in the variant
 MAX_LENGTH = 120  # longer variants keep their start and end in a hash
@@ -35,10 +36,20 @@ def default_choices() -> dict[str, str]:
     return {k: str(v) for item in defaults if isinstance(item, DictConfig) for k, v in item.items()}
 
 
+def _option(group: str, choice: str) -> DictConfig:
+    """A group option's values; one that extends another of its group (`defaults: [default, _self_]`,
+    as conf/sim/rigid.yaml does) gets that one's values first."""
+    node = OmegaConf.load(CONF / group / f"{choice}.yaml")
+    bases = [str(b) for b in node.pop("defaults", []) if str(b) != "_self_"]
+    return OmegaConf.merge(*(_option(group, b) for b in bases), node) if bases else node
+
+
 def _group_file(group: str, choice: str) -> DictConfig:
-    """A group option's YAML, placed where it lands (at the root for `# @package _global_` files)."""
+    """A group option's YAML with its own defaults list applied (options of the same group it
+    extends, e.g. `policy/chunk.yaml` on `mlp`), placed where it lands: at the root for
+    `# @package _global_` files, else under the group's key."""
     path = CONF / group / f"{choice}.yaml"
-    node = OmegaConf.load(path)
+    node = _option(group, choice)
     return (
         node
         if path.read_text().lstrip().startswith("# @package _global_")
@@ -84,7 +95,7 @@ def differences(cfg: DictConfig, choices: Mapping[str, str], schema: type) -> di
     defaults = default_choices()
     named = {g: choices[g] for g in NAMED if g in choices and choices[g] != defaults.get(g)}
     base = baseline(cfg, choices, schema)
-    changed = {}
+    changed = {k: _text(cfg[k]) for k in TOP_LEVEL if k in cfg and _text(cfg[k]) != _text(base[k])}
     for section in SECTIONS:
         reference = {k: v for k, v, _ in _leaves(base[section], section)}
         for key, value, derived in _leaves(cfg[section], section):

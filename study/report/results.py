@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import json
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
 
 from study.data.defects import PAPER_REGIMES
-from study.metrics import CONDITIONS
+from study.data.demos import Dataset
+from study.metrics import DETECTORS, NO_CURATION, ORACLE, PAPER_DETECTORS
 from study.pipeline import layout
 
 REGIMES: tuple[str, ...] = tuple(PAPER_REGIMES)
@@ -61,7 +63,16 @@ def load_results(outputs: Path, scale: str | None = None, variant: str | None = 
     table["seed"] = pd.to_numeric(table["seed"], errors="coerce").astype("Int64")
     table["auroc"] = pd.to_numeric(table["auroc"], errors="coerce")
     table["success"] = 100.0 * pd.to_numeric(table["success_rate"], errors="coerce")
+    if "success_rate_large" in table:  # the large evaluation set (issue 11), where the jobs have it
+        table["success_large"] = 100.0 * pd.to_numeric(table["success_rate_large"], errors="coerce")
     return table.reset_index(drop=True)
+
+
+def paper_grid(results: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the paper's two regimes at full stage: what the paper's chapters report on.
+    A dose sweep's single-injector regimes and a severity sweep's detect-only jobs are left out."""
+    full = results["stage"].fillna("full") == "full" if "stage" in results else True
+    return results[results["regime"].isin(REGIMES) & full].reset_index(drop=True)
 
 
 def with_success(results: pd.DataFrame) -> pd.DataFrame:
@@ -82,9 +93,25 @@ def seeds_of(results: pd.DataFrame) -> list[int]:
     return sorted(int(s) for s in results["seed"].dropna().unique())
 
 
+def reported_detectors(results: pd.DataFrame) -> tuple[str, ...]:
+    """The paper's seven detectors always, then each other registered one the sweep ran, in registry order.
+
+    A paper-grid sweep thus reports exactly the paper's rows; a sweep that also ran the
+    policy-aware experiment reports those metrics beside them.
+    """
+    ran = set(results["metric"].dropna()) if "metric" in results else set()
+    return PAPER_DETECTORS + tuple(m for m in DETECTORS if m not in PAPER_DETECTORS and m in ran)
+
+
+def reported_conditions(results: pd.DataFrame) -> tuple[str, ...]:
+    """`reported_detectors` plus the two references, oracle and no curation."""
+    return (*reported_detectors(results), ORACLE, NO_CURATION)
+
+
 def expected_grid(results: pd.DataFrame) -> pd.DataFrame:
-    """All (regime, metric, seed) a complete sweep would hold: both regimes x 9 metrics x seeds present."""
-    rows = [(r, m, s) for r in REGIMES for m in CONDITIONS for s in seeds_of(results)]
+    """All (regime, metric, seed) a complete sweep would hold: both regimes x the reported conditions
+    (the paper's nine, and any other metric the sweep ran) x the seeds present."""
+    rows = [(r, m, s) for r in REGIMES for m in reported_conditions(results) for s in seeds_of(results)]
     return pd.DataFrame(rows, columns=KEYS)
 
 
@@ -121,7 +148,10 @@ def missing_note(results: pd.DataFrame, outputs: Path | None = None) -> str:
     head = f"{len(results)} finished jobs, scale `{scales}`, seeds {seeds}."
     missing = missing_jobs(results, outputs)
     if missing.empty:
-        return head + " The grid (2 regimes x 9 metrics x these seeds) is complete."
+        n_conditions = len(reported_conditions(results))
+        return (
+            head + f" The grid ({len(REGIMES)} regimes x {n_conditions} metrics x these seeds) is complete."
+        )
     listed = ", ".join(f"{r}/{m}/seed={s} ({st})" for r, m, s, st in missing.itertuples(index=False))
     return head + f" **{len(missing)} job(s) missing** — the report covers what is there: {listed}."
 
@@ -154,8 +184,39 @@ def load_scores(
     return pd.read_csv(path) if path.exists() else None
 
 
-def find_pool(outputs: Path, regime: str, seed: int | None = None) -> Path | None:
-    """The newest cached demo pool of a regime (of `seed` if given), or None."""
-    pattern = f"{regime}-seed{seed}-*.npz" if seed is not None else f"{regime}-seed*-*.npz"
-    paths = sorted(layout.cache_dir(outputs).glob(pattern), key=lambda p: p.stat().st_mtime)
-    return paths[-1] if paths else None
+def job_pool(outputs: Path, results: pd.DataFrame, regime: str, seed: int | None = None) -> Dataset | None:
+    """The demo pool a finished job of `results` trained on (of `seed` if given), or None.
+
+    Found through the job's own config.yaml, so the pool is that job's testbed and contamination,
+    not whichever pool of the regime was cached last (dose and variant sweeps cache their own).
+    A pool missing from the cache is rebuilt from that config: pools are deterministic for a seed.
+    """
+    from omegaconf import OmegaConf
+
+    from study.pipeline.config import StudyConfig
+    from study.pipeline.job import load_pool
+    from study.pipeline.run import build_spec
+
+    rows = results[results["regime"] == regime] if "path" in results else results.iloc[:0]
+    if seed is not None:
+        rows = rows[rows["seed"] == seed]
+    for path in rows.sort_values("seed")["path"].dropna():
+        job = Path(outputs) / str(path)
+        if (job / layout.CONFIG).exists():
+            cfg = OmegaConf.merge(OmegaConf.structured(StudyConfig), OmegaConf.load(job / layout.CONFIG))
+            spec = build_spec(cfg, job)
+            return load_pool(replace(spec, cache_dir=layout.cache_dir(Path(outputs))))
+    return None
+
+
+def open_sweep(default: str | Path) -> tuple[Path, pd.DataFrame]:
+    """Every chapter's first cell in one call: the plot theme, the outputs folder ($DEMO_AUDIT_OUTPUTS
+    wins), its results, and a note saying which jobs of the grid are missing."""
+    import seaborn as sns
+    from IPython.display import Markdown, display
+
+    sns.set_theme(style="whitegrid", context="notebook")
+    outputs = resolve_outputs(default)
+    results = paper_grid(load_results(outputs))
+    display(Markdown(missing_note(results, outputs)))
+    return outputs, results
