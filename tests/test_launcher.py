@@ -103,3 +103,29 @@ def test_a_failing_job_in_a_group_is_recorded_and_the_others_finish(tmp_path: Pa
     assert not (failed / "result.json").exists()
     table = pd.read_csv(tmp_path / "results.csv")
     assert list(table["metric"]) == ["none"]
+
+
+def test_detect_jobs_share_a_group_with_training_jobs(tmp_path: Path) -> None:
+    """stage=detect jobs have nothing to train: in a group they finish beside the stacked ones,
+    with the results of the default launcher."""
+    args = ("-m", "metric=knn,none", "stage=full,detect", "scale=smoke", "rerun=off")
+    batched, default = tmp_path / "batched", tmp_path / "default"
+    done = cli(*args, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}")
+    assert done.returncode == 0, done.stderr
+    assert "4 jobs in 1 group(s)" in done.stdout + done.stderr
+    reference = cli(*args, f"paths.outputs={default}")
+    assert reference.returncode == 0, reference.stderr
+    assert _files(batched) == _files(default)
+    ours, theirs = (pd.read_parquet(o / "results.parquet").sort_values("path") for o in (batched, default))
+    columns = [c for c in ours.columns if c not in EXECUTION]
+    pd.testing.assert_frame_equal(
+        ours[columns].reset_index(drop=True), theirs[columns].reset_index(drop=True)
+    )
+    by_stage = ours.set_index(["stage", "metric"])
+    assert set(by_stage.loc["full", "train_group_size"]) == {2}  # the two trained jobs: one stack
+    assert set(by_stage.loc["detect", "train_group_size"]) == {0}
+    assert (
+        by_stage.loc["detect", "precision"].isna().all() and by_stage.loc["full", "precision"].notna().all()
+    )
+    detect = job_dir(batched, "subtle", "knn", variant="stage=detect")
+    assert (detect / "scores.csv").exists() and not (detect / "policy.pt").exists()
