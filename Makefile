@@ -45,7 +45,7 @@ bench: setup  ## speed and size benchmarks (ratios and medians)
 validate: setup  ## instrument check: each gripper model x learner, clean and each injector at 40% -> $(OUT)/validate
 	$(PY) -m study.validate --outputs $(abspath $(OUT)) --jobs $(JOBS)
 
-sweep: setup  ## the paper grid with the joblib launcher, seeds 0..9 (SEEDS=3 -> the paper's 42,0,7)
+sweep: setup  ## the paper grid with the batched launcher, seeds 0..9 (SEEDS=3 -> the paper's 42,0,7)
 	@echo "== [1/3] paper grid: 2 regimes x 9 conditions x seeds $(SEED_LIST) -> $(OUT)/runs"
 	$(PY) -m study.run -m +experiment=paper 'seed=$(SEED_LIST)' paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 

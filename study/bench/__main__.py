@@ -3,7 +3,8 @@
     python -m study.bench [--outputs outputs/bench] [--repeats 5] [--quick]
 
 Everything runs on one thread (the setting each job uses). Timings on a
-shared machine are noisy: read the ratios, and the medians over repeats.
+shared machine are noisy: read the ratios, and the medians over repeats; the
+training figures are CPU seconds (`study/bench/training.py`).
 """
 
 from __future__ import annotations
@@ -18,20 +19,19 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import torch
 
 from study.bench.audit import bench as bench_audit
 from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
 from study.bench.metrics import bench as bench_metrics
+from study.bench.training import bench_group, bench_training, composed_defaults, grid_estimates
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
 from study.learn.curation import CurationConfig
-from study.learn.policy import MLPPolicy, PolicyConfig
-from study.learn.train import train_policy
 from study.metrics import METRICS, PAPER_DETECTORS, POLICY_AWARE_METRICS
 from study.pipeline.config import ScaleConfig, project_path
 from study.pipeline.job import JobSpec, run_job
 from study.pipeline.layout import RECORDING
-from study.pipeline.variant import default_choices
 from study.recording import RerunConfig
 from study.sim.env import PickPlaceEnv, SimConfig
 
@@ -63,33 +63,6 @@ def bench_sim(repeats: int) -> dict[str, float]:
         "env_steps_per_s_batch400": steps[400],
         "batch_speedup": steps[400] / steps[1],
         "dataset_400_seconds": dataset,
-    }
-
-
-def matmul_gflops(n: int = 1024, seconds: float = 1.0) -> float:
-    a, b = torch.randn(n, n), torch.randn(n, n)
-    a @ b
-    count, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        a @ b
-        count += 1
-    return 2 * n**3 * count / (time.perf_counter() - t0) / 1e9
-
-
-def bench_training(repeats: int) -> dict[str, float]:
-    dataset = make_dataset(SUBTLE, DefectParams(), SimConfig(), 400, 42)
-    demos = [d for d in dataset.demos if dataset.labels[d.demo_id].is_clean][:150]
-    config = PolicyConfig(steps=600)
-    runs = [train_policy(demos, config, seed=0) for _ in range(repeats)]
-    samples_per_s = statistics.median(r.samples / r.seconds for r in runs)
-    flops_per_sample = 3 * MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), config).flops_per_sample()
-    achieved = samples_per_s * flops_per_sample / 1e9
-    peak = matmul_gflops()
-    return {
-        "train_samples_per_s": samples_per_s,
-        "train_gflops": achieved,
-        "matmul_gflops": peak,
-        "train_to_matmul_ratio": achieved / peak,
     }
 
 
@@ -151,15 +124,6 @@ def run_audit_bench(outputs: Path, n_episodes: int) -> dict[str, object]:
     }
 
 
-def composed_defaults() -> tuple[SimConfig, PolicyConfig]:
-    """The sim and policy conf/config.yaml's defaults list composes (what a default job runs)."""
-    from study.validate.grid import composed
-
-    choices = default_choices()
-    sim, policy, _, _ = composed(choices["sim"], choices["policy"], "paper")
-    return sim, policy
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -195,12 +159,23 @@ def main(argv: list[str] | None = None) -> int:
     for name, seconds in report["policy_aware_400_seconds"].items():
         verdict = "ok" if seconds["cpu"] <= POLICY_AWARE_BUDGET_SECONDS else "OVER BUDGET"
         print(f"{name} on 400 demos: {seconds['cpu']:.1f} CPU s, {seconds['wall']:.1f} s wall ({verdict})")
-    print("== training (target: train / matmul GFLOP/s >= 0.5)")
-    report["training"] = bench_training(args.repeats)
-    print(json.dumps(report["training"], indent=2))
+    print("== matmul peaks and training (target: training >= 0.5 of the best matmul peak)")
+    training = bench_training(args.repeats)
+    report["peaks"] = training["peaks"]
+    report["training"] = training["rows"]
+    print(json.dumps(training["peaks"], indent=2))
+    rows = pd.DataFrame(training["rows"]).T.rename_axis("precision x stack")
+    print(rows.round(3).to_string())
+    print(f"best matmul peak {training['best_peak_gflops']:.0f} GFLOP/s (CPU time, one thread)")
     print("== paper-scale job (targets: train + eval <= 15 s, recording < 25 MB and < 10% of the job)")
     report["job"] = bench_job(outputs, max(1, args.repeats // 2))
     print(json.dumps(report["job"], indent=2))
+    print("== paper-scale group: the 9 conditions of structural/seed=42, recording on (CPU s per job)")
+    report["group"] = bench_group(outputs)
+    print(json.dumps(report["group"], indent=2))
+    print("== paper grid (54 jobs) on 2 cores, before (fp32, one policy per job) and after (stacks of 9)")
+    report["grid"] = grid_estimates(training, report["group"])
+    print(json.dumps(report["grid"], indent=2))
     print(f"== audit (target: {args.audit_episodes} episodes through all seven metrics <= 60 s per format)")
     report["audit"] = run_audit_bench(outputs, args.audit_episodes)
     print(json.dumps(report["audit"], indent=2))

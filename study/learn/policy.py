@@ -15,6 +15,7 @@ import torch
 from torch import nn
 
 from study.checks import require_all
+from study.learn.precision import PRECISIONS
 
 
 @dataclass
@@ -35,6 +36,7 @@ class PolicyConfig:
     ema_decay: float = 0.0  # EMA of the weights (0: off); the EMA weights are the policy
     holdout: float = 0.0  # share of the training demos held out to pick the checkpoint (0: off)
     eval_every: int = 100  # steps between held-out evaluations
+    precision: str = "auto"  # matmul precision: auto (bf16 on AMX, else fp32), fp32, bf16; see precision.py
 
     def __post_init__(self) -> None:
         keys = ("hidden", "batch_size", "steps", "history", "chunk", "eval_every")
@@ -47,6 +49,7 @@ class PolicyConfig:
             "ensemble_decay": (0 <= self.ensemble_decay <= 1, "in [0, 1]"),
             "ema_decay": (0 <= self.ema_decay < 1, "in [0, 1)"),
             "holdout": (0 <= self.holdout < 0.5, "in [0, 0.5)"),
+            "precision": (self.precision in PRECISIONS, " | ".join(PRECISIONS)),
         }
         require_all("policy", self, rules)
 

@@ -5,12 +5,20 @@ train -> evaluate (the large set in one batch; its first n_rollouts episodes are
 protocol's) -> write scores.csv, policy.pt, recording.rrd, result.json.
 `result.json` is written last and atomically: it exists only for a job that
 finished, so its presence is what "done" means.
+
+The steps come in three parts, `prepare_job` -> `train_jobs` -> `finish_job`, so
+that a launcher can train the policies of several prepared jobs that share a
+learner in one stacked model (`study.learn.batched`); `run_job` is the three in a
+row for one job, and gives the same numbers. A `stage=detect` job has nothing to
+train: `train_jobs` passes it by and `finish_job` writes its scores and result.
 """
 
 from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,6 +32,7 @@ from study.atomic import atomic_path, write_text
 from study.data.cache import cached_dataset
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
+from study.learn.batched import Outcome, train_policies
 from study.learn.control import controller
 from study.learn.curation import (
     CurationConfig,
@@ -35,8 +44,9 @@ from study.learn.curation import (
     sample_training,
 )
 from study.learn.policy import PolicyConfig
+from study.learn.precision import resolve_precision
 from study.learn.rollouts import eval_episodes, evaluate
-from study.learn.train import train_policy
+from study.learn.train import TrainResult
 from study.metrics import NO_CURATION, ORACLE
 from study.metrics.base import EnvHandle, Metric, checked_scores, with_env
 from study.metrics.detection import auroc, per_defect_auroc
@@ -130,12 +140,26 @@ def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: f
     return table
 
 
+@contextmanager
+def job_threads(threads: int) -> Iterator[None]:
+    """One thread each for torch and BLAS/OpenMP: parallel jobs then never oversubscribe the cores."""
+    torch.set_num_threads(threads)
+    with threadpool_limits(threads):
+        yield
+
+
 def run_job(spec: JobSpec) -> JobResult:
     """Run one job and write its outputs into `spec.out_dir`; returns what result.json holds."""
-    # One thread each for torch and BLAS/OpenMP: parallel jobs then never oversubscribe the cores.
-    torch.set_num_threads(spec.threads)
-    with threadpool_limits(spec.threads):
-        return _run_job(spec)
+    with job_threads(spec.threads):
+        job = prepare_job(spec)
+        if not job.trains:
+            return finish_job(job, None)
+        bar = progress(total=spec.policy.steps, desc=f"train {job.name}")
+        outcome = train_jobs([job], on_progress=bar.update)[0]
+        bar.close()
+        if isinstance(outcome, Exception):
+            raise outcome
+        return finish_job(job, outcome)
 
 
 @dataclass
@@ -191,22 +215,62 @@ def _detection_fields(spec: JobSpec, curated: Curated) -> dict[str, Any]:
     }
 
 
-def _run_job(spec: JobSpec) -> JobResult:
+@dataclass
+class PreparedJob:
+    """A job up to its training: the detection stage's outputs and the result fields they give."""
+
+    spec: JobSpec
+    curated: Curated
+    fields: dict[str, Any]  # _detection_fields
+    prepare_seconds: float
+
+    @property
+    def name(self) -> str:
+        return f"{self.spec.regime.name}/{self.spec.metric_name}/{self.spec.seed}"
+
+    @property
+    def trains(self) -> bool:
+        return self.spec.stage != DETECT
+
+
+def prepare_job(spec: JobSpec) -> PreparedJob:
+    """Pool, scores and curation: everything before training."""
     started = time.perf_counter()
     curated = detection_stage(spec)
-    fields = _detection_fields(spec, curated)
-    if spec.stage == DETECT:
-        write_text(spec.out_dir / SCORES, curated.table.to_csv(index=False))
-        result = JobResult(**fields, total_seconds=time.perf_counter() - started)
+    return PreparedJob(spec, curated, _detection_fields(spec, curated), time.perf_counter() - started)
+
+
+def train_jobs(
+    jobs: Sequence[PreparedJob], on_progress: Callable[[int], None] | None = None
+) -> list[Outcome | None]:
+    """The policies of jobs that share a learner, trained together; each outcome is the one it gets
+    alone. A detect job trains nothing: its outcome is None."""
+    training = [job for job in jobs if job.trains]
+    if not training:
+        return [None] * len(jobs)
+    learner = training[0].spec.policy
+    if any(job.spec.policy != learner for job in training):
+        raise ValueError("jobs trained together must share one policy config")
+    demos = [job.curated.dataset.by_id(job.curated.train_ids) for job in training]
+    outcomes = iter(train_policies(demos, learner, [job.spec.seed for job in training], on_progress))
+    return [next(outcomes) if job.trains else None for job in jobs]
+
+
+def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
+    """Evaluate the trained policy and write the job's files; result.json last.
+
+    A detect job (trained is None) writes its scores and detection fields only."""
+    started = time.perf_counter()
+    spec, fields = job.spec, job.fields
+    if not job.trains:
+        write_text(spec.out_dir / SCORES, job.curated.table.to_csv(index=False))
+        result = JobResult(**fields, total_seconds=job.prepare_seconds + time.perf_counter() - started)
         result.save(spec.out_dir / RESULT)
         return result
+    if trained is None:
+        raise ValueError(f"job {job.name} (stage={spec.stage}) needs a trained policy to finish")
 
-    dataset, table = curated.dataset, curated.table
-    bar = progress(total=spec.policy.steps, desc=f"train {spec.regime.name}/{spec.metric_name}/{spec.seed}")
-    trained = train_policy(
-        dataset.by_id(curated.train_ids), spec.policy, spec.seed, on_step=lambda *_: bar.update()
-    )
-    bar.close()
+    dataset, table = job.curated.dataset, job.curated.table
     env = PickPlaceEnv(spec.sim)
     t0 = time.perf_counter()
     # One batch: the large evaluation, whose first n_rollouts episodes are the paper's protocol.
@@ -242,11 +306,14 @@ def _run_job(spec: JobSpec) -> JobResult:
         train_seconds=trained.seconds,
         eval_seconds=eval_seconds,
         record_seconds=record_seconds,
-        total_seconds=time.perf_counter() - started,
+        # a policy trained in a group of K is charged 1/K of the group's training time
+        total_seconds=job.prepare_seconds + trained.seconds + time.perf_counter() - started,
         success_rate_large=large.success_rate,
         n_eval_large=spec.scale.n_eval,
         failure_modes=large.failure_shares(),
         selected_step=trained.selected_step,
+        precision=resolve_precision(spec.policy.precision),
+        train_group_size=trained.group_size,
     )
     result.save(spec.out_dir / RESULT)
     return result

@@ -55,6 +55,8 @@ class JobResult:
     failure_modes: dict[str, float] = field(default_factory=dict)  # share of them per failure mode
     selected_step: int | None = None  # training step whose weights are the policy (held-out choice)
     status: str = "ok"
+    precision: str | None = None  # what policy.precision resolved to on this machine (auto: bf16 on AMX)
+    train_group_size: int = 0  # policies trained in one stack with this one (0: detect, none trained)
 
     def save(self, path: Path) -> None:
         write_text(path, json.dumps(asdict(self), indent=2))

@@ -1,0 +1,198 @@
+"""A Hydra launcher that trains the policies of a sweep's jobs in stacks, and is otherwise a job launcher.
+
+    python -m study.run -m +experiment=paper            # selects it
+    python -m study.run -m hydra/launcher=batched metric=knn,iforest ...
+
+It composes every job of the sweep, groups the jobs that share a learner (the
+resolved `policy` config and `threads`: nothing else shapes a policy's training)
+into balanced groups of at most `group_size`, jobs of one pool side by side (the
+9 conditions of a (regime, seed) in the paper grid), and runs each group in a worker
+process: every job of the group goes through `begin_job` (validate, skip if
+finished, prepare) under its own Hydra job context, the prepared jobs' policies
+are trained together (`train_group`), and every job then goes through `end_job`
+(evaluate, write its folder) in its context again. These are the very steps a
+single job runs (`study.pipeline.run.main`), and a policy's numbers do not depend
+on the stack it was trained in, so job folders and results are the same as under
+any other launcher. Study code is imported inside the workers only: Hydra imports
+every plugin module at start-up, and this one stays light.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import logging
+from collections.abc import Callable, Hashable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from hydra.core.singleton import Singleton
+from hydra.core.utils import JobReturn, JobStatus, configure_log, filter_overrides, run_job, setup_globals
+from hydra.plugins.launcher import Launcher
+from hydra.types import HydraContext, TaskFunction
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+log = logging.getLogger(__name__)
+
+
+def _key(cfg: DictConfig, keys: Sequence[str]) -> Hashable:
+    """The resolved values at `keys`; a config that does not resolve gets a key of its own."""
+    try:
+        values = {
+            key: OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
+            for key in keys
+        }
+        return json.dumps(values, sort_keys=True, default=str)
+    except Exception:  # the job's own validation reports it; here it only must not share a stack
+        return object()
+
+
+def learner_key(cfg: DictConfig) -> Hashable:
+    """What a job's training depends on besides its demos and seed: the policy config and threads."""
+    return _key(cfg, ("policy", "threads"))
+
+
+def pool_key(cfg: DictConfig) -> str:
+    """What a job's pool depends on (`study.pipeline.job.dataset_key` and the scale): jobs that share a
+    pool go side by side, so a group loads one cached pool and two workers rarely build the same one."""
+    key = _key(cfg, ("regime", "defects", "sim", "scale", "seed"))
+    return key if isinstance(key, str) else ""
+
+
+def balanced_groups(
+    keys: Sequence[Hashable], size: int, workers: int, order: Sequence[str] | None = None
+) -> list[list[int]]:
+    """Job indices in groups of at most `size` sharing a key, in sweep order or stably by `order`.
+
+    Each key's jobs are split into near-equal groups whose count is a multiple of
+    `workers` where it can be, so the workers finish together.
+    """
+    buckets: dict[Hashable, list[int]] = {}
+    ranked = range(len(keys)) if order is None else sorted(range(len(keys)), key=lambda i: order[i])
+    for index in ranked:
+        buckets.setdefault(keys[index], []).append(index)
+    groups = []
+    for members in buckets.values():
+        count = -(-len(members) // size)
+        if count % workers:
+            count = min(len(members), -(-count // workers) * workers)
+        base, extra = divmod(len(members), count)
+        start = 0
+        for g in range(count):
+            stop = start + base + (g < extra)
+            groups.append(members[start:stop])
+            start = stop
+    return groups
+
+
+def _run(context: HydraContext, cfg: DictConfig, task: Callable[[DictConfig], Any]) -> JobReturn:
+    return run_job(
+        hydra_context=context,
+        task_function=task,
+        config=cfg,
+        job_dir_key="hydra.sweep.dir",
+        job_subdir_key="hydra.sweep.subdir",
+    )
+
+
+def _end(end_job: Callable[..., str], job: Any, outcome: Any, cfg: DictConfig) -> str:
+    return end_job(cfg, job, outcome)
+
+
+def run_group(configs: list[DictConfig], context: HydraContext, state: dict[Any, Any]) -> list[JobReturn]:
+    """One group: begin every job, train the prepared ones together, end each (in a worker process)."""
+    setup_globals()
+    Singleton.set_state(state)
+    from study.pipeline.run import begin_job, end_job, train_group  # heavy: only where jobs run
+
+    returns: list[JobReturn | None] = [None] * len(configs)
+    prepared = []
+    for i, cfg in enumerate(configs):
+        begun = _run(context, cfg, begin_job)
+        if begun.status == JobStatus.COMPLETED and not isinstance(begun.return_value, str):
+            prepared.append((i, begun.return_value))
+        else:
+            returns[i] = begun  # skipped, rejected or failed while preparing: done
+    if prepared:
+        outcomes = train_group([job for _, job in prepared])
+        for (i, job), outcome in zip(prepared, outcomes, strict=True):
+            returns[i] = _run(context, configs[i], functools.partial(_end, end_job, job, outcome))
+    return returns  # type: ignore[return-value]  # every slot is filled above
+
+
+class BatchedLauncher(Launcher):
+    def __init__(self, n_jobs: int = 2, group_size: int = 9) -> None:
+        for key, value in {"n_jobs": n_jobs, "group_size": group_size}.items():
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"hydra.launcher.{key}={value!r} is out of range: allowed integers >= 1")
+        self.n_jobs, self.group_size = n_jobs, group_size
+        self.config: DictConfig | None = None
+        self.hydra_context: HydraContext | None = None
+        self.task_function: TaskFunction | None = None
+
+    def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:
+        self.config, self.hydra_context, self.task_function = config, hydra_context, task_function
+
+    def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
+        assert self.config is not None and self.hydra_context is not None
+        setup_globals()
+        configure_log(self.config.hydra.hydra_logging, self.config.hydra.verbose)
+        Path(str(self.config.hydra.sweep.dir)).mkdir(parents=True, exist_ok=True)
+        for i, overrides in enumerate(job_overrides):
+            log.info("\t#%d : %s", initial_job_idx + i, " ".join(filter_overrides(overrides)))
+        state = Singleton.get_state()
+        jobs = [(initial_job_idx + i, list(overrides)) for i, overrides in enumerate(job_overrides)]
+        workers = min(self.n_jobs, len(jobs))
+        with _workers(workers) as run:
+            # Composing costs ~0.1 s a job: the workers do it in parallel, and the parent groups.
+            parts = run(
+                compose_jobs,
+                [(jobs[w::workers], self.hydra_context, self.config, state) for w in range(workers)],
+            )
+            configs = sorted((c for part in parts for c in part), key=lambda c: c.hydra.job.num)
+            keys, pools = [learner_key(c) for c in configs], [pool_key(c) for c in configs]
+            groups = balanced_groups(keys, self.group_size, self.n_jobs, order=pools)
+            log.info(
+                "Batched launcher: %d jobs in %d group(s) of at most %d, %d worker(s)",
+                len(configs),
+                len(groups),
+                self.group_size,
+                min(workers, len(groups)),
+            )
+            batches = [[configs[i] for i in group] for group in groups]
+            results = run(run_group, [(batch, self.hydra_context, state) for batch in batches])
+        returns: list[JobReturn | None] = [None] * len(configs)
+        for group, result in zip(groups, results, strict=True):
+            for i, ret in zip(group, result, strict=True):
+                returns[i] = ret
+        return returns  # type: ignore[return-value]  # every job is in exactly one group
+
+
+def compose_jobs(
+    jobs: list[tuple[int, list[str]]], context: HydraContext, base: DictConfig, state: dict[Any, Any]
+) -> list[DictConfig]:
+    """The sweep configs of (index, overrides) pairs, as hydra-joblib-launcher composes them."""
+    setup_globals()
+    Singleton.set_state(state)
+    configs = []
+    for idx, overrides in jobs:
+        cfg = context.config_loader.load_sweep_config(base, overrides)
+        with open_dict(cfg):
+            cfg.hydra.job.id = f"{cfg.hydra.job.name}_{idx}"
+            cfg.hydra.job.num = idx
+        configs.append(cfg)
+    return configs
+
+
+@contextmanager
+def _workers(n: int) -> Iterator[Callable[[Callable[..., Any], list[tuple]], list[Any]]]:
+    """`run(fn, argument tuples)` -> results in order: in this process for n = 1, else in n loky
+    processes (as hydra-joblib-launcher uses), kept for both of the launcher's rounds."""
+    if n == 1:
+        yield lambda fn, calls: [fn(*args) for args in calls]
+        return
+    from joblib import Parallel, delayed
+
+    with Parallel(n_jobs=n, backend="loky") as parallel:
+        yield lambda fn, calls: parallel(delayed(fn)(*args) for args in calls)
