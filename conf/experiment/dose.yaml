@@ -7,7 +7,7 @@
 #   python -m study.run -m +experiment=dose
 #   python -m study.run -m +experiment=dose regime=clean regime.contamination=0
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: batched   # stacks of policies that share a learner: conf/hydra/launcher/batched.yaml
 
 hydra:
   sweeper:

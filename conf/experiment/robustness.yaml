@@ -4,7 +4,7 @@
 # interrupted sweep holds whole seeds; `make robustness` resumes it.
 #   python -m study.run -m +experiment=robustness [seed='range(0,20)']
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: batched   # stacks of policies that share a learner: conf/hydra/launcher/batched.yaml
 
 hydra:
   sweeper:

@@ -1,10 +1,10 @@
 """Does bf16 training move clean success? The same jobs in fp32 and bf16, paired by seed.
 
-    python -m study.bench.precision_check [--seeds 20] [--episodes 200] [--outputs outputs/precision]
+    python -m study.bench.precision_check [--seeds 20] [--episodes 500] [--outputs outputs/precision]
 
 Runs `metric=oracle` (the curation that keeps clean demos only, N=150 of them) for
-seeds 0..S-1 with `policy.precision=fp32,bf16` through the real CLI, with more
-evaluation episodes than the paper's 50, then compares: each precision's mean
+seeds 0..S-1 with `policy.precision=fp32,bf16` through the real CLI, reads the
+large evaluation set (`success_rate_large`, `scale.n_eval` episodes), then compares: each precision's mean
 success over seeds with its 95% bootstrap CI, and the paired bf16 - fp32
 difference with its CI. bf16 passes if its mean lies inside fp32's CI.
 """
@@ -35,7 +35,7 @@ def run_sweep(outputs: Path, seeds: int, episodes: int, regime: str) -> None:
         f"regime={regime}",
         f"seed=range(0,{seeds})",
         "policy.precision=fp32,bf16",
-        f"scale.n_rollouts={episodes}",
+        f"scale.n_eval={episodes}",
         "rerun=off",
         "hydra/launcher=batched",
         f"paths.outputs={outputs}",
@@ -53,7 +53,7 @@ def bootstrap_ci(values: np.ndarray, rng: np.random.Generator) -> tuple[float, f
 
 def compare(results: pd.DataFrame) -> tuple[pd.DataFrame, bool]:
     """One row per precision and one for the paired difference; True if bf16's mean is in fp32's CI."""
-    wide = results.pivot_table(index="seed", columns="precision", values="success_rate").dropna()
+    wide = results.pivot_table(index="seed", columns="precision", values="success_rate_large").dropna()
     rng = np.random.default_rng(0)
     rows = []
     series = {"fp32": wide["fp32"], "bf16": wide["bf16"], "bf16 - fp32": wide["bf16"] - wide["fp32"]}
@@ -72,13 +72,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--outputs", default="outputs/precision")
     parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--episodes", type=int, default=500, help="the large evaluation set's size")
     parser.add_argument("--regime", default="subtle")
     args = parser.parse_args(argv)
     outputs = Path(project_path(args.outputs))
     run_sweep(outputs, args.seeds, args.episodes, args.regime)
     results = pd.read_parquet(outputs / "results.parquet")
-    results = results[(results["metric"] == "oracle") & (results["n_rollouts"] == args.episodes)]
+    results = results[(results["metric"] == "oracle") & (results["n_eval_large"] == args.episodes)]
     results = results.assign(precision=results["precision"].astype(str))
     table, holds = compare(results)
     text = table.to_markdown(floatfmt=".3f") if _has_tabulate() else table.round(3).to_string()
