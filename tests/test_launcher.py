@@ -32,6 +32,28 @@ def test_groups_are_balanced_and_never_mix_learners() -> None:
     assert balanced_groups(["a"] * 4, 2, 1, order=pools) == [[0, 2], [1, 3]]
 
 
+def test_a_sweep_runs_seed_by_seed_with_each_pools_jobs_side_by_side() -> None:
+    from hydra_plugins.study_batched_launcher.launcher import run_order
+
+    register()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        configs = [
+            compose("config", overrides=[f"seed={seed}", f"regime={regime}", f"metric={metric}"])
+            for regime in ("subtle", "structural")
+            for metric in ("none", "oracle")
+            for seed in (10, 2)  # sweep order: seed innermost, as conf/experiment/paper.yaml
+        ]
+    order = [run_order(c) for c in configs]
+    groups = balanced_groups(["a"] * len(configs), 4, 1, order=order)
+    seeds = [[configs[i].seed for i in g] for g in groups]
+    assert seeds == [[2, 2, 2, 2], [10, 10, 10, 10]]  # a whole seed before the next (numeric order)
+    first = [(configs[i].regime.name, configs[i].metric.name) for i in groups[0]]
+    assert first[:2] in (
+        [("structural", "none"), ("structural", "oracle")],
+        [("subtle", "none"), ("subtle", "oracle")],
+    )
+
+
 def test_the_paper_experiment_selects_the_batched_launcher() -> None:
     register()
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):

@@ -60,6 +60,13 @@ def pool_key(cfg: DictConfig) -> str:
     return key if isinstance(key, str) else ""
 
 
+def run_order(cfg: DictConfig) -> tuple[float, str]:
+    """Where a job runs in the sweep: seed by seed (an interrupted sweep then holds whole seeds of
+    every cell, not every seed of a few cells), jobs of one pool side by side within a seed."""
+    seed = OmegaConf.select(cfg, "seed", default=None)
+    return (float(seed) if isinstance(seed, int | float) else float("inf"), pool_key(cfg))
+
+
 def balanced_groups(
     keys: Sequence[Hashable], size: int, workers: int, order: Sequence[str] | None = None
 ) -> list[list[int]]:
@@ -151,8 +158,8 @@ class BatchedLauncher(Launcher):
                 [(jobs[w::workers], self.hydra_context, self.config, state) for w in range(workers)],
             )
             configs = sorted((c for part in parts for c in part), key=lambda c: c.hydra.job.num)
-            keys, pools = [learner_key(c) for c in configs], [pool_key(c) for c in configs]
-            groups = balanced_groups(keys, self.group_size, self.n_jobs, order=pools)
+            keys, order = [learner_key(c) for c in configs], [run_order(c) for c in configs]
+            groups = balanced_groups(keys, self.group_size, self.n_jobs, order=order)
             log.info(
                 "Batched launcher: %d jobs in %d group(s) of at most %d, %d worker(s)",
                 len(configs),
