@@ -301,24 +301,23 @@ def severity_note(jobs: pd.DataFrame) -> str:
 
 
 def severity_verdicts(table: pd.DataFrame) -> list[str]:
-    """Per injector: which metrics detect it solidly (CI above SOLID) at the default severity, and
-    whether each still does at every level swept; computed from `severity_table`."""
+    """Per injector: which metrics detect it solidly (CI above SOLID) at the default severity (or the
+    swept level nearest it), and whether each still does at every level; from `severity_table`."""
     sentences = []
     for regime in [r for r in INJECTORS if r in set(table["regime"])]:
         part = table[table["regime"] == regime]
         key = str(part["parameter"].iloc[0])
         levels = sorted(set(part["level"]), key=level_order)
-        at_default = part[part["level"] == default_level(key)].set_index("metric")
+        reference = min(levels, key=lambda v: abs(level_order(v) - level_order(default_level(key))))
+        at_default = part[part["level"] == reference].set_index("metric")
         span = f"{key} from {levels[0]} to {levels[-1]} ({len(levels)} levels)"
-        if at_default.empty:
-            sentences.append(
-                f"**{regime}** ({span}): its default level {default_level(key)} is not in this sweep."
-            )
-            continue
+        where = f"the default {key}={reference}"
+        if reference != default_level(key):
+            where = f"{key}={reference}, the level nearest the default {default_level(key)}"
         solid = [m for m in PAPER_DETECTORS if m in at_default.index and at_default.loc[m, "ci_low"] > SOLID]
         if not solid:
             best = at_default["auroc"].idxmax() if len(at_default) else None
-            text = f"no metric's AUROC CI lies above {SOLID:g} at the default {key}={default_level(key)}"
+            text = f"no metric's AUROC CI lies above {SOLID:g} at {where}"
             if best is not None:
                 text += f" (the best: {LABELS[best]}, {at_default.loc[best, 'auroc']:.3f})"
             sentences.append(f"**{regime}** ({span}): {text}.")
@@ -336,7 +335,7 @@ def severity_verdicts(table: pd.DataFrame) -> list[str]:
                     f"{LABELS[metric]} does not (AUROC {worst['auroc']:.3f}, CI [{worst['ci_low']:.3f}, "
                     f"{worst['ci_high']:.3f}] at {key}={worst['level']})"
                 )
-        head = f"**{regime}** ({span}): solid at the default {key}={default_level(key)}: "
+        head = f"**{regime}** ({span}): solid at {where}: "
         sentences.append(head + "; ".join(parts) + ".")
     return sentences
 
