@@ -182,3 +182,11 @@ def test_variant_keys_and_instrument_names() -> None:
     assert robustness.variant_keys("") == set()
     names = robustness.instrument_names()
     assert names[""] == "default" and names["sim=default,policy=mlp"] == "paper_literal"
+
+
+def test_severity_verdicts_fall_back_to_the_level_nearest_an_unswept_default() -> None:
+    rows = _severity("entropy", {"-0.02": 0.97, "0.04": 0.99, "0.11": 0.5})  # the default 0.05 is not swept
+    table = robustness.severity_table(pd.DataFrame(rows).assign(variant=""), n_boot=200)
+    (sentence,) = robustness.severity_verdicts(table)
+    assert "defects.release_x=0.04, the level nearest the default 0.05" in sentence
+    assert "does not (AUROC 0.50" in sentence and "defects.release_x=0.11" in sentence
