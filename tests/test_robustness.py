@@ -190,3 +190,17 @@ def test_severity_verdicts_fall_back_to_the_level_nearest_an_unswept_default() -
     (sentence,) = robustness.severity_verdicts(table)
     assert "defects.release_x=0.04, the level nearest the default 0.05" in sentence
     assert "does not (AUROC 0.50" in sentence and "defects.release_x=0.11" in sentence
+
+
+def test_one_clearly_lower_rate_among_harmless_ones_is_no_onset() -> None:
+    rows = [_row("clean", "none", s, 80.0 + s % 3) for s in SEEDS]
+    for level, loss in ((0.1, 5.0), (0.2, 0.0), (0.4, 0.0)):  # lower at 0.1 only
+        extra = {"regime.contamination": f"{level:g}"}
+        rows += [
+            _row("tremor", "none", s, 80.0 + s % 3 - loss, f"regime.contamination={level:g}", **extra)
+            for s in SEEDS
+        ]
+    onset = robustness.onset_of_harm(robustness.dose_table(pd.DataFrame(rows), n_boot=200)).set_index(
+        "regime"
+    )
+    assert np.isnan(onset.loc["tremor", "onset"]) and "no clear harm" in onset.loc["tremor", "verdict"]

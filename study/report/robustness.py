@@ -164,14 +164,17 @@ def _curve_rows(regime: str, metric: str, wide: pd.DataFrame, n_boot: int, seed:
 
 
 def onset_of_harm(dose: pd.DataFrame, metric: str = NO_CURATION) -> pd.DataFrame:
-    """Per regime, the lowest contamination at which success is clearly below the clean pool's:
-    the 95% CI of the paired change (same seeds, contamination c minus 0) lies wholly below 0."""
+    """Per regime, the lowest contamination from which on success is clearly below the clean pool's:
+    the 95% CI of the paired change (same seeds, contamination c minus 0) lies wholly below 0 at it
+    and at every higher contamination tested."""
     rows = []
     for regime in [r for r in DOSE_REGIMES if r in set(dose["regime"])]:
         part = dose[(dose["regime"] == regime) & (dose["metric"] == metric) & (dose["contamination"] > 0)]
-        hurt = part[part["change_high"] < 0]
         tested = sorted(part["contamination"])
-        onset = float(hurt["contamination"].min()) if len(hurt) else np.nan
+        harmed = part.set_index("contamination")["change_high"] < 0
+        # "from c on": clearly harmful at c and at every higher rate tested, so one noisy rate is no onset
+        onsets = [c for c in tested if harmed[harmed.index >= c].all()]
+        onset = float(onsets[0]) if onsets else np.nan
         if not tested:
             text = "not measured (no contaminated pools)"
         elif part["n_seeds"].min() < MIN_SEEDS:
