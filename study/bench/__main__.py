@@ -25,18 +25,15 @@ import torch
 from study.bench.audit import bench as bench_audit
 from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
 from study.bench.metrics import bench as bench_metrics
-from study.bench.training import bench_group, bench_training, composed_defaults, grid_estimates
+from study.bench.training import bench_group, bench_spec, bench_training, grid_estimates
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
-from study.learn.curation import CurationConfig
-from study.metrics import METRICS, PAPER_DETECTORS, POLICY_AWARE_METRICS
-from study.pipeline.config import ScaleConfig, project_path
-from study.pipeline.job import JobSpec, run_job
+from study.metrics import PAPER_DETECTORS, POLICY_AWARE_METRICS
+from study.pipeline.config import project_path
+from study.pipeline.job import run_job
 from study.pipeline.layout import RECORDING
-from study.recording import RerunConfig
 from study.sim.env import PickPlaceEnv, SimConfig
 
 SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
-STRUCTURAL = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
 
 
 def median_seconds(fn: Callable[[], object], repeats: int) -> float:
@@ -68,25 +65,10 @@ def bench_sim(repeats: int) -> dict[str, float]:
 
 def bench_job(outputs: Path, repeats: int) -> dict[str, float]:
     """Paper-scale structural/knn jobs with recording on, default testbed and learner; medians."""
-    sim, policy = composed_defaults()
     results, sizes, cpu = [], [], []
     for r in range(repeats):
         with tempfile.TemporaryDirectory(dir=outputs) as tmp:
-            spec = JobSpec(
-                regime=STRUCTURAL,
-                metric_name="knn",
-                metric=METRICS["knn"](),
-                seed=42,
-                sim=sim,
-                defects=DefectParams(),
-                policy=policy,
-                scale=ScaleConfig(),
-                curation=CurationConfig(),
-                rerun=RerunConfig(),
-                out_dir=Path(tmp) / "job",
-                cache_dir=outputs / "cache",
-                config_hash=f"bench{r}",
-            )
+            spec = bench_spec("knn", 42, Path(tmp) / "job", outputs / "cache", f"bench{r}")
             started = time.process_time()
             results.append(run_job(spec))
             cpu.append(time.process_time() - started)  # on one thread: the job's time on an idle core

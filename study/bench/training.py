@@ -114,27 +114,28 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
     return {"peaks": peak_values, "best_peak_gflops": best_peak, "rows": table, "seconds_per_step": times}
 
 
-def _group_specs(outputs: Path, cache: Path, seed: int) -> list[JobSpec]:
+def bench_spec(name: str, seed: int, out_dir: Path, cache: Path, tag: str) -> JobSpec:
+    """A paper-scale structural job of the default testbed and learner, as the bench runs it."""
     sim, policy = composed_defaults()
-    regime = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
-    return [
-        JobSpec(
-            regime=regime,
-            metric_name=name,
-            metric=build_metric(name) if name in DETECTORS else None,
-            seed=seed,
-            sim=sim,
-            defects=DefectParams(),
-            policy=policy,
-            scale=ScaleConfig(),
-            curation=CurationConfig(),
-            rerun=RerunConfig(),
-            out_dir=outputs / name,
-            cache_dir=cache,
-            config_hash=f"bench-{name}",
-        )
-        for name in CONDITIONS
-    ]
+    return JobSpec(
+        regime=RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4),
+        metric_name=name,
+        metric=build_metric(name) if name in DETECTORS else None,
+        seed=seed,
+        sim=sim,
+        defects=DefectParams(),
+        policy=policy,
+        scale=ScaleConfig(),
+        curation=CurationConfig(),
+        rerun=RerunConfig(),
+        out_dir=out_dir,
+        cache_dir=cache,
+        config_hash=tag,
+    )
+
+
+def _group_specs(outputs: Path, cache: Path, seed: int) -> list[JobSpec]:
+    return [bench_spec(name, seed, outputs / name, cache, f"bench-{name}") for name in CONDITIONS]
 
 
 def bench_group(outputs: Path, seed: int = 42) -> dict[str, float]:
