@@ -29,7 +29,6 @@
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
 
 # %%
-import matplotlib.pyplot as plt
 import seaborn as sns
 from IPython.display import Markdown, display
 
@@ -50,15 +49,8 @@ display(Markdown(rb.dose_note(jobs, missing)))
 
 # %%
 regimes = list(dict.fromkeys(dose["regime"]))
-columns = 3
-rows = max(1, -(-len(regimes) // columns))
-fig, axes = plt.subplots(rows, columns, figsize=(12, 3.3 * rows), sharey=True, squeeze=False)
-for ax in axes.flat[len(regimes) :]:
-    ax.set_visible(False)
-if not regimes:
-    axes.flat[0].set_visible(True)
-    report.note_figure(axes.flat[0], "no dose jobs in this sweep")
-for ax, regime in zip(axes.flat, regimes, strict=False):
+fig, panels = report.panel_grid(regimes, "no dose jobs in this sweep", panel_size=(4, 3.3))
+for ax, regime in panels:
     for metric, part in dose[dose["regime"] == regime].groupby("metric"):
         label = report.LABELS[metric]
         ax.plot(part["contamination"], part["success"], marker="o", label=label)

@@ -28,7 +28,6 @@
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
 
 # %%
-import matplotlib.pyplot as plt
 import seaborn as sns
 from IPython.display import Markdown, display
 
@@ -49,15 +48,8 @@ display(Markdown(f"`SOLID` = {rb.SOLID:g}."))
 
 # %%
 injectors = list(dict.fromkeys(severity["regime"]))
-columns = 3
-rows = max(1, -(-len(injectors) // columns))
-fig, axes = plt.subplots(rows, columns, figsize=(13, 3.4 * rows), sharey=True, squeeze=False)
-for ax in axes.flat[len(injectors) :]:
-    ax.set_visible(False)
-if not injectors:
-    axes.flat[0].set_visible(True)
-    report.note_figure(axes.flat[0], "no severity jobs in this sweep")
-for ax, regime in zip(axes.flat, injectors, strict=False):
+fig, panels = report.panel_grid(injectors, "no severity jobs in this sweep", panel_size=(13 / 3, 3.4))
+for ax, regime in panels:
     part = severity[severity["regime"] == regime]
     levels = sorted(set(part["level"]), key=rb.level_order)
     x = {level: k for k, level in enumerate(levels)}
@@ -81,7 +73,7 @@ for ax, regime in zip(axes.flat, injectors, strict=False):
         title=regime.replace("_", " "), xlabel=key.removeprefix("defects."), ylabel="AUROC", ylim=(0, 1.02)
     )
 if injectors:
-    axes.flat[0].legend(fontsize=7, loc="lower left", ncol=2)
+    panels[0][0].legend(fontsize=7, loc="lower left", ncol=2)
 fig.tight_layout()
 report.figure(fig, OUTPUTS, "severity_auroc")
 

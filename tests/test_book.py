@@ -5,12 +5,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import jupytext
+import matplotlib.pyplot
 import nbformat
 import numpy as np
 import pandas as pd
 import pytest
 
-from study.report import browser, landing, myst, site
+from study.pipeline.config import PROJECT_ROOT
+from study.report import book, browser, figures, landing, myst, site
 
 
 def _notebook() -> nbformat.NotebookNode:
@@ -88,3 +91,27 @@ def test_missing_chromium_fails_with_the_install_command(monkeypatch: pytest.Mon
     monkeypatch.setenv("PATH", "/nonexistent")
     with pytest.raises(browser.BrowserMissing, match="apt-get install -y chromium"):
         browser.find_chromium()
+
+
+@pytest.mark.parametrize(
+    "source", sorted(book.notebook_sources(PROJECT_ROOT / "notebooks")), ids=lambda p: p.stem
+)
+def test_every_notebook_source_has_its_paired_ipynb_in_sync(source: Path) -> None:
+    paired = source.with_suffix(".ipynb")
+    assert paired.exists(), f"{paired.name} is missing: run `jupytext --to ipynb {source}`"
+    cells = [(c.cell_type, c.source) for c in jupytext.read(source).cells]
+    assert cells == [(c.cell_type, c.source) for c in jupytext.read(paired).cells], (
+        f"{paired.name} is out of date: run `jupytext --update --to ipynb {source}`"
+    )
+
+
+@pytest.mark.parametrize("names", [["a", "b", "c", "d"], []])
+def test_panel_grid_gives_one_panel_per_name_and_notes_an_empty_grid(names: list[str]) -> None:
+    fig, panels = figures.panel_grid(names, "nothing swept", panel_size=(3, 2))
+    assert [name for _, name in panels] == names
+    visible = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(fig.axes) == 3 * max(1, -(-len(names) // 3))
+    assert len(visible) == max(1, len(names))
+    if not names:
+        assert [t.get_text() for t in visible[0].texts] == ["nothing swept"]
+    matplotlib.pyplot.close(fig)

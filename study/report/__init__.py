@@ -47,6 +47,7 @@ from study.report.figures import (
     figures_dir,
     mark_families,
     note_figure,
+    panel_grid,
     roc_table,
     save_figure,
 )
@@ -149,6 +150,7 @@ __all__ = [
     "missing_jobs",
     "missing_note",
     "note_figure",
+    "panel_grid",
     "open_sweep",
     "paper_grid",
     "oracle_gaps",

@@ -44,6 +44,24 @@ def save_figure(fig, outputs: Path, name: str) -> list[Path]:  # noqa: ANN001 - 
     return paths
 
 
+def panel_grid(names: list[str], empty: str, panel_size: tuple[float, float], columns: int = 3):  # noqa: ANN201
+    """A figure with one panel per name (rows of `columns`, shared y), spare panels hidden; with no
+    names, one panel carrying the note `empty`. Returns the figure and the (axes, name) pairs."""
+    import matplotlib.pyplot as plt
+
+    rows = max(1, -(-len(names) // columns))
+    width, height = panel_size
+    fig, axes = plt.subplots(
+        rows, columns, figsize=(width * columns, height * rows), sharey=True, squeeze=False
+    )
+    for ax in axes.flat[len(names) :]:
+        ax.set_visible(False)
+    if not names:
+        axes.flat[0].set_visible(True)
+        note_figure(axes.flat[0], empty)
+    return fig, list(zip(axes.flat, names, strict=False))
+
+
 def note_figure(ax, text: str) -> None:  # noqa: ANN001 - a matplotlib Axes
     """Mark an empty panel so a missing job shows up as a note, not as a blank or a crash."""
     ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=10, color="0.4")
