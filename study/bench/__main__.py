@@ -149,6 +149,10 @@ def main(argv: list[str] | None = None) -> int:
     rows = pd.DataFrame(training["rows"]).T.rename_axis("precision x stack")
     print(rows.round(3).to_string())
     print(f"best matmul peak {training['best_peak_gflops']:.0f} GFLOP/s (CPU time, one thread)")
+    print(
+        "matmul_*: the same step's matmuls alone; ceiling_ratio: training's ratio were every other "
+        "operation free"
+    )
     print("== paper-scale job (targets: train + eval <= 15 s, recording < 25 MB and < 10% of the job)")
     report["job"] = bench_job(outputs, max(1, args.repeats // 2))
     print(json.dumps(report["job"], indent=2))

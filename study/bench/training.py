@@ -23,7 +23,7 @@ from study.learn.batched import train_policies
 from study.learn.curation import CurationConfig
 from study.learn.policy import MLPPolicy, PolicyConfig
 from study.learn.precision import has_amx_bf16
-from study.metrics import CONDITIONS, DETECTORS, build_metric
+from study.metrics import DETECTORS, PAPER_CONDITIONS, build_metric
 from study.pipeline.config import ScaleConfig
 from study.pipeline.job import JobSpec, finish_job, prepare_job, train_jobs
 from study.pipeline.layout import RECORDING
@@ -73,6 +73,34 @@ def matmul_peaks(sizes: tuple[int, ...] = (1024, 2048), repeats: int = 5) -> dic
     return peaks
 
 
+def stack_matmuls(widths: list[int], k: int, batch: int, dtype: torch.dtype) -> Callable[[], None]:
+    """The matmuls of one training step of a stack of k MLPs (layer widths `widths`) and nothing
+    else: per layer the forward product and the weight gradient, and the input gradient for every
+    layer but the first, with the transposed operands autograd hands to `bmm`."""
+    acts = [torch.randn(k, batch, w).to(dtype) for w in widths]
+    weights = [torch.randn(k, a, b).to(dtype) for a, b in zip(widths, widths[1:], strict=False)]
+
+    def step() -> None:
+        for i, w in enumerate(weights):
+            torch.bmm(acts[i], w)  # forward
+            torch.bmm(acts[i].transpose(1, 2), acts[i + 1])  # weight gradient
+            if i:
+                torch.bmm(acts[i + 1], w.transpose(1, 2))  # input gradient
+
+    return step
+
+
+def matmul_ceiling(learner: PolicyConfig, k: int, steps: int, dtype: torch.dtype) -> float:
+    """CPU seconds per policy-step of a step's matmuls alone: what training would take were every
+    other operation (casts, ReLU, bias, loss, gather, optimiser) free."""
+    net = MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), learner)
+    linears = [m for m in net.net if isinstance(m, torch.nn.Linear)]
+    widths = [linears[0].in_features] + [m.out_features for m in linears]
+    step = stack_matmuls(widths, k, learner.batch_size, dtype)
+    step()
+    return cpu_seconds(lambda: [step() for _ in range(steps)]) / (steps * k)
+
+
 def clean_sets(k: int, sim: SimConfig, seed: int = 42) -> list:
     """k training sets of 150 demos drawn from one 400-demo pool (as k curation conditions would)."""
     pool = make_dataset(
@@ -90,6 +118,7 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
     sets = clean_sets(STACK, sim)
     rows = [r for r in ROWS if r[0] == "fp32" or has_amx_bf16()]
     times: dict[tuple[str, int], list[float]] = {row: [] for row in rows}
+    ceilings: dict[tuple[str, int], list[float]] = {row: [] for row in rows}
     peaks: list[dict[str, float]] = []
     for _ in range(repeats):
         peaks.append(matmul_peaks(repeats=2))
@@ -97,6 +126,8 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
             config = dataclasses.replace(learner, steps=steps, precision=precision)
             seconds = cpu_seconds(lambda c=config, k=k: train_policies(sets[:k], c, list(range(k))))
             times[(precision, k)].append(seconds / (steps * k))
+            dtype = torch.bfloat16 if precision == "bf16" else torch.float32
+            ceilings[(precision, k)].append(matmul_ceiling(learner, k, steps // 4, dtype))
     peak_values = {key: max(p[key] for p in peaks) for key in peaks[0]}
     best_peak = max(peak_values.values())
     net = MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), learner)  # history and chunk set its in/out sizes
@@ -105,11 +136,15 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
     before = statistics.median(times[BEFORE])
     for (precision, k), values in times.items():
         step = statistics.median(values)
+        matmuls = statistics.median(ceilings[(precision, k)])
         table[f"{precision} x{k}"] = {
             "ms_per_policy_step": 1e3 * step,
             "gflops": flops / step / 1e9,
             "ratio_to_best_peak": flops / step / 1e9 / best_peak,
             "speedup_vs_before": before / step,
+            "matmul_ms_per_policy_step": 1e3 * matmuls,
+            "matmul_share_of_step": matmuls / step,
+            "ceiling_ratio_to_best_peak": flops / matmuls / 1e9 / best_peak,
         }
     return {"peaks": peak_values, "best_peak_gflops": best_peak, "rows": table, "seconds_per_step": times}
 
@@ -135,7 +170,7 @@ def bench_spec(name: str, seed: int, out_dir: Path, cache: Path, tag: str) -> Jo
 
 
 def _group_specs(outputs: Path, cache: Path, seed: int) -> list[JobSpec]:
-    return [bench_spec(name, seed, outputs / name, cache, f"bench-{name}") for name in CONDITIONS]
+    return [bench_spec(name, seed, outputs / name, cache, f"bench-{name}") for name in PAPER_CONDITIONS]
 
 
 def bench_group(outputs: Path, seed: int = 42) -> dict[str, float]:
