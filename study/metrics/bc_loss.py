@@ -64,10 +64,7 @@ class BCLoss:
         steps = learned.step_rows(views, order)
         fold = fold_of(group, self.folds, self.seed)[steps.owner]
         rows = [np.flatnonzero(fold != f) for f in range(self.folds)]
-        with learned.seeded(self.seed):
-            model = learned.MLPEnsemble(self.folds, steps.x.shape[1], steps.y.shape[1], self.training.hidden)
-            learned.fit(model, steps.x, steps.y, rows, self.training, self.name)
-        pred = learned.predict(model, steps.x, self.name)  # (folds, N, d_a)
+        pred = learned.fit_predict(steps, rows, self.training, self.seed, self.name)  # (folds, N, d_a)
         held_out = pred[fold, np.arange(len(fold))]  # each row by the model that never saw it
         error = np.square(held_out - steps.y).sum(axis=1)
         return -learned.per_view_mean(error, steps.owner, len(views))

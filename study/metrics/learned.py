@@ -217,3 +217,14 @@ def predict(model: MLPEnsemble, x: np.ndarray, metric: str) -> np.ndarray:
             f"metric {metric!r}: its models predict non-finite values; they diverged: lower metric.lr"
         )
     return out
+
+
+def fit_predict(
+    steps: Steps, rows: Sequence[np.ndarray], training: Training, seed: int, metric: str
+) -> np.ndarray:
+    """(M, N, d_a): an ensemble of BC models, member m trained (seeded) on rows[m] of the pool's steps,
+    predicting the action of every step."""
+    with seeded(seed):
+        model = MLPEnsemble(len(rows), steps.x.shape[1], steps.y.shape[1], training.hidden)
+        fit(model, steps.x, steps.y, rows, training, metric)
+    return predict(model, steps.x, metric)

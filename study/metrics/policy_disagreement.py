@@ -81,11 +81,7 @@ class PolicyDisagreement:
             )
         steps = learned.step_rows(views, order)
         rows = bootstrap_rows(group, steps.owner, self.members, self.seed)
-        with learned.seeded(self.seed):
-            d_in, d_out = steps.x.shape[1], steps.y.shape[1]
-            model = learned.MLPEnsemble(self.members, d_in, d_out, self.training.hidden)
-            learned.fit(model, steps.x, steps.y, rows, self.training, self.name)
-        pred = learned.predict(model, steps.x, self.name)  # (members, N, d_a)
+        pred = learned.fit_predict(steps, rows, self.training, self.seed, self.name)  # (members, N, d_a)
         spread = pred.std(axis=0).mean(axis=1)
         loss = np.square(pred.mean(axis=0) - steps.y).sum(axis=1)
         eta = np.quantile(spread, self.novelty_quantile)
