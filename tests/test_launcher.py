@@ -15,7 +15,7 @@ from hydra import compose, initialize_config_dir
 from hydra_plugins.study_batched_launcher.launcher import balanced_groups
 from study.pipeline.config import register
 
-from .test_run import CONF, cli, job_dir
+from .test_run import CONF, ONE_FAILING_JOB, cli, job_dir
 
 TIMINGS = {"score_seconds", "train_seconds", "eval_seconds", "record_seconds", "total_seconds"}
 EXECUTION = TIMINGS | {"train_samples_per_second", "train_group_size", "path"}
@@ -106,17 +106,9 @@ def test_a_batched_rerun_skips_finished_jobs(sweeps) -> None:
 
 
 def test_a_failing_job_in_a_group_is_recorded_and_the_others_finish(tmp_path: Path) -> None:
-    # One learner and one worker, so one group; n_train=30 fits the 40-demo pool under `none`
-    # but not the 24 demos `oracle` keeps.
+    # One learner and one worker, so one group.
     done = cli(
-        "-m",
-        "metric=oracle,none",
-        "scale=smoke",
-        "scale.n_train=30",
-        "rerun=off",
-        "hydra/launcher=batched",
-        "hydra.launcher.n_jobs=1",
-        f"paths.outputs={tmp_path}",
+        *ONE_FAILING_JOB, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={tmp_path}"
     )
     assert done.returncode != 0
     assert "2 jobs in 1 group(s)" in done.stdout + done.stderr

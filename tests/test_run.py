@@ -185,16 +185,12 @@ def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
     assert json.loads((folder / "result.json").read_text())["status"] == "ok"
 
 
+# n_train=30 fits the 40-demo pool under `none` but not the 24 demos `oracle` keeps: one job fails.
+ONE_FAILING_JOB = ("-m", "metric=oracle,none", "scale=smoke", "scale.n_train=30", "rerun=off")
+
+
 def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
-    # n_train=30 fits the 40-demo pool under `none` but not the 24 demos `oracle` keeps.
-    done = cli(
-        "-m",
-        "metric=oracle,none",
-        "scale=smoke",
-        "scale.n_train=30",
-        "rerun=off",
-        f"paths.outputs={tmp_path}",
-    )
+    done = cli(*ONE_FAILING_JOB, f"paths.outputs={tmp_path}")
     assert done.returncode != 0
     failed = job_dir(tmp_path, "subtle", "oracle", variant="scale.n_train=30")
     assert not (failed / "result.json").exists()
