@@ -7,12 +7,12 @@ import pytest
 import torch
 
 from study.bench import training
-from study.learn.policy import MLPPolicy, PolicyConfig
+from study.learn.policy import PolicyConfig
 
 
 def test_stack_matmuls_do_the_products_of_a_training_step(monkeypatch: pytest.MonkeyPatch) -> None:
     config = PolicyConfig(hidden=16, chunk=3, batch_size=8)
-    net = MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), config)
+    net = training.policy_net(config)
     widths = [11, 16, 16, 21]
     products: list[tuple[int, ...]] = []
     real_bmm = torch.bmm
@@ -33,7 +33,5 @@ def test_stack_matmuls_do_the_products_of_a_training_step(monkeypatch: pytest.Mo
 
 
 def test_matmul_ceiling_is_a_positive_time_per_policy_step() -> None:
-    seconds = training.matmul_ceiling(
-        PolicyConfig(hidden=16, batch_size=8), k=2, steps=3, dtype=torch.float32
-    )
+    seconds = training.matmul_ceiling([11, 16, 16, 7], k=2, batch=8, steps=3, dtype=torch.float32)
     assert np.isfinite(seconds) and seconds > 0

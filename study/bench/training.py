@@ -90,13 +90,21 @@ def stack_matmuls(widths: list[int], k: int, batch: int, dtype: torch.dtype) -> 
     return step
 
 
-def matmul_ceiling(learner: PolicyConfig, k: int, steps: int, dtype: torch.dtype) -> float:
+def policy_net(learner: PolicyConfig) -> MLPPolicy:
+    """A policy of `learner` for the study's 11-D observation and 7-D action (history and chunk set
+    its in/out sizes): what the FLOP count and the matmul shapes are read from."""
+    return MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), learner)
+
+
+def layer_widths(net: MLPPolicy) -> list[int]:
+    linears = [m for m in net.net if isinstance(m, torch.nn.Linear)]
+    return [linears[0].in_features] + [m.out_features for m in linears]
+
+
+def matmul_ceiling(widths: list[int], k: int, batch: int, steps: int, dtype: torch.dtype) -> float:
     """CPU seconds per policy-step of a step's matmuls alone: what training would take were every
     other operation (casts, ReLU, bias, loss, gather, optimiser) free."""
-    net = MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), learner)
-    linears = [m for m in net.net if isinstance(m, torch.nn.Linear)]
-    widths = [linears[0].in_features] + [m.out_features for m in linears]
-    step = stack_matmuls(widths, k, learner.batch_size, dtype)
+    step = stack_matmuls(widths, k, batch, dtype)
     step()
     return cpu_seconds(lambda: [step() for _ in range(steps)]) / (steps * k)
 
@@ -117,6 +125,8 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
     sim, learner = composed_defaults()
     sets = clean_sets(STACK, sim)
     rows = [r for r in ROWS if r[0] == "fp32" or has_amx_bf16()]
+    net = policy_net(learner)
+    widths = layer_widths(net)
     times: dict[tuple[str, int], list[float]] = {row: [] for row in rows}
     ceilings: dict[tuple[str, int], list[float]] = {row: [] for row in rows}
     peaks: list[dict[str, float]] = []
@@ -127,10 +137,9 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
             seconds = cpu_seconds(lambda c=config, k=k: train_policies(sets[:k], c, list(range(k))))
             times[(precision, k)].append(seconds / (steps * k))
             dtype = torch.bfloat16 if precision == "bf16" else torch.float32
-            ceilings[(precision, k)].append(matmul_ceiling(learner, k, steps // 4, dtype))
+            ceilings[(precision, k)].append(matmul_ceiling(widths, k, learner.batch_size, steps // 4, dtype))
     peak_values = {key: max(p[key] for p in peaks) for key in peaks[0]}
     best_peak = max(peak_values.values())
-    net = MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), learner)  # history and chunk set its in/out sizes
     flops = 3 * net.flops_per_sample() * learner.batch_size
     table = {}
     before = statistics.median(times[BEFORE])

@@ -312,17 +312,17 @@ def severity_verdicts(table: pd.DataFrame) -> list[str]:
         key = str(part["parameter"].iloc[0])
         levels = sorted(set(part["level"]), key=level_order)
         reference = min(levels, key=lambda v: abs(level_order(v) - level_order(default_level(key))))
-        at_default = part[part["level"] == reference].set_index("metric")
+        at_ref = part[part["level"] == reference].set_index("metric")
         span = f"{key} from {levels[0]} to {levels[-1]} ({len(levels)} levels)"
         where = f"the default {key}={reference}"
         if reference != default_level(key):
             where = f"{key}={reference}, the level nearest the default {default_level(key)}"
-        solid = [m for m in PAPER_DETECTORS if m in at_default.index and at_default.loc[m, "ci_low"] > SOLID]
+        solid = [m for m in PAPER_DETECTORS if m in at_ref.index and at_ref.loc[m, "ci_low"] > SOLID]
         if not solid:
-            best = at_default["auroc"].idxmax() if len(at_default) else None
+            best = at_ref["auroc"].idxmax() if len(at_ref) else None
             text = f"no metric's AUROC CI lies above {SOLID:g} at {where}"
             if best is not None:
-                text += f" (the best: {LABELS[best]}, {at_default.loc[best, 'auroc']:.3f})"
+                text += f" (the best: {LABELS[best]}, {at_ref.loc[best, 'auroc']:.3f})"
             sentences.append(f"**{regime}** ({span}): {text}.")
             continue
         parts = []
