@@ -33,3 +33,9 @@ def require_all(prefix: str, obj: object, rules: Mapping[str, tuple[bool, str]])
     """Apply `require` to each `field: (ok, allowed)` of a config dataclass named `prefix`."""
     for field, (ok, allowed) in rules.items():
         require(ok, f"{prefix}.{field}", getattr(obj, field), allowed)
+
+
+def is_index(value: object) -> bool:
+    """True for an integral value >= 0 (an int, or a float such as 3.0 from a YAML file)."""
+    integral = isinstance(value, (int, float, np.integer, np.floating)) and float(value).is_integer()
+    return integral and value >= 0

@@ -9,6 +9,11 @@ each state dimension is z-scored over all demos and times, and
 
 Higher = closer to what most demos do. Like a consensus filter it assumes
 the majority of the pool is good and multimodal pools hurt it.
+
+The paper says only "agrees with the dataset's aggregate behavior"; `kind` picks
+the reading: `trajectory` (default, above) or `mean_state_cosine`, the cosine of a
+demo's time-averaged state with the pool's average of those (the seed paper's public
+code, there against clean demos: here against the pool, which reads no label).
 """
 
 from __future__ import annotations
@@ -21,7 +26,9 @@ import numpy as np
 
 from study.data.demos import DemoView
 from study.metrics import features
-from study.metrics.base import require_int
+from study.metrics.base import require, require_int
+
+KINDS = ("trajectory", "mean_state_cosine")
 
 
 @dataclass
@@ -32,11 +39,15 @@ class Alignment:
     label: ClassVar[str] = "trajectory alignment"
     family: ClassVar[str] = "state-aware"
     n_points: int = 50
+    kind: str = "trajectory"
 
     def __post_init__(self) -> None:
+        require(self.kind in KINDS, "kind", self.kind, " | ".join(KINDS))
         self.n_points = require_int("n_points", self.n_points, 2)
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
+        if self.kind == "mean_state_cosine":
+            return mean_state_cosine(views)
         path = features.state_paths(views, self.n_points)  # (n, n_points, d_s)
         flat = path.reshape(-1, path.shape[2])
         scale = flat.std(axis=0)
@@ -45,3 +56,11 @@ class Alignment:
         path -= path.mean(axis=0)
         np.square(path, out=path)
         return -np.sqrt(path.sum(axis=2)).mean(axis=1)
+
+
+def mean_state_cosine(views: Sequence[DemoView]) -> np.ndarray:
+    """(n,) cosine of each demo's mean state with the pool's mean of those (0 for a zero vector)."""
+    means = features.per_chunk(views, lambda part: features.mean(features.states(part)))
+    reference = means.mean(axis=0)
+    norms = np.linalg.norm(means, axis=1) * np.linalg.norm(reference)
+    return np.divide(means @ reference, norms, out=np.zeros(len(means)), where=norms > 0)

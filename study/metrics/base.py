@@ -97,3 +97,13 @@ def require(ok: bool, param: str, value: object, allowed: str) -> None:
 def require_int(param: str, value: object, low: int, high: int | None = None) -> int:
     """`value` as an int if it is integral and in [low, high], else the `require` error."""
     return checks.require_int(f"metric.{param}", value, low, high)
+
+
+def require_columns(param: str, value: Sequence[int] | None) -> tuple[int, ...] | None:
+    """A column subset as a tuple of distinct indices >= 0, or None (every column)."""
+    if value is None:
+        return None
+    cols = tuple(value)
+    ok = len(cols) >= 1 and len(set(cols)) == len(cols) and all(checks.is_index(c) for c in cols)
+    require(ok, param, list(cols), "null (every column) or a non-empty list of distinct indices >= 0")
+    return tuple(int(c) for c in cols)

@@ -1,38 +1,46 @@
-"""Ensemble: the rank-normalised mean of the per-demo signal metrics.
+"""Ensemble: several per-demo signal metrics combined into one score.
 
-    score_i = (1 / |M|) sum_{m in M} (rank_m(i) - 1) / (n - 1)
+    rank_mean (default):  score_i = sum_m w_m (rank_m(i) - 1) / (n - 1)
+    zscore_mean:          score_i = sum_m w_m (s_m(i) - mean_m) / sd_m
+    weighted_raw:         score_i = sum_m w_m s_m(i)        (raw values, units and all)
 
-with rank_m the average-tie rank (1 = lowest) of demo i under member m, so
-each member counts equally whatever its units. Members are the metrics that
-judge a demo's own motion (smoothness, entropy, length, iforest), not the
-pool-geometry ones (knn, alignment) the ensemble is compared against.
-Smoothness reads the end-effector position from the states; the others read
-only actions. The ensemble inherits entropy's sign: more action spread ranks
-higher, which pulls noisy and trembling demos up.
+with rank_m the average-tie rank (1 = lowest) of demo i under member m and
+w_m = 1 / |M| unless `weights` are given. Ranks and z-scores make each member
+count equally whatever its units; raw values (the seed paper's public code,
+0.5 smoothness + 0.3 length + 0.2 entropy) let the member of largest spread
+decide. Default members are the metrics that judge a demo's own motion
+(smoothness, entropy, length, iforest), not the pool-geometry ones (knn,
+alignment) the ensemble is compared against; `member_params` sets a member's
+own options (a reading's entropy without the gripper column, say). The ensemble
+inherits entropy's sign: more action spread ranks higher, which pulls noisy and
+trembling demos up.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import ClassVar
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
 
 import numpy as np
 from scipy.stats import rankdata
 
 from study.data.demos import DemoView
+from study.checks import ConfigError
 from study.metrics.base import Metric, require, require_int
 from study.metrics.entropy import Entropy
 from study.metrics.iforest import IForest
 from study.metrics.length import Length
 from study.metrics.smoothness import Smoothness
 
-MEMBERS: dict[str, Callable[[float, int], Metric]] = {
-    "smoothness": lambda rate_hz, seed: Smoothness(rate_hz=rate_hz),
-    "entropy": lambda rate_hz, seed: Entropy(),
-    "length": lambda rate_hz, seed: Length(),
-    "iforest": lambda rate_hz, seed: IForest(seed=seed),
-}
+MEMBERS: dict[str, type] = {"smoothness": Smoothness, "entropy": Entropy, "length": Length, "iforest": IForest}
+COMBINES = ("rank_mean", "zscore_mean", "weighted_raw")
+
+
+def zscore(scores: np.ndarray) -> np.ndarray:
+    """(s - mean) / sd over the pool; all 0 where every demo ties."""
+    sd = scores.std()
+    return np.zeros_like(scores) if sd == 0 else (scores - scores.mean()) / sd
 
 
 def rank_normalise(scores: np.ndarray) -> np.ndarray:
@@ -44,7 +52,7 @@ def rank_normalise(scores: np.ndarray) -> np.ndarray:
 
 @dataclass
 class Ensemble:
-    """Mean of the members' rank-normalised scores; higher = better on average."""
+    """The members' scores combined (`combine`: rank mean, z-score mean or raw weighted sum)."""
 
     name: str = "ensemble"
     label: ClassVar[str] = "ensemble"
@@ -52,6 +60,9 @@ class Ensemble:
     members: Sequence[str] = ("smoothness", "entropy", "length", "iforest")
     rate_hz: float = 20.0
     seed: int = 0
+    combine: str = "rank_mean"
+    weights: Sequence[float] | None = None
+    member_params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.members = tuple(str(m) for m in self.members)
@@ -65,7 +76,39 @@ class Ensemble:
         )
         require(self.rate_hz > 0, "rate_hz", self.rate_hz, "> 0")
         self.seed = require_int("seed", self.seed, 0)
+        require(self.combine in COMBINES, "combine", self.combine, " | ".join(COMBINES))
+        if self.weights is not None:
+            self.weights = tuple(float(w) for w in self.weights)
+            require(
+                len(self.weights) == len(self.members), "weights", list(self.weights), "one weight per member"
+            )
+        self.member_params = {str(k): dict(v) for k, v in self.member_params.items()}
+        require(
+            set(self.member_params) <= set(self.members),
+            "member_params",
+            sorted(self.member_params),
+            f"options of members only ({', '.join(self.members)})",
+        )
+        self._built = [self._member(m) for m in self.members]  # bad member options fail here, early
+
+    def _member(self, name: str) -> Metric:
+        shared = {"smoothness": {"rate_hz": self.rate_hz}, "iforest": {"seed": self.seed}}.get(name, {})
+        try:
+            return MEMBERS[name](**(shared | self.member_params.get(name, {})))
+        except TypeError as err:  # an option the member does not have
+            raise ConfigError(f"metric.member_params.{name}: {err}") from err
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
-        ranks = [rank_normalise(MEMBERS[m](self.rate_hz, self.seed).score(views)) for m in self.members]
-        return np.mean(ranks, axis=0)
+        return self.combined([m.score(views) for m in self._built])
+
+    def combined(self, member_scores: Sequence[np.ndarray]) -> np.ndarray:
+        """The ensemble score from its members' scores (in `members` order)."""
+        if self.combine == "weighted_raw":
+            parts = [np.asarray(s, dtype=np.float64) for s in member_scores]
+        elif self.combine == "zscore_mean":
+            parts = [zscore(np.asarray(s, dtype=np.float64)) for s in member_scores]
+        else:
+            parts = [rank_normalise(s) for s in member_scores]
+        if self.weights is None:
+            return np.mean(parts, axis=0)
+        return np.sum([w * p for w, p in zip(self.weights, parts, strict=True)], axis=0)

@@ -102,6 +102,11 @@ def mean(r: Ragged) -> np.ndarray:
     return _per_segment(r, _mean)
 
 
+def total(r: Ragged) -> np.ndarray:
+    """(n, d) per-segment, per-column sum; 0 for empty segments."""
+    return _per_segment(r, lambda data, starts, _: np.add.reduceat(data, starts, axis=0))
+
+
 def std(r: Ragged) -> np.ndarray:
     """(n, d) per-segment, per-column standard deviation (ddof 0); 0 for empty segments."""
     return _per_segment(r, _std)
@@ -126,6 +131,37 @@ def action_summary(views: Sequence[DemoView]) -> np.ndarray:
         return np.concatenate([summary(acts), summary(differences(acts))], axis=1)
 
     return per_chunk(views, chunk)
+
+
+def abs_action_summary(views: Sequence[DemoView]) -> np.ndarray:
+    """(n, 5 d_a): mean, std, max, min and root mean square of each action column's magnitude |a|.
+
+    The seed paper's public code summarises actions this way (magnitudes, no differences); the
+    `author_code` reading uses it for the isolation forest and kNN.
+    """
+
+    def chunk(part: Sequence[DemoView]) -> np.ndarray:
+        acts = actions(part)
+        mags = Ragged(np.abs(acts.data), acts.lengths)
+        average, spread, lowest, highest = np.split(summary(mags), 4, axis=1)
+        rms = np.sqrt(mean(Ragged(np.square(acts.data), acts.lengths)))
+        return np.concatenate([average, spread, highest, lowest, rms], axis=1)
+
+    return per_chunk(views, chunk)
+
+
+def state_summary(views: Sequence[DemoView]) -> np.ndarray:
+    """(n, 2 d_s): each state column's mean and std over the demo (where it went, how widely)."""
+    return per_chunk(views, lambda part: np.concatenate([mean(states(part)), std(states(part))], axis=1))
+
+
+def columns(r: Ragged, cols: Sequence[int] | None, what: str) -> Ragged:
+    """`r` restricted to the columns `cols` (None = all); an index past the width is an error."""
+    if cols is None:
+        return r
+    if max(cols) >= r.data.shape[1]:
+        raise ValueError(f"{what}={list(cols)} is out of range for data with {r.data.shape[1]} columns")
+    return Ragged(r.data[:, list(cols)], r.lengths)
 
 
 def state_paths(views: Sequence[DemoView], n_points: int) -> np.ndarray:

@@ -6,7 +6,14 @@ trees and c(m) the average path length of an unsuccessful BST search over m
 samples, the anomaly score is s(x) = 2^(-E[h(x)] / c(m)). scikit-learn's
 `score_samples` returns -s(x), so higher = more normal = better demo, used as
 is. The forest is fitted on the pool being scored (unsupervised: no clean
-reference set exists at curation time). Features: `features.action_summary`.
+reference set exists at curation time). The paper says only "action-derived
+summary features"; `features` picks them:
+- `action_summary` (default): mean, std, min, max of the actions and of their
+  step-to-step changes (`features.action_summary`);
+- `abs_action_summary`: mean, std, max, min, rms of the action magnitudes |a|, as the
+  seed paper's public code summarises them (`features.abs_action_summary`).
+`standardise` z-scores each feature over the pool first (the public code does; axis-
+aligned splits are scale-free, so it changes only how splits are drawn).
 """
 
 from __future__ import annotations
@@ -17,10 +24,13 @@ from typing import ClassVar
 
 import numpy as np
 from sklearn.ensemble import IsolationForest
+from sklearn.preprocessing import StandardScaler
 
 from study.data.demos import DemoView
 from study.metrics import features
-from study.metrics.base import require_int
+from study.metrics.base import require, require_int
+
+FEATURES = {"action_summary": features.action_summary, "abs_action_summary": features.abs_action_summary}
 
 
 @dataclass
@@ -32,13 +42,18 @@ class IForest:
     family: ClassVar[str] = "action-only"
     n_estimators: int = 200
     seed: int = 0
+    features: str = "action_summary"
+    standardise: bool = False
 
     def __post_init__(self) -> None:
+        require(self.features in FEATURES, "features", self.features, " | ".join(FEATURES))
         self.n_estimators = require_int("n_estimators", self.n_estimators, 1)
         self.seed = require_int("seed", self.seed, 0)
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
-        x = features.action_summary(views)
+        x = FEATURES[self.features](views)
+        if self.standardise:
+            x = StandardScaler().fit_transform(x)
         forest = IsolationForest(n_estimators=self.n_estimators, random_state=self.seed)
         # Fitted on content-sorted rows: its 256-row subsamples then do not depend on the pool's order.
         return forest.fit(x[features.canonical_order(x)]).score_samples(x)

@@ -17,6 +17,12 @@ than `max_reference` are therefore searched against a seeded random subset of
 `max_reference` demos (O(n m d)): the distances then measure density at the
 subset's coarser scale, which changes scores but little of their ranking.
 Pools up to `max_reference` (the study's pools are 400) are searched exactly.
+
+The paper's feature space is open ("includes state-trajectory summaries"); `features`
+picks it: `trajectory` (default, above), `state_summary` (each state column's mean and
+std), or `state_action_summary` (those plus `features.abs_action_summary`, as the seed
+paper's public code builds it; there the neighbours are clean demos, which reads the
+labels, so here they are the pool's own).
 """
 
 from __future__ import annotations
@@ -31,13 +37,21 @@ from sklearn.preprocessing import StandardScaler
 
 from study.data.demos import DemoView
 from study.metrics import features
-from study.metrics.base import require_int
+from study.metrics.base import require, require_int
 
 
 def trajectory_features(views: Sequence[DemoView], n_points: int) -> np.ndarray:
     """(n, n_points d_s + 8 d_a) resampled states, flattened, then action summaries."""
     path = features.state_paths(views, n_points).reshape(len(views), -1)
     return np.concatenate([path, features.action_summary(views)], axis=1)
+
+
+def state_action_summary(views: Sequence[DemoView]) -> np.ndarray:
+    """(n, 2 d_s + 5 d_a) state means and stds, then action-magnitude summaries."""
+    return np.concatenate([features.state_summary(views), features.abs_action_summary(views)], axis=1)
+
+
+FEATURES = ("trajectory", "state_summary", "state_action_summary")
 
 
 def mean_neighbour_distance(x: np.ndarray, k: int, reference: np.ndarray | None = None) -> np.ndarray:
@@ -67,8 +81,10 @@ class KNN:
     n_points: int = 10
     max_reference: int = 10000
     seed: int = 0
+    features: str = "trajectory"
 
     def __post_init__(self) -> None:
+        require(self.features in FEATURES, "features", self.features, " | ".join(FEATURES))
         self.k = require_int("k", self.k, 1)
         self.n_points = require_int("n_points", self.n_points, 2)
         self.max_reference = require_int("max_reference", self.max_reference, self.k + 1)
@@ -77,10 +93,17 @@ class KNN:
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         if len(views) < 2:
             raise ValueError(f"knn needs at least 2 demos to have a neighbour, got {len(views)}")
-        z = StandardScaler().fit_transform(trajectory_features(views, self.n_points))
+        z = StandardScaler().fit_transform(self._features(views))
         reference = None
         if len(views) > self.max_reference:
             rng = np.random.default_rng(self.seed)
             picks = rng.choice(len(views), self.max_reference, replace=False)
             reference = np.sort(features.canonical_order(z)[picks])  # the same demos in any input order
         return -mean_neighbour_distance(z, min(self.k, len(views) - 1), reference)
+
+    def _features(self, views: Sequence[DemoView]) -> np.ndarray:
+        if self.features == "state_summary":
+            return features.state_summary(views)
+        if self.features == "state_action_summary":
+            return state_action_summary(views)
+        return trajectory_features(views, self.n_points)

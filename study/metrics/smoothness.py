@@ -14,6 +14,11 @@ profile the DC bin is the spectrum's maximum anyway. Frequencies above
 Nyquist are never used, so fc is effectively min(fc, f_s / 2). SPARC is
 negative; closer to 0 = smoother, so it is the score as is.
 
+Which speed profile is open in the paper ("the movement speed profile"); `signal` picks it:
+- `ee_speed` (default): the end-effector speed |d p / dt|, p = states[:, ee_columns];
+- `action_norm`: the norm of each step's action ||a_t[action_columns]|| (None = every
+  column, gripper included, as the seed paper's public code does).
+
 Undefined cases raise instead of inventing a value: a demo with T < 2 has no
 finite-difference speed, and an end effector that never moves has an all-zero
 spectrum that cannot be normalised.
@@ -29,7 +34,9 @@ import numpy as np
 
 from study.data.demos import DemoView
 from study.metrics import features
-from study.metrics.base import require, require_int
+from study.metrics.base import require, require_columns, require_int
+
+SIGNALS = ("ee_speed", "action_norm")
 
 
 def sparc(
@@ -69,7 +76,7 @@ def _sparc_rows(block: np.ndarray, rate_hz: float, fc: float, amp_th: float) -> 
 
 @dataclass
 class Smoothness:
-    """SPARC of the end-effector speed |d p / dt|, p = states[:, ee_columns]; higher = smoother."""
+    """SPARC of a speed profile (`signal`: end-effector speed or action norm); higher = smoother."""
 
     name: str = "smoothness"
     label: ClassVar[str] = "smoothness"
@@ -79,8 +86,12 @@ class Smoothness:
     fc: float = 10.0
     amp_th: float = 0.05
     ee_columns: Sequence[int] = (0, 1, 2)
+    signal: str = "ee_speed"
+    action_columns: Sequence[int] | None = None
 
     def __post_init__(self) -> None:
+        require(self.signal in SIGNALS, "signal", self.signal, " | ".join(SIGNALS))
+        self.action_columns = require_columns("action_columns", self.action_columns)
         self.ee_columns = tuple(int(c) for c in self.ee_columns)
         require(self.rate_hz > 0, "rate_hz", self.rate_hz, "> 0")
         self.padlevel = require_int("padlevel", self.padlevel, 0, 10)
@@ -99,7 +110,7 @@ class Smoothness:
             raise ValueError(
                 f"metric.ee_columns={list(self.ee_columns)} is out of range for states with {d_s} columns"
             )
-        short = [i for i, v in enumerate(views) if v.length < 2]
+        short = [i for i, v in enumerate(views) if v.length < 2 and self.signal == "ee_speed"]
         if short:
             raise ValueError(
                 f"smoothness needs demos of T >= 2 steps; the demo at position {short[0]} "
@@ -107,12 +118,19 @@ class Smoothness:
             )
         return features.per_chunk(views, self._score_chunk)
 
-    def _score_chunk(self, views: Sequence[DemoView]) -> np.ndarray:
+    def _speed(self, views: Sequence[DemoView]) -> features.Ragged:
+        """(sum T, 1) the speed profile of each demo: |dp/dt| from states, or ||a_t|| from actions."""
+        if self.signal == "action_norm":
+            acts = features.columns(features.actions(views), self.action_columns, "metric.action_columns")
+            return features.Ragged(np.linalg.norm(acts.data, axis=1, keepdims=True), acts.lengths)
         s = features.states(views)
         velocity = features.differences(features.Ragged(s.data[:, self.ee_columns], s.lengths))
-        speed = features.Ragged(
+        return features.Ragged(
             np.linalg.norm(velocity.data, axis=1, keepdims=True) * self.rate_hz, velocity.lengths
         )
+
+    def _score_chunk(self, views: Sequence[DemoView]) -> np.ndarray:
+        speed = self._speed(views)
         nfft = _nfft(speed.lengths, self.padlevel)
         scores = np.empty(speed.n)
         for width in np.unique(nfft):  # demos of similar length share an FFT size
