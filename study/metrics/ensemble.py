@@ -25,15 +25,20 @@ from typing import Any, ClassVar
 import numpy as np
 from scipy.stats import rankdata
 
-from study.data.demos import DemoView
 from study.checks import ConfigError
+from study.data.demos import DemoView
 from study.metrics.base import Metric, require, require_int
 from study.metrics.entropy import Entropy
 from study.metrics.iforest import IForest
 from study.metrics.length import Length
 from study.metrics.smoothness import Smoothness
 
-MEMBERS: dict[str, type] = {"smoothness": Smoothness, "entropy": Entropy, "length": Length, "iforest": IForest}
+MEMBERS: dict[str, type] = {
+    "smoothness": Smoothness,
+    "entropy": Entropy,
+    "length": Length,
+    "iforest": IForest,
+}
 COMBINES = ("rank_mean", "zscore_mean", "weighted_raw")
 
 

@@ -47,7 +47,8 @@ class Entropy:
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         def spread(part: Sequence[DemoView]) -> np.ndarray:
-            return features.std(features.columns(features.actions(part), self.action_columns, "metric.action_columns"))
+            acts = features.columns(features.actions(part), self.action_columns, "metric.action_columns")
+            return features.std(acts)
 
         per_column = features.per_chunk(views, spread)
         if self.normalise:
