@@ -10,3 +10,6 @@ detour_steps: 6                 # 0.3 s of motion replayed backwards before the 
 release_x: 0.05                 # the gripper opens as the carrying arm crosses x = 5 cm, 10 cm short of the goal:
                                 #   the same place in the workspace for every defective demo (systematic)
 release_jitter: 0.01            # +-1 cm, so release points cluster rather than coincide
+injection: closed_loop           # noise and tremor act on the arm, and the states show it (the paper: "added to
+                                #   the actions" of a demo that is then executed); recorded = the log alone is corrupted
+release_steps: 0                # the gripper stays open once released: the paper's "commanded open during the carry"

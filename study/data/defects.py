@@ -1,9 +1,16 @@
 """Defect injectors, regimes, and the contaminated dataset of one seed.
 
-Every defect that changes actions is executed in the simulator in closed loop:
-the scripted expert keeps acting, the perturbation is applied on top, and the
-recorded action is the one the arm executed, so states always follow from
-actions. Truncation alone is applied after the fact (it only cuts).
+By default every defect that changes actions is executed in the simulator in
+closed loop: the scripted expert keeps acting, the perturbation is applied on
+top, and the recorded action is the one the arm executed, so states always
+follow from actions. Truncation alone is applied after the fact (it only cuts).
+
+Two choices the paper leaves open are options of `DefectParams`:
+- `injection`: `closed_loop` (above) or `recorded`, where noise and tremor are
+  added to the recorded actions of a clean run (the states stay clean: a log
+  whose action channel alone is corrupted);
+- `release_steps`: 0 holds the gripper open from the release point to the end;
+  k > 0 opens it for k steps (a short pulse), then the expert's command resumes.
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ PAPER_REGIMES: dict[str, tuple[str, ...]] = {
     "structural": ("early_release",),
 }
 MAX_CLEAN_RETRIES = 20
+INJECTIONS = ("closed_loop", "recorded")
 
 
 @dataclass
@@ -40,8 +48,12 @@ class DefectParams:
     detour_steps: int = 6
     release_x: float = 0.05
     release_jitter: float = 0.01
+    injection: str = "closed_loop"
+    release_steps: int = 0
 
     def __post_init__(self) -> None:
+        require(self.injection in INJECTIONS, "defects.injection", self.injection, " | ".join(INJECTIONS))
+        require(self.release_steps >= 0, "defects.release_steps", self.release_steps, ">= 0 (0 = hold open)")
         require(0 <= self.noise_phi < 1, "defects.noise_phi", self.noise_phi, "[0, 1)")
         for key in ("noise_sigma_translation", "noise_sigma_rotation", "tremor_amplitude", "release_jitter"):
             require(getattr(self, key) >= 0, f"defects.{key}", getattr(self, key), ">= 0")
@@ -82,11 +94,12 @@ class Plan:
     detour_at: np.ndarray  # (B,) carry progress that starts a detour, nan = none
     detour_steps: int
     release_x: np.ndarray  # (B,) x the carrying arm crosses when it opens the gripper, nan = none
+    release_steps: int = 0  # how long it stays open; 0 = to the end
 
     @classmethod
-    def clean(cls, batch: int, horizon: int, detour_steps: int = 1) -> Plan:
+    def clean(cls, batch: int, horizon: int, detour_steps: int = 1, release_steps: int = 0) -> Plan:
         nan = np.full(batch, np.nan)
-        return cls(np.zeros((batch, horizon, ACTION_DIM)), nan, detour_steps, nan.copy())
+        return cls(np.zeros((batch, horizon, ACTION_DIM)), nan, detour_steps, nan.copy(), release_steps)
 
 
 @dataclass
@@ -133,7 +146,8 @@ def run_expert(env: PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episo
         # The same place in the workspace for every defective demo: a systematic error.
         opens = in_carry & (release_step < 0) & (state.ee_pos[:, 0] >= plan.release_x)
         release_step[opens] = t
-        action[release_step >= 0, 6] = 0.0
+        held_open = (release_step >= 0) & ((plan.release_steps == 0) | (t - release_step < plan.release_steps))
+        action[held_open, 6] = 0.0
 
         actions[:, t] = env.clip_action(action)
         state = env.step(state, actions[:, t])
@@ -145,7 +159,7 @@ def make_plan(
 ) -> tuple[Plan, list[dict[str, float]]]:
     """Perturbation plan for episodes whose injector names are given (CLEAN = none)."""
     batch, horizon = len(injector), config.horizon
-    plan = Plan.clean(batch, horizon, params.detour_steps)
+    plan = Plan.clean(batch, horizon, params.detour_steps, params.release_steps)
     record: list[dict[str, float]] = [{} for _ in range(batch)]
     for b in np.flatnonzero(injector == "action_noise"):
         plan.offsets[b, :, :6] = _ar1(rng, horizon, params)
@@ -200,8 +214,14 @@ def make_dataset(
         raise ValueError(f"pool_size={pool_size} is out of range: allowed >= 1")
     injector = assign_defects(regime, pool_size, assign_rng)
     plan, record = make_plan(injector, params, config, plan_rng)
+    offsets = plan.offsets.copy()
+    if params.injection == "recorded":
+        plan.offsets[:] = 0.0  # the arm runs clean; the offsets corrupt only the recorded actions
     episodes = run_expert(env, sim_rng, plan)
     _rerun_failed_clean(env, sim_rng, injector, episodes)
+    if params.injection == "recorded":
+        corrupted = (episodes.actions + offsets).reshape(-1, ACTION_DIM)
+        episodes.actions = env.clip_action(corrupted).reshape(episodes.actions.shape)
 
     ids = [f"demo-{i:04d}" for i in id_rng.permutation(pool_size)]
     demos, labels = [], {}
