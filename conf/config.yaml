@@ -9,6 +9,7 @@ defaults:
   - policy: chunk    # ACT chunking: the most stable learner on clean demos (issue 11); policy=mlp is the paper's
   - rerun: save
   - scale: paper   # after rerun: a scale sets its own recording caps (smoke logs 40 demos, not 400)
+  - reading: ours  # last: a reading sets defects and sim options (conf/reading/; ours sets none)
   - _self_
 
 seed: 42

@@ -21,6 +21,7 @@ from study.data.defects import DefectParams, RegimeConfig
 from study.learn.curation import CurationConfig
 from study.learn.policy import PolicyConfig
 from study.pipeline import layout
+from study.pipeline.reading import ReadingConfig
 from study.pipeline.variant import choices_of, differences, variant_name
 from study.recording.stream import RerunConfig
 from study.sim.env import SimConfig
@@ -64,6 +65,7 @@ class StudyConfig:
     defects: DefectParams = field(default_factory=DefectParams)
     regime: RegimeConfig = MISSING
     metric: Any = MISSING  # per-metric parameters; validated by the metric's own dataclass
+    reading: ReadingConfig = field(default_factory=ReadingConfig)  # conf/reading/: the paper's open choices
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     scale: ScaleConfig = field(default_factory=ScaleConfig)
     curation: CurationConfig = field(default_factory=CurationConfig)

@@ -83,6 +83,7 @@ class JobSpec:
     stage: str = FULL  # "detect" stops after scoring: detection sweeps need no policy
     variant: str = ""  # the job folder's variant segment; "" for the defaults
     variant_values: dict[str, str] = field(default_factory=dict)
+    reading: str = "ours"  # the conf/reading option: whose reading of the paper's open choices
 
     def __post_init__(self) -> None:
         """Reject a pool too small for N before any work is done."""
@@ -200,6 +201,7 @@ def _detection_fields(spec: JobSpec, curated: Curated) -> dict[str, Any]:
         "stage": spec.stage,
         "variant": spec.variant,
         "variant_values": spec.variant_values,
+        "reading": spec.reading,
         "config_hash": spec.config_hash,
         "auroc": auroc(curated.scores, is_clean) if detect else None,
         "auroc_by_defect": per_defect_auroc(curated.scores, dataset.labels.defects(dataset.ids))

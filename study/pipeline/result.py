@@ -57,6 +57,7 @@ class JobResult:
     status: str = "ok"
     precision: str | None = None  # what policy.precision resolved to on this machine (auto: bf16 on AMX)
     train_group_size: int = 0  # policies trained in one stack with this one (0: detect, none trained)
+    reading: str = "ours"  # the conf/reading option its metric, injector and simulator choices come from
 
     def save(self, path: Path) -> None:
         write_text(path, json.dumps(asdict(self), indent=2))

@@ -28,6 +28,7 @@ from study.atomic import write_text
 from study.checks import ConfigError
 from study.learn.batched import Outcome
 from study.pipeline import layout
+from study.metrics import DETECTORS
 from study.pipeline.config import StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.job import (
     JobSpec,
@@ -38,6 +39,7 @@ from study.pipeline.job import (
     prepare_job,
     train_jobs,
 )
+from study.pipeline.reading import metric_config
 from study.pipeline.result import JobResult
 from study.pipeline.variant import CONF, variant_name
 from study.progress import progress
@@ -86,7 +88,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
             f"unknown config key(s): {', '.join(unknown)}; see `python -m study.run --cfg job` for the keys"
         )
     typed = OmegaConf.to_object(cfg)
-    metric_cfg = cfg.metric
+    metric_cfg = metric_config(cfg.metric, cfg.reading, DETECTORS)
     metric = None if metric_cfg.get("_target_") is None else instantiate(metric_cfg, _convert_="all")
     variant = job_variant(cfg, runtime_choices)
     return JobSpec(
@@ -107,6 +109,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         stage=typed.stage,
         variant=variant_name(variant),
         variant_values=variant,
+        reading=typed.reading.name,
     )
 
 

@@ -22,10 +22,10 @@ from typing import Any
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 CONF = Path(__file__).resolve().parents[2] / "conf"
-SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale")  # what shapes the numbers
+SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale", "reading")  # shape numbers
 TOP_LEVEL = ("stage",)  # top-level values that shape them too
-IN_PATH = {"regime.name", "metric.name", "scale.name"}  # already folder names
-NAMED = ("sim", "defects", "policy")  # groups whose non-default choice is named in the variant
+IN_PATH = {"regime.name", "metric.name", "scale.name", "reading.name"}  # folder names, or named
+NAMED = ("sim", "defects", "policy", "reading")  # groups whose non-default choice is named in the variant
 MAX_LENGTH = 120  # longer variants keep their start and end in a hash
 
 
@@ -61,7 +61,7 @@ def choices_of(cfg: DictConfig, runtime: Mapping[str, Any] | None = None) -> dic
     """Each group's chosen option: Hydra's runtime record if given, else the defaults and the names."""
     if runtime is not None:
         return {g: str(runtime[g]) for g in default_choices() if runtime.get(g)}
-    named = {g: str(cfg[g].name) for g in ("regime", "metric", "scale")}
+    named = {g: str(cfg[g].name) for g in ("regime", "metric", "scale", "reading") if g in cfg}
     return default_choices() | named
 
 
