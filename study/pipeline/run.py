@@ -27,8 +27,8 @@ from omegaconf import DictConfig, OmegaConf
 from study.atomic import write_text
 from study.checks import ConfigError
 from study.learn.batched import Outcome
-from study.pipeline import layout
 from study.metrics import DETECTORS
+from study.pipeline import layout
 from study.pipeline.config import StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.job import (
     JobSpec,
