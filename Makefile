@@ -15,7 +15,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose fit readings clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
@@ -83,6 +83,13 @@ dose: setup  ## 6 regimes x 6 contamination rates x {none, oracle} x seeds 0..9,
 	@echo "== dose: the clean anchor, then the contaminated rates -> $(OUT)/runs"
 	time $(PY) -m study.run -m +experiment=dose regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=dose paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+
+fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
+	time $(PY) -m study.fit --outputs $(abspath $(OUT))
+
+readings: fit  ## the claims map under readings ours, author_code, paper_fit at 10 seeds (540 jobs, 180 the default's)
+	@echo "== readings: 3 readings x 2 regimes x 9 conditions x seeds 0..9 -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=readings paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

@@ -146,7 +146,9 @@ def run_expert(env: PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episo
         # The same place in the workspace for every defective demo: a systematic error.
         opens = in_carry & (release_step < 0) & (state.ee_pos[:, 0] >= plan.release_x)
         release_step[opens] = t
-        held_open = (release_step >= 0) & ((plan.release_steps == 0) | (t - release_step < plan.release_steps))
+        held_open = (release_step >= 0) & (
+            (plan.release_steps == 0) | (t - release_step < plan.release_steps)
+        )
         action[held_open, 6] = 0.0
 
         actions[:, t] = env.clip_action(action)

@@ -102,22 +102,37 @@ class JobSpec:
         return resolve_keep_fraction(self.curation.keep_fraction, self.regime.contamination)
 
 
-def dataset_key(spec: JobSpec) -> dict[str, Any]:
+def pool_key(
+    regime: RegimeConfig, defects: DefectParams, sim: SimConfig, pool_size: int, seed: int
+) -> dict[str, Any]:
+    """Everything a contaminated pool depends on: its cache key."""
     return {
-        "regime": asdict(spec.regime),
-        "defects": asdict(spec.defects),
-        "sim": asdict(spec.sim),
-        "pool_size": spec.scale.pool_size,
-        "seed": spec.seed,
+        "regime": asdict(regime),
+        "defects": asdict(defects),
+        "sim": asdict(sim),
+        "pool_size": pool_size,
+        "seed": seed,
     }
 
 
-def load_pool(spec: JobSpec) -> Dataset:
-    def build() -> Dataset:
-        return make_dataset(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed)
+def cached_pool(
+    regime: RegimeConfig, defects: DefectParams, sim: SimConfig, pool_size: int, seed: int, cache_dir: Path
+) -> Dataset:
+    """The pool of one (regime, seed), built once and then read from `cache_dir`."""
 
-    name = f"{spec.regime.name}-seed{spec.seed}"
-    return cached_dataset(spec.cache_dir, name, dataset_key(spec), build)
+    def build() -> Dataset:
+        return make_dataset(regime, defects, sim, pool_size, seed)
+
+    key = pool_key(regime, defects, sim, pool_size, seed)
+    return cached_dataset(cache_dir, f"{regime.name}-seed{seed}", key, build)
+
+
+def dataset_key(spec: JobSpec) -> dict[str, Any]:
+    return pool_key(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed)
+
+
+def load_pool(spec: JobSpec) -> Dataset:
+    return cached_pool(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed, spec.cache_dir)
 
 
 def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:

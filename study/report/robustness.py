@@ -344,9 +344,10 @@ def severity_verdicts(table: pd.DataFrame) -> list[str]:
 
 
 def instrument_names() -> dict[str, str]:
-    """Job variant -> the `conf/instrument` option that makes it ("" -> "default"): the claims map's
-    column names. The variant is built as `study.pipeline.variant` builds a job's."""
-    names = {}
+    """Job variant -> the `conf/instrument` or `conf/reading` option that makes it ("" -> "default"):
+    the claims map's column names. The variant is built as `study.pipeline.variant` builds a job's."""
+    names = {variant_name({"reading": p.stem}): p.stem for p in sorted((CONF / "reading").glob("*.yaml"))}
+    names.pop("reading=ours", None)  # ours is the default reading: its jobs are the default column
     for path in sorted((CONF / "instrument").glob("*.yaml")):
         choices = {}
         for item in OmegaConf.load(path).get("defaults", []):
