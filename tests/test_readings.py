@@ -83,16 +83,16 @@ def test_alignment_cosine_of_mean_states(subtle_pool) -> None:
 
 def test_ensemble_combinations_and_member_options(subtle_pool) -> None:
     views = subtle_pool.views()
-    s, l, e = Smoothness().score(views), Length().score(views), Entropy(sign=-1).score(views)
+    s, n, e = Smoothness().score(views), Length().score(views), Entropy(sign=-1).score(views)
     raw = Ensemble(
         members=["smoothness", "length", "entropy"],
         weights=[0.5, 0.3, 0.2],
         combine="weighted_raw",
         member_params={"entropy": {"sign": -1}},
     )
-    assert np.allclose(raw.score(views), 0.5 * s + 0.3 * l + 0.2 * e)
+    assert np.allclose(raw.score(views), 0.5 * s + 0.3 * n + 0.2 * e)
     z = Ensemble(members=["smoothness", "length"], combine="zscore_mean").score(views)
-    assert np.allclose(z, ((s - s.mean()) / s.std() + (l - l.mean()) / l.std()) / 2)
+    assert np.allclose(z, ((s - s.mean()) / s.std() + (n - n.mean()) / n.std()) / 2)
     with pytest.raises(ConfigError, match="member_params.entropy"):
         Ensemble(member_params={"entropy": {"bogus": 1}})
     with pytest.raises(ConfigError, match="metric.weights"):
