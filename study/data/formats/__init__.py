@@ -24,11 +24,15 @@ def read_episodes(
     path: Path | str,
     state: str | Sequence[str] | None = None,
     action: str | Sequence[str] | None = None,
+    fps: float | None = None,
 ) -> Episodes:
-    """The episodes of the dataset at `path` in `format` ("lerobot" or "robomimic")."""
+    """The episodes of the dataset at `path` in `format` ("lerobot" or "robomimic").
+
+    `fps` overrides the dataset's own frame rate, which is then not read.
+    """
     if format not in READERS:
         raise ValueError(f"dataset.format={format!r} is not a known format: allowed {' | '.join(FORMATS)}")
-    return READERS[format](Path(path), state, action)
+    return READERS[format](Path(path), state, action, fps)
 
 
 __all__ = [

@@ -53,6 +53,7 @@ class Episodes:
     action_features: tuple[str, ...]
     action_names: tuple[str, ...]  # one name per action column (for plots)
     fps: float | None  # frames per second if the dataset records it
+    state_names: tuple[str, ...] = ()  # one name per state column, where the format names them
 
     def __post_init__(self) -> None:
         n = len(self.ids)
@@ -60,6 +61,8 @@ class Episodes:
             raise ValueError("ids, indices, states and actions must have one entry per episode")
         if len(set(self.ids)) != n:
             raise ValueError("episode ids must be unique")
+        if self.state_names and n and len(self.state_names) != self.states[0].shape[1]:
+            raise ValueError("state_names must name every state column")
 
     def __len__(self) -> int:
         return len(self.ids)

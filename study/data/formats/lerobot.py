@@ -57,19 +57,30 @@ EPISODE_COLUMNS = (
     "dataset_to_index",
 )
 NOT_NUMERIC = ("image", "video", "string")
+# The converter moved between lerobot releases (checked against lerobot's tags v0.4.0 to v0.6.1), and
+# --root is the dataset folder itself from 0.5.0 on (0.4.x reads <root>/<repo-id>).
 CONVERT_FIX = (
-    "convert it to v3.0 with lerobot's converter "
-    "(python -m lerobot.datasets.v30.convert_dataset_v21_to_v30 --repo-id=<id>)"
+    "convert it to v3.0 with lerobot's converter: lerobot >= 0.5.1 "
+    "`python -m lerobot.scripts.convert_dataset_v21_to_v30 --repo-id=local/<name> --root=<this folder> "
+    "--push-to-hub=false`; lerobot 0.4.0-0.5.0 `python -m lerobot.datasets.v30.convert_dataset_v21_to_v30` "
+    "with the same flags (in 0.4.x --root is the folder above the dataset and --repo-id its name)"
 )
+READ_FIX = "restore the file from the dataset (download or copy it again)"
 
 
 # ---------------------------------------------------------------- reading
 
 
 def read_lerobot(
-    root: Path | str, state: str | Sequence[str] | None = None, action: str | Sequence[str] | None = None
+    root: Path | str,
+    state: str | Sequence[str] | None = None,
+    action: str | Sequence[str] | None = None,
+    fps: float | None = None,
 ) -> Episodes:
-    """Every episode of the LeRobot v3.0 dataset at `root`, states and actions by feature name."""
+    """Every episode of the LeRobot v3.0 dataset at `root`, states and actions by feature name.
+
+    `fps` given: meta/info.json's fps is not read.
+    """
     root = Path(root)
     info = read_info(root)
     state_features = feature_list(state, [DEFAULT_STATE])
@@ -100,7 +111,8 @@ def read_lerobot(
         state_features=state_features,
         action_features=action_features,
         action_names=tuple(n for f in action_features for n in _column_names(info, f, widths[f])),
-        fps=float(info["fps"]) if info.get("fps") is not None else None,
+        fps=fps if fps is not None else _frame_rate(root, info),
+        state_names=tuple(n for f in state_features for n in _column_names(info, f, widths[f])),
     )
 
 
@@ -118,21 +130,66 @@ def read_info(root: Path) -> dict[str, Any]:
         info = json.loads(path.read_text())
     except ValueError as err:
         raise dataset_error(path, f"not valid JSON ({err})", "restore the file from the dataset") from None
-    version = str(info.get("codebase_version", "<missing>"))
+    if not isinstance(info, dict):
+        raise dataset_error(
+            path,
+            f"holds a JSON {type(info).__name__}, not an object",
+            "restore meta/info.json from the dataset",
+        )
+    version = info.get("codebase_version", "<missing>")
+    if not isinstance(version, str):
+        raise dataset_error(
+            path,
+            f'codebase_version is the {type(version).__name__} {version!r}, not a string such as "v3.0"',
+            'write it as a string: "codebase_version": "v3.0" (if the data is v3.0)',
+        )
     if not version.startswith("v3."):
         raise dataset_error(
             path, f"unsupported codebase_version {version!r} (this reader needs v3.x)", CONVERT_FIX
         )
-    for key in ("features", "data_path"):
-        if key not in info:
-            raise dataset_error(path, f"no {key!r} entry", "restore meta/info.json from the dataset")
+    for key, kind in (("features", dict), ("data_path", str)):
+        if not isinstance(info.get(key), kind):
+            problem = f"no {key!r} entry" if key not in info else f"{key!r} is not a JSON {kind.__name__}"
+            raise dataset_error(path, problem, "restore meta/info.json from the dataset")
+    try:
+        str(info["data_path"]).format(chunk_index=0, file_index=0)
+    except (KeyError, IndexError, ValueError) as err:
+        raise dataset_error(
+            path,
+            f"data_path {info['data_path']!r} has a placeholder other than chunk_index and "
+            f"file_index ({err!r})",
+            f"restore it to lerobot's template {DATA_PATH!r}",
+        ) from None
     return info
+
+
+def _frame_rate(root: Path, info: dict[str, Any]) -> float | None:
+    """meta/info.json's fps: None if absent, else a positive number."""
+    if info.get("fps") is None:
+        return None
+    value = info["fps"]
+    rate = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else float("nan")
+    if not np.isfinite(rate) or rate <= 0:
+        raise dataset_error(
+            root / INFO,
+            f"fps is {value!r}, not a positive number of frames per second",
+            "fix fps in meta/info.json, or give the rate with dataset.fps=<frames per second>",
+        )
+    return rate
 
 
 def _vector_width(root: Path, info: dict[str, Any], name: str) -> int:
     """Columns of a numeric 1-D feature; a clear error for a missing or non-numeric one."""
     features = info["features"]
-    numeric = sorted(k for k, v in features.items() if v.get("dtype") not in NOT_NUMERIC)
+    numeric = sorted(
+        k for k, v in features.items() if isinstance(v, dict) and v.get("dtype") not in NOT_NUMERIC
+    )
+    if name in features and not isinstance(features[name], dict):
+        raise dataset_error(
+            root / INFO,
+            f"features.{name} is {features[name]!r}, not an object with dtype, shape and names",
+            "restore meta/info.json from the dataset",
+        )
     if name not in features:
         raise dataset_error(
             root / INFO,
@@ -161,12 +218,14 @@ def _episode_table(root: Path) -> pd.DataFrame:
         )
     tables = []
     for path in files:
-        missing = [c for c in EPISODE_COLUMNS if c not in pq.read_schema(path).names]
+        missing = [c for c in EPISODE_COLUMNS if c not in _schema(path).names]
         if missing:
             raise dataset_error(
                 path, f"missing column(s) {', '.join(missing)}", "rewrite the episode metadata with lerobot"
             )
-        tables.append(pq.read_table(path, columns=list(EPISODE_COLUMNS)).to_pandas())
+        table = _table(path, list(EPISODE_COLUMNS))
+        _require_integers(path, table, EPISODE_COLUMNS)
+        tables.append(table.to_pandas())
     meta = pd.concat(tables, ignore_index=True).sort_values("episode_index", kind="stable")
     duplicated = meta["episode_index"].duplicated()
     if duplicated.any():
@@ -188,7 +247,7 @@ def _read_data_file(
             path, "missing file (the episode metadata points here)", "copy the whole dataset", first_episode
         )
     columns = ["episode_index", "frame_index", *widths]
-    missing = [c for c in columns if c not in pq.read_schema(path).names]
+    missing = [c for c in columns if c not in _schema(path).names]
     if missing:
         raise dataset_error(
             path,
@@ -196,12 +255,14 @@ def _read_data_file(
             "select features stored in the data files (dataset.state, dataset.action)",
             first_episode,
         )
-    table = pq.read_table(path, columns=columns)
+    table = _table(path, columns)
+    _require_integers(path, table, ("episode_index", "frame_index"))
     episode = table["episode_index"].to_numpy()
     frame = table["frame_index"].to_numpy()
+    _require_listed(path, episode, rows)
     order = np.lexsort((frame, episode))
     matrices = {n: _matrix(path, table[n], w, n, episode, frame)[order] for n, w in widths.items()}
-    episode = episode[order]
+    episode, frame = episode[order], frame[order]
     out = {}
     for index, length in zip(rows["episode_index"], rows["length"], strict=True):
         start, stop = np.searchsorted(episode, [index, index + 1])
@@ -212,8 +273,60 @@ def _read_data_file(
                 "the metadata and the data disagree: re-create the dataset's meta/episodes with lerobot",
                 int(index),
             )
+        _require_frame_order(path, frame[start:stop], int(index))
         out[int(index)] = {n: m[start:stop] for n, m in matrices.items()}
     return out
+
+
+def _schema(path: Path) -> pa.Schema:
+    try:
+        return pq.read_schema(path)
+    except (pa.ArrowException, OSError) as err:
+        raise dataset_error(path, f"not a readable parquet file ({err})", READ_FIX) from None
+
+
+def _table(path: Path, columns: list[str]) -> pa.Table:
+    try:
+        return pq.read_table(path, columns=columns)
+    except (pa.ArrowException, OSError) as err:
+        raise dataset_error(path, f"not a readable parquet file ({err})", READ_FIX) from None
+
+
+def _require_integers(path: Path, table: pa.Table, columns: Sequence[str]) -> None:
+    """Index columns are integers: a float or text episode_index would pair frames with the wrong episode."""
+    for name in columns:
+        kind = table.schema.field(name).type
+        if not pa.types.is_integer(kind):
+            raise dataset_error(
+                path, f"column {name} is {kind}, not integers (lerobot writes int64)", READ_FIX
+            )
+
+
+def _require_listed(path: Path, episode: np.ndarray, rows: pd.DataFrame) -> None:
+    """Every frame of this file belongs to an episode whose meta/episodes row points at this file."""
+    stray = np.setdiff1d(np.unique(episode), rows["episode_index"].to_numpy())
+    if len(stray):
+        raise dataset_error(
+            path,
+            f"holds {int(np.isin(episode, stray).sum())} frames of episode(s) "
+            f"{', '.join(str(int(e)) for e in stray[:5])} that meta/episodes does not place in this file",
+            "the metadata and the data disagree: re-create the dataset's meta/episodes with lerobot",
+        )
+
+
+def _require_frame_order(path: Path, frame: np.ndarray, episode: int) -> None:
+    """frame_index of one episode (sorted) runs 0, 1, ..., T-1: each frame once."""
+    wrong = np.flatnonzero(frame != np.arange(len(frame)))
+    if len(wrong):
+        at = int(wrong[0])
+        twice = at + 1 < len(frame) and frame[at] == frame[at + 1] or at > 0 and frame[at] == frame[at - 1]
+        problem = f"frame_index {int(frame[at])} appears twice" if twice else f"frame_index {at} is missing"
+        raise dataset_error(
+            path,
+            f"{problem} (an episode's frames are numbered 0..{len(frame) - 1} once each)",
+            "repair the frame_index column or drop the episode",
+            episode,
+        )
 
 
 def _matrix(
@@ -234,6 +347,13 @@ def _matrix(
     if pa.types.is_fixed_size_list(kind) or pa.types.is_list(kind) or pa.types.is_large_list(kind):
         sizes = pc.list_value_length(array).to_numpy(zero_copy_only=False)
         values = pc.list_flatten(array)
+        if not (pa.types.is_integer(values.type) or pa.types.is_floating(values.type)):
+            raise dataset_error(
+                path,
+                f"{name} is a list of {values.type}, not of numbers (meta/info.json declares "
+                "a numeric vector)",
+                "select numeric vector features, or rewrite the column as float32",
+            )
         bad = np.flatnonzero(sizes != width)
         if len(bad):
             row = int(bad[0])

@@ -39,14 +39,25 @@ OBS = "obs"
 
 
 def read_robomimic(
-    path: Path | str, state: str | Sequence[str] | None = None, action: str | Sequence[str] | None = None
+    path: Path | str,
+    state: str | Sequence[str] | None = None,
+    action: str | Sequence[str] | None = None,
+    fps: float | None = None,
 ) -> Episodes:
-    """Every demo of the robomimic file at `path`; state and action datasets named relative to a demo."""
+    """Every demo of the robomimic file at `path`; state and action datasets named relative to a demo.
+
+    `fps` given: the file's own rate (env_args' control_freq) is not read.
+    """
     path = Path(path)
     with _open(path) as f:
         names = demo_names(f, path)
+        check_masks(f, path, names)
         first = f["data"][names[0]]
-        state_keys = feature_list(state, _low_dim_obs(first, path, names[0]))
+        # The default obs list is only looked for when no state is named: a file without obs/
+        # (robosuite's raw demo.hdf5) is read with dataset.state=states.
+        state_keys = (
+            feature_list(state, []) if state is not None else tuple(_low_dim_obs(first, path, names[0]))
+        )
         action_keys = feature_list(action, [DEFAULT_ACTION])
         what = (" + ".join(state_keys), " + ".join(action_keys))
         states, actions = [], []
@@ -65,8 +76,10 @@ def read_robomimic(
                 )
             states.append(s)
             actions.append(a)
-        fps = _control_freq(f["data"].attrs.get("env_args"))
-    widths = actions[0].shape[1]
+        if fps is None:
+            fps = _control_freq(path, f["data"].attrs.get("env_args"))
+        state_names = _column_names(first, state_keys, states[0].shape[1])
+        action_names = _column_names(first, action_keys, actions[0].shape[1])
     return Episodes(
         source=path,
         format="robomimic",
@@ -76,12 +89,27 @@ def read_robomimic(
         actions=tuple(actions),
         state_features=state_keys,
         action_features=action_keys,
-        action_names=tuple(f"{what[1]}[{i}]" for i in range(widths)),
+        action_names=action_names,
         fps=fps,
+        state_names=state_names,
     )
 
 
+def _column_names(demo: h5py.Group, keys: Sequence[str], width: int) -> tuple[str, ...]:
+    """One name per column: `key` for a 1-column dataset, `key[i]` for each column of a wider one."""
+    names = []
+    for key in keys:
+        shape = demo[key].shape
+        columns = int(np.prod(shape[1:])) if len(shape) > 1 else 1
+        names += [key] if columns == 1 else [f"{key}[{i}]" for i in range(columns)]
+    return tuple(names) if len(names) == width else tuple(f"state[{i}]" for i in range(width))
+
+
 def _open(path: Path) -> h5py.File:
+    if path.is_dir():
+        raise dataset_error(
+            path, "a folder, not a file", "point dataset.path at a robomimic .hdf5 file inside it"
+        )
     if not path.is_file():
         raise dataset_error(path, "missing file", "point dataset.path at a robomimic .hdf5 file")
     try:
@@ -97,7 +125,7 @@ def demo_index(name: str) -> int:
 
 
 def demo_names(f: h5py.File, path: Path) -> list[str]:
-    """The `data/demo_N` groups, ordered by N."""
+    """The `data/demo_N` groups, ordered by N; a `demo_N` that is not a group is an error."""
     if "data" not in f or not isinstance(f["data"], h5py.Group):
         raise dataset_error(
             path, "no group 'data'", "a robomimic file keeps its trajectories under data/demo_N"
@@ -107,14 +135,38 @@ def demo_names(f: h5py.File, path: Path) -> list[str]:
         raise dataset_error(
             path, "no data/demo_N groups", "a robomimic file keeps its trajectories under data/demo_N"
         )
+    for name in names:
+        if not isinstance(f["data"][name], h5py.Group):
+            raise dataset_error(
+                path,
+                f"data/{name} is a dataset, not a group of datasets",
+                "a demo is a group holding actions, states and obs/<key>: repair or delete it",
+                name,
+            )
     return names
+
+
+def check_masks(f: h5py.File, path: Path, names: Sequence[str]) -> None:
+    """Every mask/<filter_key> lists demos the file has: a deleted demo leaves masks robomimic trips on."""
+    known = set(names)
+    for key, demos in _masks(f).items():
+        missing = sorted(set(demos) - known, key=lambda d: (len(d), d))
+        if missing:
+            raise dataset_error(
+                path,
+                f"mask/{key} lists {len(missing)} demo(s) the file does not have ({', '.join(missing[:3])})",
+                f"remove them from mask/{key} (or restore the demos): robomimic would fail on this key",
+            )
 
 
 def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
     """`obs/<key>` of every observation with at most 2 dimensions (not an image), sorted by key."""
     if OBS not in demo:
         raise dataset_error(
-            path, "no obs group", "select the state datasets by name with dataset.state=[...]", name
+            path,
+            f"no obs group (this demo has: {', '.join(_contents(demo)) or 'nothing'})",
+            "select the state datasets by name with dataset.state=[...], e.g. dataset.state=states",
+            name,
         )
     keys = [f"{OBS}/{k}" for k in sorted(demo[OBS]) if demo[OBS][k].ndim <= 2]
     if not keys:
@@ -122,6 +174,15 @@ def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
             path, "no low-dimensional observation keys", "select the state datasets with dataset.state", name
         )
     return keys
+
+
+def _contents(demo: h5py.Group) -> list[str]:
+    """The numeric datasets of a demo with one row per step, by path (obs/<key>, states, ...)."""
+    found: list[str] = []
+    demo.visititems(
+        lambda key, node: found.append(key) if isinstance(node, h5py.Dataset) and node.ndim >= 1 else None
+    )
+    return sorted(found)
 
 
 def _read(demo: h5py.Group, key: str) -> np.ndarray | None:
@@ -151,9 +212,7 @@ def _concatenated(demo: h5py.Group, keys: Sequence[str], path: Path, name: str) 
                 path, f"dataset {key!r} is not numeric ({err})", "select numeric datasets", name
             ) from None
         if values is None:
-            available = sorted(f"{OBS}/{k}" for k in demo.get(OBS, {})) + sorted(
-                k for k in demo if isinstance(demo[k], h5py.Dataset)
-            )
+            available = _contents(demo)
             raise dataset_error(
                 path,
                 f"no dataset {key!r} (this demo has: {', '.join(available)})",
@@ -170,21 +229,37 @@ def _concatenated(demo: h5py.Group, keys: Sequence[str], path: Path, name: str) 
     return np.concatenate(parts, axis=1)
 
 
-def _control_freq(env_args: Any) -> float | None:
-    """Frames per second from env_args (robosuite's env_kwargs.control_freq), if recorded."""
+def _control_freq(path: Path, env_args: Any) -> float | None:
+    """Frames per second from env_args (robosuite's env_kwargs.control_freq): None if not recorded."""
     try:
         freq = json.loads(env_args)["env_kwargs"]["control_freq"]
-        return float(freq)
     except (TypeError, ValueError, KeyError):
         return None
+    try:
+        rate = float(freq)
+    except (TypeError, ValueError):
+        rate = float("nan")
+    if not np.isfinite(rate) or rate <= 0:
+        raise dataset_error(
+            path,
+            f"data attribute env_args gives control_freq {freq!r}, not a positive number of steps per second",
+            "fix env_args' env_kwargs.control_freq, or give the rate with dataset.fps=<frames per second>",
+        )
+    return rate
 
 
 def filter_keys(path: Path) -> dict[str, list[str]]:
     """Every mask/<filter_key> of the file, as lists of demo names."""
     with _open(path) as f:
-        if "mask" not in f:
-            return {}
-        return {k: [_text(v) for v in f["mask"][k][()]] for k in f["mask"]}
+        return _masks(f)
+
+
+def _masks(f: h5py.File) -> dict[str, list[str]]:
+    if "mask" not in f:
+        return {}
+    return {
+        k: [_text(v) for v in f["mask"][k][()]] for k in f["mask"] if isinstance(f["mask"][k], h5py.Dataset)
+    }
 
 
 def _text(value: bytes | str) -> str:
