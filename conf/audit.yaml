@@ -1,6 +1,7 @@
 # Audit a dataset of your own: per-episode scores, a keep-list, and the export its tools take.
 #   python -m study.audit dataset.format=lerobot dataset.path=PATH metric=knn
 #   python -m study.audit -m dataset.format=robomimic dataset.path=FILE.hdf5 metric=knn,iforest,alignment
+#   python -m study.audit dataset.format=robomimic dataset.path=FILE.hdf5 metric=all   # every offline metric
 defaults:
   - audit_schema
   - metric: knn
@@ -34,7 +35,9 @@ sim:
 
 export:
   robomimic: copy               # mask/<filter_key> goes into a copy (curated.hdf5) | in_place | off
-  filter_key: audit_${metric.name}
+  filter_key: audit_{metric}    # {metric}: the metric's name, so metric=all writes one mask per metric
+  # One curated copy per audited file, beside the metric folders: every audit of the file adds its masks.
+  copy_to: ${project_path:${paths.outputs}}/audit/${dataset_name:${oc.select:dataset.path,""},${dataset.name}}/curated.hdf5
 
 hydra:
   output_subdir: null           # no .hydra folder: config.yaml is written beside the results, once they exist
@@ -45,3 +48,7 @@ hydra:
     subdir: ${metric.name}
   job:
     chdir: false
+  callbacks:
+    audit_sweep:   # a sweep runs every audit, then exits 1 if one failed; a sweep that wrote nothing leaves nothing
+      _target_: study.audit.sweep.AuditSweep
+      outputs: ${project_path:${paths.outputs}}

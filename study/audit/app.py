@@ -15,13 +15,15 @@ from pathlib import Path
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
+from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from study.audit.config import register
+from study.audit.config import ALL, OFFLINE_METRICS, register
 from study.audit.job import AuditSpec, load_dataset, run_audit
+from study.audit.sweep import OK
 from study.data.formats import dataset_error
-from study.metrics import DETECTORS, METRICS, Metric
+from study.metrics import METRICS, Metric
 from study.pipeline.config import PROJECT_ROOT, outputs_dir
 
 log = logging.getLogger("study.audit")
@@ -35,13 +37,12 @@ def build_metric(cfg: DictConfig, source: Path) -> Metric:
     if cfg.metric.get("_target_") is None:
         raise ValueError(
             f"metric={name} is not an audit metric (it reads hidden labels or curates nothing); "
-            f"choose one of {', '.join(DETECTORS)}"
+            f"choose one of {', '.join(OFFLINE_METRICS)}, or metric={ALL} for all of them"
         )
     if getattr(METRICS.get(name), "needs_env", False):
-        offline = [m for m, cls in METRICS.items() if not getattr(cls, "needs_env", False)]
         raise ValueError(
             f"metric={name} rolls policies out in the study's simulator, which a recorded dataset "
-            f"does not have; choose one of {', '.join(offline)}"
+            f"does not have; choose one of {', '.join(OFFLINE_METRICS)}, or metric={ALL}"
         )
     if "rate_hz" in cfg.metric and cfg.dataset.fps is None:
         raise dataset_error(
@@ -52,14 +53,32 @@ def build_metric(cfg: DictConfig, source: Path) -> Metric:
     return instantiate(cfg.metric, _convert_="all")
 
 
+def build_members(cfg: DictConfig, source: Path) -> dict[str, Metric]:
+    """metric=all: every offline metric, each built from its own config under metric.members."""
+    members = cfg.metric.get("members") or {}
+    need_rate = [n for n, m in members.items() if "rate_hz" in m]
+    if need_rate and cfg.dataset.fps is None:
+        raise dataset_error(
+            source,
+            f"metric=all runs {', '.join(need_rate)}, which need the frame rate the dataset does not record",
+            "give it as dataset.fps=<frames per second>",
+        )
+    return {str(n): instantiate(m, _convert_="all") for n, m in members.items()}
+
+
 HYDRA_MADE = {"multirun.yaml"}  # what Hydra writes into a sweep folder before the first audit starts
 
 
-def _remove_if_empty(folder: Path, outputs: Path) -> None:
+def _remove_if_empty(folder: Path, outputs: Path, keep: set[str] = HYDRA_MADE) -> None:
     """Hydra creates the job folder (and its parents up to paths.outputs) before the audit starts:
-    after a rejection, leave none of them behind unless they hold something else."""
+    after a rejection, leave none of them behind unless they hold something else.
+
+    In a sweep multirun.yaml stays until the sweep ends (`study.audit.sweep` decides).
+    """
     for path in [folder, *folder.parents]:
         if not path.is_dir() or not {p.name for p in path.iterdir()} <= HYDRA_MADE:
+            return
+        if (path / "multirun.yaml").exists() and "multirun.yaml" in keep:
             return
         (path / "multirun.yaml").unlink(missing_ok=True)
         path.rmdir()
@@ -67,64 +86,99 @@ def _remove_if_empty(folder: Path, outputs: Path) -> None:
             return
 
 
+def audit(cfg: DictConfig, out_dir: Path) -> dict:
+    """Read the dataset, build the metric(s) and run the audit; a rejected input raises ValueError."""
+    if OmegaConf.is_missing(cfg.dataset, "path"):
+        raise ValueError(
+            "dataset.path is required: python -m study.audit dataset.format=... dataset.path=PATH"
+        )
+    dataset = OmegaConf.to_object(cfg.dataset)
+    episodes = load_dataset(dataset)
+    if cfg.dataset.fps is None and episodes.fps is not None:
+        cfg.dataset.fps = dataset.fps = episodes.fps
+    every = str(cfg.metric.name) == ALL
+    spec = AuditSpec(
+        dataset=dataset,
+        metric_name=str(cfg.metric.name),
+        metric=None if every else build_metric(cfg, episodes.source),
+        members=build_members(cfg, episodes.source) if every else {},
+        export=OmegaConf.to_object(cfg.export),
+        rerun=OmegaConf.to_object(cfg.rerun),
+        out_dir=out_dir,
+        threads=int(cfg.threads),
+        config_yaml=OmegaConf.to_yaml(cfg),
+    )
+    return run_audit(spec, episodes)
+
+
 # An absolute config path: the audit runs from wherever the user's data is, not only the project root.
 @hydra.main(version_base="1.3", config_path=str(PROJECT_ROOT / "conf"), config_name="audit")
-def main(cfg: DictConfig) -> None:
+def main(cfg: DictConfig) -> str:
+    """One audit. In a sweep a failed audit is reported and the sweep goes on (exit 1 at its end)."""
     out_dir = Path(HydraConfig.get().runtime.output_dir)
+    sweep = HydraConfig.get().mode == RunMode.MULTIRUN
     try:
-        if OmegaConf.is_missing(cfg.dataset, "path"):
-            raise ValueError(
-                "dataset.path is required: python -m study.audit dataset.format=... dataset.path=PATH"
-            )
-        dataset = OmegaConf.to_object(cfg.dataset)
-        episodes = load_dataset(dataset)
-        if cfg.dataset.fps is None and episodes.fps is not None:
-            cfg.dataset.fps = dataset.fps = episodes.fps
-        spec = AuditSpec(
-            dataset=dataset,
-            metric_name=str(cfg.metric.name),
-            metric=build_metric(cfg, episodes.source),
-            export=OmegaConf.to_object(cfg.export),
-            rerun=OmegaConf.to_object(cfg.rerun),
-            out_dir=out_dir,
-            threads=int(cfg.threads),
-            config_yaml=OmegaConf.to_yaml(cfg),
-        )
-        result = run_audit(spec, episodes)
+        result = audit(cfg, out_dir)
     except (ValueError, InstantiationException) as err:
-        _remove_if_empty(out_dir, outputs_dir(cfg))
+        _remove_if_empty(out_dir, outputs_dir(cfg), HYDRA_MADE if sweep else set())
         log.debug("audit rejected", exc_info=True)
-        print(f"error: {err}", file=sys.stderr)
+        print(f"error: {f'metric={cfg.metric.name}: ' if sweep else ''}{err}", file=sys.stderr)
+        if sweep:
+            return "failed"
         raise SystemExit(1) from None
+    except BaseException:  # a bug: its traceback, but no empty folders left behind
+        _remove_if_empty(out_dir, outputs_dir(cfg), HYDRA_MADE if sweep else set())
+        raise
     report(result, out_dir)
+    return OK
 
 
 def report(result: dict, out_dir: Path) -> None:
-    """What a user needs on the console: the counts, the AUROC if labelled, where things are, the command."""
+    """The console: what was read, the counts, the AUROC, where the results are, the command."""
     data, exports = result["dataset"], result["exports"]
     log.info(
-        "%s (%s) by %s: %d episodes, kept %d, dropped %d; results in %s",
+        "%s (%s): %d episodes; state %s (%d columns), action %s (%d columns); results in %s",
         data["name"],
         data["format"],
-        result["metric"],
         data["n_episodes"],
-        result["n_kept"],
-        result["n_dropped"],
+        " + ".join(data["state"]),
+        len(data["state_columns"]),
+        " + ".join(data["action"]),
+        len(data["action_columns"]),
         out_dir,
     )
-    if result["detection"] is not None:
-        d = result["detection"]
-        log.info(
-            "detection AUROC %.3f against %d labelled episodes (%s)", d["auroc"], d["n_labelled"], d["source"]
-        )
+    per_metric = result.get("per_metric") or {result["metric"]: result}
+    for name, r in per_metric.items():
+        log.info("%s: kept %d, dropped %d", name, r["n_kept"], r["n_dropped"])
+        if r["detection"] is not None:
+            d = r["detection"]
+            log.info("  detection AUROC %.3f against %d labelled episodes", d["auroc"], d["n_labelled"])
+    if "rank_correlation" in result:
+        log.info("rank correlations between the metrics:\n%s", _correlation_text(result["rank_correlation"]))
+        log.info("episodes every metric drops: %s", ", ".join(result["dropped_by_every_metric"]) or "none")
     if exports.get("filter_key_file"):
-        log.info("robomimic filter key %s written to %s", exports["filter_key"], exports["filter_key_file"])
+        keys = exports.get("filter_keys") or {
+            result["metric"]: [exports["filter_key"], *exports["split_keys"]]
+        }
+        log.info(
+            "robomimic filter keys %s written to %s",
+            ", ".join(k for ks in keys.values() for k in ks),
+            exports["filter_key_file"],
+        )
     if "lerobot_command" in exports:
         if exports["lerobot_command"] is None:
             print("nothing to drop: every episode is kept")
         else:
-            print("drop the other episodes with:")
+            print("drop the other episodes with (lerobot >= 0.5.0):")
             print(exports["lerobot_command"])
+
+
+def _correlation_text(table: dict[str, dict[str, float]]) -> str:
+    names = list(table)
+    width = max(len(n) for n in names)
+    lines = [" " * width + "".join(f" {n[:8]:>8}" for n in names)]
+    lines += [f"{a:<{width}}" + "".join(f" {table[a][b]:8.2f}" for b in names) for a in names]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -16,12 +16,18 @@ from omegaconf import MISSING, OmegaConf
 
 from study.checks import require, require_int
 from study.data.formats import FORMATS
+from study.metrics import METRICS
 from study.pipeline.config import PathsConfig
 from study.pipeline.config import register as register_study
 from study.recording.stream import RerunConfig
 
 LABEL_SOURCES = ("none", "filter_keys", "csv")
 EXPORT_MODES = ("copy", "in_place", "off")
+ALL = "all"  # metric=all: every offline metric in one audit
+# Metrics an audit can run on a recorded dataset: not those that roll policies out in the simulator.
+OFFLINE_METRICS: tuple[str, ...] = tuple(
+    m for m, cls in METRICS.items() if not getattr(cls, "needs_env", False)
+)
 
 
 @dataclass
@@ -60,6 +66,7 @@ class DatasetConfig:
 
     def __post_init__(self) -> None:
         require(self.format in FORMATS, "dataset.format", self.format, " | ".join(FORMATS))
+        require(bool(str(self.path).strip()), "dataset.path", self.path, "a dataset folder or file, not ''")
         require(0.0 < self.keep_fraction <= 1.0, "dataset.keep_fraction", self.keep_fraction, "(0, 1]")
         require(self.fps is None or self.fps > 0, "dataset.fps", self.fps, "> 0 or null")
         for column in self.xyz_columns or []:
@@ -75,16 +82,32 @@ class ExportConfig:
     """The keep-list in the form the dataset's own tools take."""
 
     robomimic: str = "copy"  # copy | in_place | off: where mask/<filter_key> is written
-    filter_key: str = "audit_keep"
+    filter_key: str = "audit_{metric}"  # the mask's name; {metric} stands for the metric's name
+    copy_to: str | None = None  # the curated copy (robomimic=copy); null: curated.hdf5 in the job folder
 
     def __post_init__(self) -> None:
         require(self.robomimic in EXPORT_MODES, "export.robomimic", self.robomimic, " | ".join(EXPORT_MODES))
         require(
-            bool(self.filter_key) and "/" not in self.filter_key,
+            bool(self.filter_key) and "/" not in self.filter_key and self._formats(),
             "export.filter_key",
             self.filter_key,
-            "a name without '/'",
+            "a name without '/', with {metric} where the metric's name goes",
         )
+
+    def _formats(self) -> bool:
+        try:
+            self.filter_key.format(metric="m")
+        except (KeyError, IndexError, ValueError):
+            return False
+        return True
+
+    def mask_name(self, metric: str) -> str:
+        return self.filter_key.format(metric=metric)
+
+    @property
+    def per_metric(self) -> bool:
+        """Whether the name differs by metric, as metric=all's one mask per metric needs."""
+        return self.mask_name("a") != self.mask_name("b")
 
 
 @dataclass
@@ -119,8 +142,15 @@ def dataset_name(path: str, name: str | None) -> str:
 
 
 def register() -> None:
-    """The schema, and the study's resolvers (project_path, reciprocal) plus dataset_name."""
+    """The schema, `metric=all`, and the study's resolvers (project_path, reciprocal) plus dataset_name.
+
+    `metric=all` composes each offline metric's own config (conf/metric/<name>.yaml) under
+    metric.members.<name>, so `metric.members.knn.k=3` sets one of them.
+    """
     register_study()
-    ConfigStore.instance().store(name="audit_schema", node=AuditConfig)
+    store = ConfigStore.instance()
+    store.store(name="audit_schema", node=AuditConfig)
+    members = [f"{name}@members.{name}" for name in OFFLINE_METRICS]
+    store.store(group="metric", name=ALL, node={"defaults": [*members, "_self_"], "name": ALL})
     if not OmegaConf.has_resolver("dataset_name"):
         OmegaConf.register_new_resolver("dataset_name", dataset_name)

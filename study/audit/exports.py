@@ -1,28 +1,45 @@
 """The keep-list in the forms the datasets' own tools take.
 
-robomimic trains on a subset through a filter key (`config.train.hdf5_filter_key`):
-we write mask/<name> listing the kept demos, into a copy unless asked to
-write in place. LeRobot edits datasets with `lerobot-edit-dataset`: we write
-the episode indices to drop as JSON and print its `delete_episodes` command.
+robomimic trains on a subset through a filter key (`config.train.hdf5_filter_key`)
+and validates on another (`hdf5_validation_filter_key`, robomimic >= 0.3), and
+asserts the two share no demo. So the audit's mask/<key> lists the kept demos
+outside mask/valid (the split robomimic's `split_train_val.py` writes), and for
+every other split pair <X>_train / <X>_valid in the file, mask/<key>_<X>_train
+lists the kept demos of <X>_train. The masks go into one curated copy per
+audited file (every audit of it adds its own keys), or into the file itself.
+
+LeRobot edits datasets with `lerobot-edit-dataset`: we write the episode
+indices to drop as JSON and print its `delete_episodes` command.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
 import shlex
-from collections.abc import Sequence
+import shutil
+import stat
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
-from study.atomic import write_text
+import h5py
+
+from study.atomic import atomic_path, write_text
 from study.audit.config import ExportConfig
-from study.data.formats import add_filter_key
+from study.data.formats import dataset_error, filter_keys
+from study.data.formats.robomimic import write_masks
+
+VALID, TRAIN = "valid", "train"  # robomimic's split names: <filter_key>_train / <filter_key>_valid
+SOURCE_ATTR = "demo_audit_source"  # on the copy's root: the file it copies and that file's size and mtime
 
 
 def lerobot_command(root: Path, name: str, drop: Sequence[int]) -> str:
     """The `lerobot-edit-dataset` line that writes a copy of `root` without the episodes `drop`.
 
-    `--root`/`--new_root` are the input and output folders (lerobot >= 0.4);
-    the repo ids only name the datasets locally.
+    For lerobot >= 0.5.0: `--root`/`--new_root` are the input and output folders
+    themselves (0.4.x has no --new_root); the repo ids only name the datasets locally.
     """
     return " ".join(
         [
@@ -42,8 +59,86 @@ def write_drop_list(path: Path, drop: Sequence[int]) -> None:
     write_text(path, json.dumps([int(i) for i in drop]) + "\n")
 
 
-def write_filter_key(source: Path, kept: Sequence[str], cfg: ExportConfig, copy_to: Path) -> Path | None:
-    """mask/<cfg.filter_key> with the kept demos: in a copy at `copy_to`, in `source`, or nowhere."""
+def split_keys(key: str, kept: Sequence[str], masks: Mapping[str, Sequence[str]]) -> dict[str, list[str]]:
+    """The audit's masks of one metric: `key` (kept minus mask/valid), and `key`_<X>_train per split pair."""
+    valid = set(masks.get(VALID, ()))
+    out = {key: [d for d in kept if d not in valid]}
+    for name in sorted(masks):
+        prefix = name.removesuffix(TRAIN)
+        if name.endswith(TRAIN) and prefix + VALID in masks and (prefix == "" or prefix.endswith("_")):
+            train, held_out = set(masks[name]), set(masks[prefix + VALID])
+            out[f"{key}_{name}"] = [d for d in kept if d in train and d not in held_out]
+    return out
+
+
+def check_writable(source: Path, cfg: ExportConfig) -> None:
+    """in_place needs a writable file: found before scoring, not after scores.csv is written."""
+    if cfg.robomimic != "in_place":
+        return
+    mode = source.stat().st_mode
+    if not os.access(source, os.W_OK) or not mode & (stat.S_IWUSR | stat.S_IWGRP | stat.S_IWOTH):
+        raise dataset_error(
+            source,
+            "export.robomimic=in_place, but the file is read-only",
+            "make it writable (chmod u+w), or write the masks into a copy with export.robomimic=copy",
+        )
+
+
+def write_filter_keys(
+    source: Path, kept: Mapping[str, Sequence[str]], cfg: ExportConfig, copy_to: Path
+) -> dict[str, object] | None:
+    """The masks of every metric in `kept` (metric -> kept demos) in the curated copy, the file, or nowhere.
+
+    Returns the file written, the keys by metric, and how many kept demos each main key
+    leaves to robomimic's validation split.
+    """
     if cfg.robomimic == "off":
         return None
-    return add_filter_key(source, cfg.filter_key, kept, None if cfg.robomimic == "in_place" else copy_to)
+    existing = filter_keys(source)
+    planned: dict[str, list[str]] = {}
+    keys: dict[str, list[str]] = {}
+    for metric, demos in kept.items():
+        masks = split_keys(cfg.mask_name(metric), demos, existing)
+        planned |= masks
+        keys[metric] = [f"mask/{k}" for k in masks]
+    target = source if cfg.robomimic == "in_place" else copy_to
+    with _locked(target.parent):
+        if target != source:
+            _ensure_copy(source, target)
+        write_masks(target, planned)
+    valid = set(existing.get(VALID, ()))
+    return {
+        "file": str(target),
+        "keys": keys,
+        "validation_key": f"mask/{VALID}" if VALID in existing else None,
+        "left_to_validation": {m: sum(d in valid for d in demos) for m, demos in kept.items()},
+    }
+
+
+def _signature(path: Path) -> str:
+    info = path.stat()
+    return json.dumps([str(path.resolve()), info.st_size, info.st_mtime_ns])
+
+
+def _ensure_copy(source: Path, copy: Path) -> None:
+    """Copy `source` to `copy` unless `copy` already is a copy of this very version of it."""
+    if copy.is_file():
+        with h5py.File(copy, "r") as f:
+            if f.attrs.get(SOURCE_ATTR) == _signature(source):
+                return
+    with atomic_path(copy) as tmp:
+        shutil.copyfile(source, tmp)
+        with h5py.File(tmp, "a") as f:
+            f.attrs[SOURCE_ATTR] = _signature(source)
+
+
+@contextmanager
+def _locked(folder: Path) -> Iterator[None]:
+    """An exclusive lock on `folder`: two audits of one file never write its copy at once."""
+    folder.mkdir(parents=True, exist_ok=True)
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)

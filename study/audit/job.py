@@ -1,9 +1,10 @@
 """One audit, from config values to its saved outputs; no Hydra in here.
 
 read the dataset (states and actions by feature name, every episode checked)
--> read real labels, if any -> score the read-only views through the metric
-interface -> rank and keep the top fraction -> write scores.csv, the keep-list,
-the format's own export, the recording, config.yaml, and audit.json last.
+-> read real labels, if any -> check the export can be written -> score the
+read-only views through the metric interface (one metric, or every offline one
+for `metric=all`) -> rank and keep the top fraction -> write scores.csv, the
+keep-list, the format's own export, the recording, config.yaml, and audit.json last.
 Everything that can reject the input runs before the first file is written.
 """
 
@@ -14,25 +15,37 @@ import functools
 import json
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
+import numpy as np
 from threadpoolctl import threadpool_limits
 
 from study.atomic import write_text
+from study.audit import columns
 from study.audit.config import DatasetConfig, ExportConfig, dataset_name
-from study.audit.exports import lerobot_command, write_drop_list, write_filter_key
+from study.audit.exports import check_writable, lerobot_command, write_drop_list, write_filter_keys
 from study.audit.labels import EpisodeLabels, detection, read_labels
+from study.audit.table import consensus_table, rank_correlations, score_table, wide_table
 from study.data.formats import Episodes, dataset_error, read_episodes
-from study.learn.curation import keep_top, rank_demos
 from study.metrics.base import Metric, checked_scores
-from study.pipeline.layout import AUDIT_RESULT, CONFIG, CURATED, DROP_LIST, KEEP_LIST, RECORDING, SCORES
+from study.pipeline.layout import (
+    AUDIT_RESULT,
+    CONFIG,
+    CURATED,
+    DROP_LIST,
+    KEEP_LIST,
+    RANK_CORRELATIONS,
+    RECORDING,
+    SCORES,
+)
 from study.recording.audit import write_audit_recording
 from study.recording.stream import RerunConfig
 
 log = logging.getLogger(__name__)
+
+__all__ = ["AuditSpec", "load_dataset", "run_audit", "score_table"]
 
 
 @dataclass
@@ -41,16 +54,25 @@ class AuditSpec:
 
     dataset: DatasetConfig
     metric_name: str
-    metric: Metric
+    metric: Metric | None  # None for metric=all, whose metrics are `members`
     export: ExportConfig
     rerun: RerunConfig
     out_dir: Path
     threads: int = 1
     config_yaml: str = ""  # the composed config, saved beside the results
+    members: dict[str, Metric] = field(default_factory=dict)  # metric=all: every offline metric, by name
 
     @property
     def name(self) -> str:
         return dataset_name(self.dataset.path, self.dataset.name)
+
+    @property
+    def metrics(self) -> dict[str, Metric]:
+        return dict(self.members) if self.members else {self.metric_name: self.metric}
+
+    @property
+    def curated(self) -> Path:
+        return Path(self.export.copy_to) if self.export.copy_to else self.out_dir / CURATED
 
 
 def _signature(path: Path) -> tuple:
@@ -61,9 +83,9 @@ def _signature(path: Path) -> tuple:
 
 @functools.lru_cache(maxsize=1)
 def _read_cached(
-    fmt: str, path: Path, state: tuple | None, action: tuple | None, signature: tuple
+    fmt: str, path: Path, state: tuple | None, action: tuple | None, fps: float | None, signature: tuple
 ) -> Episodes:
-    return read_episodes(fmt, path, state, action)
+    return read_episodes(fmt, path, state, action, fps)
 
 
 def _names(value: Any) -> tuple | None:
@@ -78,7 +100,7 @@ def load_dataset(cfg: DatasetConfig) -> Episodes:
     """
     path = cfg.resolved_path
     signature = _signature(path) if path.exists() else ()
-    episodes = _read_cached(cfg.format, path, _names(cfg.state), _names(cfg.action), signature)
+    episodes = _read_cached(cfg.format, path, _names(cfg.state), _names(cfg.action), cfg.fps, signature)
     width = episodes.states[0].shape[1]
     bad = [c for c in cfg.xyz_columns or [] if c >= width]
     if bad or len(cfg.xyz_columns or []) > 3:
@@ -90,102 +112,190 @@ def load_dataset(cfg: DatasetConfig) -> Episodes:
     return episodes
 
 
-def score_table(
-    episodes: Episodes, scores: Any, keep_fraction: float, labels: EpisodeLabels | None
-) -> pd.DataFrame:
-    """episode_id, score, rank (1 = best), kept (the top keep_fraction), and label when labels exist."""
-    table = keep_top(rank_demos(list(episodes.ids), scores), keep_fraction)
-    table = table.rename(columns={"demo_id": "episode_id"})[["episode_id", "score", "rank", "kept"]]
-    if labels is not None:
-        table["label"] = [labels.by_id.get(i, "") for i in table["episode_id"]]
-    return table
-
-
 def run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
     """Audit `episodes` and write the outputs into `spec.out_dir`; returns audit.json's dict."""
     with threadpool_limits(spec.threads):
         return _run_audit(spec, episodes)
 
 
+def _preflight(spec: AuditSpec, episodes: Episodes) -> None:
+    """What would fail after scoring, checked before it: a read-only in-place file, one mask for many."""
+    if episodes.format != "robomimic":
+        return
+    check_writable(episodes.source, spec.export)
+    if spec.members and spec.export.robomimic != "off" and not spec.export.per_metric:
+        raise ValueError(
+            f"export.filter_key={spec.export.filter_key!r} names one mask, but metric=all writes one per "
+            "metric: put {metric} in it (the default is audit_{metric})"
+        )
+
+
 def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
     started = time.perf_counter()
     labels = read_labels(spec.dataset.labels, episodes)
-    t0 = time.perf_counter()
-    scores = checked_scores(spec.metric, episodes.views(), list(episodes.ids))
-    score_seconds = time.perf_counter() - t0
-    table = score_table(episodes, scores, spec.dataset.keep_fraction, labels)
-    kept_ids = set(table.loc[table["kept"], "episode_id"])
-    kept = [i for i in episodes.ids if i in kept_ids]  # episode order
-    dropped = [n for n, i in zip(episodes.indices, episodes.ids, strict=True) if i not in kept_ids]
-    detect = detection(scores, list(episodes.ids), labels) if labels is not None else None
+    _preflight(spec, episodes)
+    notes = [w for n, m in spec.metrics.items() for w in columns.warnings(n, m, episodes)]
+    for note in notes:
+        log.warning(note)
+    per_metric, tables = {}, {}
+    for name, metric in spec.metrics.items():
+        t0 = time.perf_counter()
+        scores = checked_scores(metric, episodes.views(), list(episodes.ids))
+        tables[name] = score_table(episodes, scores, spec.dataset.keep_fraction, labels)
+        per_metric[name] = _metric_result(name, metric, episodes, tables[name], scores, labels)
+        per_metric[name]["score_seconds"] = time.perf_counter() - t0
 
     out = spec.out_dir
     out.mkdir(parents=True, exist_ok=True)
-    write_text(out / SCORES, table.to_csv(index=False))
-    write_text(out / KEEP_LIST, "".join(f"{i}\n" for i in kept))
-    exports: dict[str, Any] = {}
-    if episodes.format == "lerobot":
-        write_drop_list(out / DROP_LIST, dropped)
-        exports["drop_list"] = str(out / DROP_LIST)
-        exports["lerobot_command"] = lerobot_command(episodes.source, spec.name, dropped) if dropped else None
+    if spec.members:
+        wide = wide_table(episodes, tables)
+        correlations = rank_correlations(wide, list(tables))
+        write_text(out / SCORES, wide.to_csv(index=False))
+        write_text(out / RANK_CORRELATIONS, correlations.to_csv(index_label="metric"))
+        shown = consensus_table(wide, list(tables), labels is not None)
     else:
-        target = write_filter_key(episodes.source, kept, spec.export, out / CURATED)
-        exports["filter_key"] = None if target is None else f"mask/{spec.export.filter_key}"
-        exports["filter_key_file"] = None if target is None else str(target)
-    summary = _summary(spec, episodes, len(kept), detect)
+        shown = tables[spec.metric_name]
+        write_text(out / SCORES, shown.to_csv(index=False))
+        write_text(out / KEEP_LIST, "".join(f"{i}\n" for i in per_metric[spec.metric_name]["kept"]))
+    exports = _exports(spec, episodes, per_metric)
+    summary = _summary(spec, episodes, per_metric, notes)
     if spec.rerun.mode != "off":
         write_audit_recording(
             out / RECORDING,
             name=f"{spec.name}_{spec.metric_name}",
             episodes=episodes,
-            table=table,
+            table=shown,
             xyz_columns=spec.dataset.xyz_columns,
             caps=spec.rerun,
             summary=summary,
         )
     if spec.config_yaml:
         write_text(out / CONFIG, spec.config_yaml)
-    result = {
-        "dataset": {
-            "name": spec.name,
-            "format": episodes.format,
-            "path": str(episodes.source),
-            "n_episodes": len(episodes),
-            "n_frames": episodes.n_frames,
-            "fps": episodes.fps,
-            "state": list(episodes.state_features),
-            "action": list(episodes.action_features),
-        },
-        "metric": spec.metric_name,
-        "metric_params": _params(spec.metric),
+    result = {"dataset": _dataset_block(spec, episodes), "metric": spec.metric_name}
+    if spec.members:
+        result |= _table_result(per_metric, correlations, wide)
+    else:
+        one = per_metric[spec.metric_name]
+        result |= {k: one[k] for k in ("metric_params", "reads", "n_kept", "n_dropped", "detection")}
+        result["score_seconds"] = one["score_seconds"]
+    result |= {
         "keep_fraction": spec.dataset.keep_fraction,
-        "n_kept": len(kept),
-        "n_dropped": len(dropped),
-        "detection": detect,
+        "warnings": notes,
         "exports": exports,
-        "score_seconds": score_seconds,
         "total_seconds": time.perf_counter() - started,
     }
     write_text(out / AUDIT_RESULT, json.dumps(result, indent=2))
     return result
 
 
+def _metric_result(
+    name: str,
+    metric: Metric,
+    episodes: Episodes,
+    table: Any,
+    scores: np.ndarray,
+    labels: EpisodeLabels | None,
+) -> dict[str, Any]:
+    kept_ids = set(table.loc[table["kept"], "episode_id"])
+    kept = [i for i in episodes.ids if i in kept_ids]  # episode order
+    dropped = [n for n, i in zip(episodes.indices, episodes.ids, strict=True) if i not in kept_ids]
+    return {
+        "metric_params": _params(metric),
+        "reads": columns.reads(metric, episodes),
+        "kept": kept,
+        "dropped": [i for i in episodes.ids if i not in kept_ids],
+        "dropped_indices": dropped,
+        "n_kept": len(kept),
+        "n_dropped": len(dropped),
+        "detection": detection(scores, list(episodes.ids), labels) if labels is not None else None,
+    }
+
+
+def _exports(spec: AuditSpec, episodes: Episodes, per_metric: dict[str, dict]) -> dict[str, Any]:
+    """drop_episodes.json and the lerobot command(s), or the robomimic masks; as audit.json records them."""
+    exports: dict[str, Any] = {}
+    if episodes.format == "lerobot":
+        commands = {
+            m: lerobot_command(episodes.source, spec.name, r["dropped_indices"])
+            if r["dropped_indices"]
+            else None
+            for m, r in per_metric.items()
+        }
+        if spec.members:
+            return {"lerobot_commands": commands}
+        write_drop_list(spec.out_dir / DROP_LIST, per_metric[spec.metric_name]["dropped_indices"])
+        return {"drop_list": str(spec.out_dir / DROP_LIST), "lerobot_command": commands[spec.metric_name]}
+    kept = {m: r["kept"] for m, r in per_metric.items()}
+    written = write_filter_keys(episodes.source, kept, spec.export, spec.curated)
+    if written is None:
+        return {"filter_key": None, "filter_key_file": None} if not spec.members else {"filter_keys": None}
+    if spec.members:
+        exports["filter_keys"] = written["keys"]
+    else:
+        keys = written["keys"][spec.metric_name]
+        exports |= {"filter_key": keys[0], "split_keys": keys[1:]}
+    exports |= {
+        "filter_key_file": written["file"],
+        "validation_key": written["validation_key"],
+        "left_to_validation": written["left_to_validation"],
+    }
+    return exports
+
+
+def _dataset_block(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
+    return {
+        "name": spec.name,
+        "format": episodes.format,
+        "path": str(episodes.source),
+        "n_episodes": len(episodes),
+        "n_frames": episodes.n_frames,
+        "fps": episodes.fps,
+        "state": list(episodes.state_features),
+        "action": list(episodes.action_features),
+        "state_columns": list(columns.column_names(episodes)),
+        "action_columns": list(episodes.action_names),
+    }
+
+
+def _table_result(per_metric: dict[str, dict], correlations: Any, wide: Any) -> dict[str, Any]:
+    """audit.json of metric=all: per metric what a single audit records, the correlations, the drops."""
+    keys = ("metric_params", "reads", "n_kept", "n_dropped", "dropped", "detection", "score_seconds")
+    return {
+        "metrics": list(per_metric),
+        "per_metric": {m: {k: r[k] for k in keys} for m, r in per_metric.items()},
+        "rank_correlation": {m: {n: float(v) for n, v in row.items()} for m, row in correlations.iterrows()},
+        "dropped_by_every_metric": list(wide.loc[wide["n_drop"] == len(per_metric), "episode_id"]),
+    }
+
+
 def _params(metric: Metric) -> dict[str, Any]:
     return dataclasses.asdict(metric) if dataclasses.is_dataclass(metric) else {"name": metric.name}
 
 
-def _summary(spec: AuditSpec, episodes: Episodes, n_kept: int, detect: dict[str, Any] | None) -> str:
+def _summary(spec: AuditSpec, episodes: Episodes, per_metric: dict[str, dict], notes: list[str]) -> str:
     lines = [
         f"# audit of {spec.name} ({episodes.format}) by {spec.metric_name}",
         "",
         f"- {len(episodes)} episodes, {episodes.n_frames} frames",
-        f"- state {' + '.join(episodes.state_features)}, action {' + '.join(episodes.action_features)}",
-        f"- kept {n_kept} ({spec.dataset.keep_fraction:.0%}), dropped {len(episodes) - n_kept}",
+        f"- state {' + '.join(episodes.state_features)} ({len(columns.column_names(episodes))} columns), "
+        f"action {' + '.join(episodes.action_features)} ({len(episodes.action_names)} columns)",
     ]
-    if detect is not None:
+    for name, r in per_metric.items():
         lines.append(
-            f"- detection AUROC {detect['auroc']:.3f} against {detect['n_labelled']} labelled episodes "
-            f"(good = {', '.join(detect['positive'])})"
+            f"- {name}: kept {r['n_kept']} ({spec.dataset.keep_fraction:.0%}), dropped {r['n_dropped']}"
+            + (
+                ""
+                if r["reads"] is None
+                else f"; reads state columns {r['reads']['ee_columns']} as the end effector"
+            )
         )
-    lines += ["", "Colours: episodes from red (lowest score) through amber to green (highest score)."]
+        if r["detection"] is not None:
+            d = r["detection"]
+            lines.append(
+                f"  detection AUROC {d['auroc']:.3f} against {d['n_labelled']} labelled episodes "
+                f"(good = {', '.join(d['positive'])})"
+            )
+    lines += [f"- warning: {n}" for n in notes]
+    ordering = "the mean rank over the metrics" if spec.members else "score"
+    lines += ["", f"Colours: episodes from red (lowest {ordering}) through amber to green (highest)."]
     return "\n".join(lines)

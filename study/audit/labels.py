@@ -69,6 +69,14 @@ def _from_filter_keys(episodes: Episodes, keys: Sequence[str]) -> dict[str, str]
             f"no filter key mask/{missing[0]} (the file has: {', '.join(sorted(masks)) or 'none'})",
             "list the label filter keys with dataset.labels.keys=[...]",
         )
+    empty = [k for k in keys if not masks[k]]
+    if empty:
+        raise dataset_error(
+            episodes.source,
+            f"mask/{empty[0]} lists no demos, so it labels nothing",
+            "list the label filter keys that hold demos with dataset.labels.keys=[...] "
+            f"(non-empty keys: {', '.join(sorted(k for k, v in masks.items() if v)) or 'none'})",
+        )
     known, out = set(episodes.ids), {}
     for key in keys:
         for demo in masks[key]:

@@ -82,13 +82,16 @@ def book_index(outputs: Path) -> Path:
 
 # --- dataset audits and exports (`python -m study.audit`, `python -m study.export`) ---
 # <outputs>/audit/<dataset>/<metric>/   scores.csv  keep.txt  audit.json  recording.rrd  config.yaml
-#                                       drop_episodes.json (LeRobot) | curated.hdf5 (robomimic copy)
+#                                       drop_episodes.json (LeRobot)
+# <outputs>/audit/<dataset>/all/        scores.csv (a column per metric)  correlations.csv  audit.json ...
+# <outputs>/audit/<dataset>/curated.hdf5   the robomimic copy: one per audited file, one mask per metric
 # <outputs>/export/<regime>-seed<seed>-n<pool>/   <pool>_lerobot/  <pool>_robomimic.hdf5  labels.csv
 AUDIT, EXPORT = "audit", "export"
 KEEP_LIST = "keep.txt"
 DROP_LIST = "drop_episodes.json"
 AUDIT_RESULT = "audit.json"
 CURATED = "curated.hdf5"
+RANK_CORRELATIONS = "correlations.csv"
 
 
 def audit_dir(outputs: Path, dataset: str, metric: str) -> Path:

@@ -7,6 +7,7 @@ Entity tree (the study's names, where they mean the same thing):
     demos/<id>/action     the episode's actions on the `step` timeline
     curation/scores       one row per episode on the `rank` timeline (the score table)
     curation/table        the same table as markdown;  curation/summary  the audit's headline numbers
+    dataset               AnyValues: the state and action features read, and one name per column
 
 At most `caps.max_demos` episodes are drawn: the lowest-ranked half of that
 budget (the ones to look at) and the rest evenly spaced over the other ranks.
@@ -62,6 +63,7 @@ def write_audit_recording(
     shown = shown_episodes(table, max(1, caps.max_demos))
     worst, best = str(table["episode_id"].iloc[-1]), str(table["episode_id"].iloc[0])
     with recording_file(path, f"audit_{name}", audit_blueprint(worst=worst, best=best)) as rec:
+        _log_features(rec, episodes)
         _log_episodes(rec, episodes, table, shown, xyz_columns)
         _log_table(rec, table, summary)
     if caps.mode == "spawn":
@@ -109,6 +111,23 @@ def _log_episodes(
             indexes=[rr.TimeColumn("step", sequence=np.arange(len(actions), dtype=np.int64))],
             columns=rr.Scalars.columns(scalars=actions.astype(np.float32)),
         )
+
+
+def _log_features(rec: rr.RecordingStream, episodes: Episodes) -> None:
+    """Which features the audit read: the scores mean something only for the columns they came from."""
+    width = episodes.states[0].shape[1]
+    state_columns = episodes.state_names or tuple(f"state[{i}]" for i in range(width))
+    rec.log(
+        "dataset",
+        rr.AnyValues(
+            source=pa.array([str(episodes.source)]),
+            state_features=pa.array([" + ".join(episodes.state_features)]),
+            action_features=pa.array([" + ".join(episodes.action_features)]),
+            state_columns=pa.array([", ".join(state_columns)]),
+            action_columns=pa.array([", ".join(episodes.action_names)]),
+        ),
+        static=True,
+    )
 
 
 def _log_table(rec: rr.RecordingStream, table: pd.DataFrame, summary: str) -> None:

@@ -13,7 +13,7 @@ from pathlib import Path
 from study.data.formats.episodes import DatasetError, Episodes, dataset_error
 from study.data.formats.lerobot import read_lerobot
 from study.data.formats.lerobot_write import write_lerobot
-from study.data.formats.robomimic import add_filter_key, filter_keys, read_robomimic, write_robomimic
+from study.data.formats.robomimic import filter_keys, read_robomimic, write_masks, write_robomimic
 
 READERS = {"lerobot": read_lerobot, "robomimic": read_robomimic}
 FORMATS: tuple[str, ...] = tuple(READERS)
@@ -39,12 +39,12 @@ __all__ = [
     "FORMATS",
     "DatasetError",
     "Episodes",
-    "add_filter_key",
     "dataset_error",
     "filter_keys",
     "read_episodes",
     "read_lerobot",
     "read_robomimic",
     "write_lerobot",
+    "write_masks",
     "write_robomimic",
 ]

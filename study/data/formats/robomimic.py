@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -304,30 +303,25 @@ def write_robomimic(
             f.create_dataset(f"mask/{name}", data=np.array(list(demos), dtype="S"))
 
 
-def add_filter_key(source: Path, name: str, demos: Sequence[str], copy_to: Path | None) -> Path:
-    """Write mask/<name> listing `demos` into a copy at `copy_to` (atomically), or into `source` itself.
+def write_masks(path: Path, masks: Mapping[str, Sequence[str]]) -> None:
+    """Write each mask/<name> listing its demos into the file at `path`, replacing a key of that name.
 
-    An existing key of that name is replaced; demos must exist in the file.
+    Demos must exist in the file. Each key is staged under a hidden name and moved into place.
     """
-    with _open(source) as f:
-        unknown = sorted(set(demos) - set(demo_names(f, source)))
-    if unknown:
-        raise dataset_error(source, f"no demo {unknown[0]!r} for filter key {name!r}", "list existing demos")
-    if copy_to is None:
-        _write_mask(source, name, demos)
-        return source
-    with atomic_path(copy_to) as tmp:
-        shutil.copyfile(source, tmp)
-        _write_mask(tmp, name, demos)
-    return copy_to
-
-
-def _write_mask(path: Path, name: str, demos: Sequence[str]) -> None:
+    with _open(path) as f:
+        known = set(demo_names(f, path))
+    for name, demos in masks.items():
+        unknown = sorted(set(demos) - known)
+        if unknown:
+            raise dataset_error(
+                path, f"no demo {unknown[0]!r} for filter key {name!r}", "list existing demos"
+            )
     with h5py.File(path, "a") as f:
-        staged = f"mask/.{name}.new"
-        if staged in f:
-            del f[staged]
-        f.create_dataset(staged, data=np.array(list(demos), dtype="S"))
-        if f"mask/{name}" in f:
-            del f[f"mask/{name}"]
-        f.move(staged, f"mask/{name}")
+        for name, demos in masks.items():
+            staged = f"mask/.{name}.new"
+            if staged in f:
+                del f[staged]
+            f.create_dataset(staged, data=np.array(list(demos), dtype="S"))
+            if f"mask/{name}" in f:
+                del f[f"mask/{name}"]
+            f.move(staged, f"mask/{name}")

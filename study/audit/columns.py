@@ -1,0 +1,65 @@
+"""Which state columns an audit's metric reads by position, and a warning when they may be the wrong ones.
+
+Most metrics read whole states and actions. Smoothness (and the ensemble, through
+its smoothness member) reads the end-effector position from fixed state columns,
+`ee_columns` ([0, 1, 2] by default): the study's layout, where a user's dataset may
+hold joint angles instead. The audit names the columns it read, and warns when no
+state feature or column name says end effector.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+from study.data.formats import Episodes
+from study.metrics import Metric
+
+# eef / ee / end_effector / tcp / gripper pose as a word of a feature or column name: robomimic's
+# robot0_eef_pos, the study's ee_pos_x, LeRobot's observation.ee_pose or tcp_pose.
+END_EFFECTOR = re.compile(r"(^|[^a-z])(eef|ee|end_?effector|tcp)([^a-z]|$)", re.IGNORECASE)
+
+
+def ee_columns(metric: Metric) -> tuple[int, ...] | None:
+    """The state columns read as the end-effector position, or None for a metric that reads none."""
+    if getattr(metric, "ee_columns", None) is not None:
+        return tuple(int(c) for c in metric.ee_columns)
+    if "smoothness" in getattr(metric, "members", ()):
+        return (0, 1, 2)  # the ensemble builds its smoothness member with the default columns
+    return None
+
+
+def column_names(episodes: Episodes) -> tuple[str, ...]:
+    """One name per state column: the format's, else `state[i]`."""
+    width = episodes.states[0].shape[1]
+    return episodes.state_names or tuple(f"state[{i}]" for i in range(width))
+
+
+def reads(metric: Metric, episodes: Episodes) -> dict[str, object] | None:
+    """What the metric reads by position: {"ee_columns": [...], "ee_names": [...]}, or None."""
+    columns = ee_columns(metric)
+    if columns is None:
+        return None
+    names = column_names(episodes)
+    return {"ee_columns": list(columns), "ee_names": [names[c] for c in columns if c < len(names)]}
+
+
+def warnings(name: str, metric: Metric, episodes: Episodes) -> list[str]:
+    """A warning when the end-effector columns come from a state that names no end effector."""
+    read = reads(metric, episodes)
+    if read is None or _names_end_effector([*episodes.state_features, *read["ee_names"]]):
+        return []
+    setting = (
+        "metric.ee_columns" if name == "smoothness" else "the ensemble's smoothness member (columns 0-2)"
+    )
+    return [
+        f"{name} reads state columns {read['ee_columns']} ({', '.join(read['ee_names'])}) as the "
+        "end-effector position, but no state feature names an end effector "
+        f"({' + '.join(episodes.state_features)}): "
+        f"if these are joint angles its scores mean little; select end-effector columns with {setting} "
+        "or an end-effector feature with dataset.state=..."
+    ]
+
+
+def _names_end_effector(names: Sequence[str]) -> bool:
+    return any(END_EFFECTOR.search(n.replace(".", "_").split("/")[-1]) for n in names)
