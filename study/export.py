@@ -10,6 +10,7 @@ scores the study computes for the same pool, metric and seed.
 from __future__ import annotations
 
 import logging
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,8 +18,9 @@ import hydra
 from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
-from study.checks import require
+from study.checks import require, require_int
 from study.data.defects import make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import Layout
@@ -36,8 +38,12 @@ class PoolExportConfig:
     chunks_size: int = 1000
 
     def __post_init__(self) -> None:
-        for name in self.formats:
-            require(name in FORMATS, "export.formats", self.formats, f"a list of {' | '.join(FORMATS)}")
+        allowed = f"a non-empty list of {' | '.join(FORMATS)}"
+        require(
+            bool(self.formats) and set(self.formats) <= set(FORMATS), "export.formats", self.formats, allowed
+        )
+        require_int("export.episodes_per_file", self.episodes_per_file, 1)
+        require_int("export.chunks_size", self.chunks_size, 1)
 
 
 @dataclass
@@ -51,7 +57,23 @@ ConfigStore.instance().store(name="export_schema", node=ExportAppConfig)
 
 @hydra.main(version_base="1.3", config_path=str(PROJECT_ROOT / "conf"), config_name="export")
 def main(cfg: DictConfig) -> None:
+    """Export the pool; a rejected config is one message, exit status 1, and no output folder."""
     out_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        export(cfg, out_dir)
+    except (ValueError, OmegaConfBaseException) as err:
+        _remove_if_empty(out_dir)
+        print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(1) from None
+
+
+def _remove_if_empty(folder: Path) -> None:
+    """Hydra makes the run folder before the export starts: a rejected export removes it if empty."""
+    if folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+
+
+def export(cfg: DictConfig, out_dir: Path) -> None:
     regime, sim, defects = (OmegaConf.to_object(cfg[k]) for k in ("regime", "sim", "defects"))
     scale, export = OmegaConf.to_object(cfg.scale), OmegaConf.to_object(cfg.export)
     dataset = make_dataset(regime, defects, sim, scale.pool_size, int(cfg.seed))

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 from study.data.formats import Episodes
 from study.metrics import Metric
+from study.metrics.ensemble import Ensemble
 
 # eef / ee / end_effector / tcp / gripper pose as a word of a feature or column name: robomimic's
 # robot0_eef_pos, the study's ee_pos_x, LeRobot's observation.ee_pose or tcp_pose.
@@ -24,7 +25,7 @@ def ee_columns(metric: Metric) -> tuple[int, ...] | None:
     """The state columns read as the end-effector position, or None for a metric that reads none."""
     if getattr(metric, "ee_columns", None) is not None:
         return tuple(int(c) for c in metric.ee_columns)
-    if "smoothness" in getattr(metric, "members", ()):
+    if isinstance(metric, Ensemble) and "smoothness" in metric.members:
         return (0, 1, 2)  # the ensemble builds its smoothness member with the default columns
     return None
 
@@ -49,15 +50,15 @@ def warnings(name: str, metric: Metric, episodes: Episodes) -> list[str]:
     read = reads(metric, episodes)
     if read is None or _names_end_effector([*episodes.state_features, *read["ee_names"]]):
         return []
-    setting = (
-        "metric.ee_columns" if name == "smoothness" else "the ensemble's smoothness member (columns 0-2)"
+    fix = (
+        "choose them with metric.ee_columns=[...]"
+        if name == "smoothness"
+        else "its smoothness member reads columns 0-2: put end-effector features first (dataset.state)"
     )
     return [
         f"{name} reads state columns {read['ee_columns']} ({', '.join(read['ee_names'])}) as the "
         "end-effector position, but no state feature names an end effector "
-        f"({' + '.join(episodes.state_features)}): "
-        f"if these are joint angles its scores mean little; select end-effector columns with {setting} "
-        "or an end-effector feature with dataset.state=..."
+        f"({' + '.join(episodes.state_features)}): if these are joint angles its scores mean little; {fix}"
     ]
 
 

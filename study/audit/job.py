@@ -140,7 +140,7 @@ def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
     per_metric, tables = {}, {}
     for name, metric in spec.metrics.items():
         t0 = time.perf_counter()
-        scores = checked_scores(metric, episodes.views(), list(episodes.ids))
+        scores = _scores(spec, name, metric, episodes)
         tables[name] = score_table(episodes, scores, spec.dataset.keep_fraction, labels)
         per_metric[name] = _metric_result(name, metric, episodes, tables[name], scores, labels)
         per_metric[name]["score_seconds"] = time.perf_counter() - t0
@@ -186,6 +186,18 @@ def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
     }
     write_text(out / AUDIT_RESULT, json.dumps(result, indent=2))
     return result
+
+
+def _scores(spec: AuditSpec, name: str, metric: Metric, episodes: Episodes) -> np.ndarray:
+    """One metric's scores; under metric=all an error names the member and where its options live."""
+    try:
+        return checked_scores(metric, episodes.views(), list(episodes.ids))
+    except ValueError as err:
+        if not spec.members:
+            raise
+        raise ValueError(
+            f"metric=all, member {name}: {err} (its options are set as metric.members.{name}.<option>)"
+        ) from err
 
 
 def _metric_result(

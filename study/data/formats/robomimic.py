@@ -175,13 +175,12 @@ def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
     return keys
 
 
-def _contents(demo: h5py.Group) -> list[str]:
-    """The numeric datasets of a demo with one row per step, by path (obs/<key>, states, ...)."""
+def _contents(demo: h5py.Group, shown: int = 12) -> list[str]:
+    """The datasets of a demo by path, the top-level ones first (states, actions, obs/<key>, ...)."""
     found: list[str] = []
-    demo.visititems(
-        lambda key, node: found.append(key) if isinstance(node, h5py.Dataset) and node.ndim >= 1 else None
-    )
-    return sorted(found)
+    demo.visititems(lambda key, node: found.append(key) if isinstance(node, h5py.Dataset) else None)
+    found.sort(key=lambda key: (key.count("/"), key))
+    return found[:shown] + ([f"... {len(found) - shown} more"] if len(found) > shown else [])
 
 
 def _read(demo: h5py.Group, key: str) -> np.ndarray | None:
