@@ -25,7 +25,7 @@ from study.data.defects import make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
-from study.pipeline.config import PROJECT_ROOT, StudyConfig, register
+from study.pipeline.config import PROJECT_ROOT, StudyConfig, outputs_dir, register
 from study.pipeline.layout import pool_name
 
 log = logging.getLogger("study.export")
@@ -62,15 +62,19 @@ def main(cfg: DictConfig) -> None:
     try:
         export(cfg, out_dir)
     except (ValueError, OmegaConfBaseException) as err:
-        _remove_if_empty(out_dir)
+        _remove_if_empty(out_dir, outputs_dir(cfg))
         print(f"error: {err}", file=sys.stderr)
         raise SystemExit(1) from None
 
 
-def _remove_if_empty(folder: Path) -> None:
-    """Hydra makes the run folder before the export starts: a rejected export removes it if empty."""
-    if folder.is_dir() and not any(folder.iterdir()):
-        folder.rmdir()
+def _remove_if_empty(folder: Path, outputs: Path) -> None:
+    """Hydra makes the run folder before the export starts: a rejected export removes what is left empty."""
+    for path in [folder, *folder.parents]:
+        if not path.is_dir() or any(path.iterdir()):
+            return
+        path.rmdir()
+        if path == outputs:
+            return
 
 
 def export(cfg: DictConfig, out_dir: Path) -> None:
