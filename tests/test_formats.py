@@ -431,6 +431,56 @@ def _lerobot_version(root: Path) -> None:
     (root / "meta/info.json").write_text(json.dumps({**info, "codebase_version": "v2.1"}))
 
 
+def _info(root: Path, **changes: object) -> None:
+    info = json.loads((root / "meta/info.json").read_text())
+    for key, value in changes.items():
+        if "." in key:
+            group, name = key.split(".")
+            info[group][name] = value
+        else:
+            info[key] = value
+    (root / "meta/info.json").write_text(json.dumps(info))
+
+
+def _list_of(kind: pa.DataType):
+    """Rewrite the action column of the first data file as lists of `kind` (strings, bools)."""
+
+    def corrupt(root: Path) -> None:
+        path = root / "data/chunk-000/file-000.parquet"
+        table = pq.read_table(path)
+        values = [
+            [str(v) if kind == pa.string() else v > 0 for v in row] for row in table["action"].to_pylist()
+        ]
+        index = table.schema.get_field_index("action")
+        pq.write_table(table.set_column(index, "action", pa.array(values, pa.list_(kind))), path)
+
+    return corrupt
+
+
+def _duplicate_frame(root: Path) -> None:
+    def edit(frame: pd.DataFrame) -> pd.DataFrame:
+        row = frame.index[(frame["episode_index"] == 1) & (frame["frame_index"] == 1)][0]
+        frame.at[row, "frame_index"] = 0  # frame 0 twice, frame 1 missing: the count still agrees
+        return frame
+
+    _rewrite_parquet(root / "data/chunk-000/file-000.parquet", edit)
+
+
+def _unlisted_episode(root: Path) -> None:
+    _rewrite_parquet(root / "meta/episodes/chunk-000/file-000.parquet", lambda f: f[f["episode_index"] != 3])
+
+
+def _float_episode_index(root: Path) -> None:
+    _rewrite_parquet(
+        root / "data/chunk-000/file-000.parquet", lambda f: f.assign(episode_index=f["episode_index"] + 0.5)
+    )
+
+
+def _truncate(root: Path) -> None:
+    path = root / "data/chunk-000/file-001.parquet"
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+
+
 LEROBOT_BAD = {  # case: (corrupt, overrides, what the message must name: file, episode, problem, fix)
     "missing file": (
         lambda r: (r / "data/chunk-000/file-001.parquet").unlink(),
@@ -463,6 +513,69 @@ LEROBOT_BAD = {  # case: (corrupt, overrides, what the message must name: file, 
         {},
         ("meta/info.json", "", "unsupported codebase_version 'v2.1'", "convert_dataset_v21_to_v30"),
     ),
+    # found on damaged files (issue 25): each was a traceback, a silent acceptance or a misleading message
+    "list of strings": (
+        _list_of(pa.string()),
+        {},
+        ("file-000.parquet", "", "action is a list of string, not of numbers", "rewrite the column"),
+    ),
+    "list of bools": (
+        _list_of(pa.bool_()),
+        {},
+        ("file-000.parquet", "", "action is a list of bool", "select numeric vector features"),
+    ),
+    "duplicated frame": (
+        _duplicate_frame,
+        {},
+        ("file-000.parquet", "episode 1", "frame_index 0 appears twice", "repair the frame_index"),
+    ),
+    "unlisted episode": (
+        _unlisted_episode,
+        {},
+        ("file-000.parquet", "", "frames of episode(s) 3 that meta/episodes does not place", "re-create"),
+    ),
+    "float episode_index": (
+        _float_episode_index,
+        {},
+        ("file-000.parquet", "", "column episode_index is double, not integers", "restore the file"),
+    ),
+    "truncated parquet": (
+        _truncate,
+        {},
+        ("data/chunk-000/file-001.parquet", "", "not a readable parquet file", "restore the file"),
+    ),
+    "info.json a list": (
+        lambda r: (r / "meta/info.json").write_text("[]"),
+        {},
+        ("meta/info.json", "", "holds a JSON list, not an object", "restore meta/info.json"),
+    ),
+    "feature a string": (
+        lambda r: _info(r, **{"features.action": "float32"}),
+        {},
+        ("meta/info.json", "", "features.action is 'float32', not an object", "restore meta/info.json"),
+    ),
+    "bad data_path": (
+        lambda r: _info(r, data_path="data/{foo}.parquet"),
+        {},
+        ("meta/info.json", "", "data_path 'data/{foo}.parquet' has a placeholder", "lerobot's template"),
+    ),
+    "fps zero": (
+        lambda r: _info(r, fps=0),
+        {},
+        ("meta/info.json", "", "fps is 0, not a positive", "dataset.fps="),
+    ),
+    "fps negative": (lambda r: _info(r, fps=-10), {}, ("meta/info.json", "", "fps is -10", "fix fps in")),
+    "fps text": (lambda r: _info(r, fps="fast"), {}, ("meta/info.json", "", "fps is 'fast'", "dataset.fps=")),
+    "version a number": (
+        lambda r: _info(r, codebase_version=3.0),
+        {},
+        (
+            "meta/info.json",
+            "",
+            "codebase_version is the float 3.0, not a string",
+            '"codebase_version": "v3.0"',
+        ),
+    ),
 }
 
 
@@ -490,11 +603,62 @@ def _robomimic_short_actions(f: h5py.File) -> None:
     f["data/demo_4"].create_dataset("actions", data=actions[:-1])
 
 
+def _delete_demo_listed_in_a_mask(f: h5py.File) -> None:
+    f.create_dataset("mask/train", data=np.array([f"demo_{i}" for i in range(12)], dtype="S"))
+    del f["data/demo_3"]
+
+
+def _demo_as_dataset(f: h5py.File) -> None:
+    del f["data/demo_7"]
+    f.create_dataset("data/demo_7", data=np.zeros((5, 3)))
+
+
+def _control_freq(value: object):
+    def edit(f: h5py.File) -> None:
+        env_args = json.loads(f["data"].attrs["env_args"])
+        env_args["env_kwargs"]["control_freq"] = value
+        f["data"].attrs["env_args"] = json.dumps(env_args)
+
+    return edit
+
+
+FOLDER = "folder"  # a folder named like an .hdf5 file, in place of one
+
 ROBOMIMIC_BAD = {
     "missing file": (
         None,
         {},
         ("nowhere.hdf5", "", "missing file", "point dataset.path at a robomimic .hdf5 file"),
+    ),
+    "folder named .hdf5": (
+        FOLDER,
+        {},
+        ("small_robomimic.hdf5", "", "a folder, not a file", "robomimic .hdf5 file inside it"),
+    ),
+    "mask names a deleted demo": (
+        _delete_demo_listed_in_a_mask,
+        {},
+        (
+            "small_robomimic.hdf5",
+            "",
+            "1 demo(s) the file does not have: demo_3 (in mask/",
+            "remove them",
+        ),
+    ),
+    "demo is a dataset": (
+        _demo_as_dataset,
+        {},
+        (
+            "small_robomimic.hdf5",
+            "episode demo_7",
+            "data/demo_7 is a dataset, not a group",
+            "repair or delete",
+        ),
+    ),
+    "control_freq zero": (
+        _control_freq(0),
+        {},
+        ("small_robomimic.hdf5", "", "gives control_freq 0, not a positive number", "dataset.fps="),
     ),
     "missing column": (
         lambda f: f["data/demo_3"].pop("actions"),
@@ -538,6 +702,9 @@ def corrupted(fmt: str, case: str, small: dict[str, Path], where: Path) -> tuple
     if edit is None:
         return where / "nowhere.hdf5", overrides, expect
     path = where / "small_robomimic.hdf5"
+    if edit == FOLDER:
+        path.mkdir()
+        return path, overrides, expect
     shutil.copyfile(small["robomimic"], path)
     _h5(path, edit)
     return path, overrides, expect
@@ -561,6 +728,23 @@ def test_bad_input_names_the_file_the_episode_and_the_fix(
 def test_a_clean_copy_reads(small: dict[str, Path]) -> None:
     for fmt in ("lerobot", "robomimic"):
         assert len(read_episodes(fmt, small[fmt])) == 12
+
+
+def test_a_given_frame_rate_replaces_a_damaged_one(tmp_path: Path, small: dict[str, Path]) -> None:
+    """dataset.fps is the fix the rate errors name: with it, the file's own rate is not read."""
+    path, _, _ = corrupted("robomimic", "control_freq zero", small, tmp_path)
+    assert read_episodes("robomimic", path, fps=20.0).fps == 20.0
+    root, _, _ = corrupted("lerobot", "fps text", small, tmp_path)
+    assert read_episodes("lerobot", root, fps=15.0).fps == 15.0
+
+
+def test_the_converter_hint_names_the_module_of_each_lerobot_version() -> None:
+    """Checked against lerobot's tags: the module moved in 0.5.1; --root is the dataset folder from 0.5.0."""
+    from study.data.formats.lerobot import CONVERT_FIX
+
+    new, old = "lerobot.scripts.convert_dataset_v21_to_v30", "lerobot.datasets.v30.convert_dataset_v21_to_v30"
+    assert CONVERT_FIX.index(">= 0.5.1") < CONVERT_FIX.index(new) < CONVERT_FIX.index("0.4.0-0.5.0")
+    assert CONVERT_FIX.index("0.4.0-0.5.0") < CONVERT_FIX.index(old) and "--root=" in CONVERT_FIX
 
 
 def test_a_vector_of_the_wrong_width_and_a_text_dataset_are_rejected(

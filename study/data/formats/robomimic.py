@@ -147,15 +147,19 @@ def demo_names(f: h5py.File, path: Path) -> list[str]:
 
 def check_masks(f: h5py.File, path: Path, names: Sequence[str]) -> None:
     """Every mask/<filter_key> lists demos the file has: a deleted demo leaves masks robomimic trips on."""
-    known = set(names)
+    known, listing = set(names), {}
     for key, demos in _masks(f).items():
-        missing = sorted(set(demos) - known, key=lambda d: (len(d), d))
-        if missing:
-            raise dataset_error(
-                path,
-                f"mask/{key} lists {len(missing)} demo(s) the file does not have ({', '.join(missing[:3])})",
-                f"remove them from mask/{key} (or restore the demos): robomimic would fail on this key",
-            )
+        for demo in set(demos) - known:
+            listing.setdefault(demo, []).append(f"mask/{key}")
+    if listing:
+        missing = sorted(listing, key=lambda d: (len(d), d))
+        where = ", ".join(sorted(listing[missing[0]]))
+        raise dataset_error(
+            path,
+            f"filter keys list {len(missing)} demo(s) the file does not have: {missing[0]} (in {where})"
+            + (f", and {', '.join(missing[1:4])}" if len(missing) > 1 else ""),
+            "remove them from the masks (or restore the demos): robomimic fails on such a key",
+        )
 
 
 def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
