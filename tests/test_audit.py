@@ -154,8 +154,10 @@ def test_round_trip_scores_equal_the_study(
         assert "--operation.type delete_episodes" in command
         assert f'--operation.episode_indices "{json.dumps(drop)}"' in command
         assert f"--root {exported['lerobot']}" in command
-    else:
-        assert filter_keys(audit_dir(tmp_path, name, "knn") / CURATED)["audit_knn"]
+    else:  # one curated copy per audited file, beside the metric folders, one mask per metric
+        masks = filter_keys(audit_dir(tmp_path, name, "knn").parent / CURATED)
+        assert {f"audit_{m}" for m in PAPER_DETECTORS} <= set(masks)
+        assert not (audit_dir(tmp_path, name, "knn") / CURATED).exists()
 
 
 def _spec(fmt: str, path: Path, out_dir: Path, metric: str = "length", **dataset: object) -> AuditSpec:
