@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import re
-import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -39,14 +38,25 @@ OBS = "obs"
 
 
 def read_robomimic(
-    path: Path | str, state: str | Sequence[str] | None = None, action: str | Sequence[str] | None = None
+    path: Path | str,
+    state: str | Sequence[str] | None = None,
+    action: str | Sequence[str] | None = None,
+    fps: float | None = None,
 ) -> Episodes:
-    """Every demo of the robomimic file at `path`; state and action datasets named relative to a demo."""
+    """Every demo of the robomimic file at `path`; state and action datasets named relative to a demo.
+
+    `fps` given: the file's own rate (env_args' control_freq) is not read.
+    """
     path = Path(path)
     with _open(path) as f:
         names = demo_names(f, path)
+        check_masks(f, path, names)
         first = f["data"][names[0]]
-        state_keys = feature_list(state, _low_dim_obs(first, path, names[0]))
+        # The default obs list is only looked for when no state is named: a file without obs/
+        # (robosuite's raw demo.hdf5) is read with dataset.state=states.
+        state_keys = (
+            feature_list(state, []) if state is not None else tuple(_low_dim_obs(first, path, names[0]))
+        )
         action_keys = feature_list(action, [DEFAULT_ACTION])
         what = (" + ".join(state_keys), " + ".join(action_keys))
         states, actions = [], []
@@ -65,8 +75,10 @@ def read_robomimic(
                 )
             states.append(s)
             actions.append(a)
-        fps = _control_freq(f["data"].attrs.get("env_args"))
-    widths = actions[0].shape[1]
+        if fps is None:
+            fps = _control_freq(path, f["data"].attrs.get("env_args"))
+        state_names = _column_names(first, state_keys, states[0].shape[1])
+        action_names = _column_names(first, action_keys, actions[0].shape[1])
     return Episodes(
         source=path,
         format="robomimic",
@@ -76,12 +88,27 @@ def read_robomimic(
         actions=tuple(actions),
         state_features=state_keys,
         action_features=action_keys,
-        action_names=tuple(f"{what[1]}[{i}]" for i in range(widths)),
+        action_names=action_names,
         fps=fps,
+        state_names=state_names,
     )
 
 
+def _column_names(demo: h5py.Group, keys: Sequence[str], width: int) -> tuple[str, ...]:
+    """One name per column: `key` for a 1-column dataset, `key[i]` for each column of a wider one."""
+    names = []
+    for key in keys:
+        shape = demo[key].shape
+        columns = int(np.prod(shape[1:])) if len(shape) > 1 else 1
+        names += [key] if columns == 1 else [f"{key}[{i}]" for i in range(columns)]
+    return tuple(names) if len(names) == width else tuple(f"state[{i}]" for i in range(width))
+
+
 def _open(path: Path) -> h5py.File:
+    if path.is_dir():
+        raise dataset_error(
+            path, "a folder, not a file", "point dataset.path at a robomimic .hdf5 file inside it"
+        )
     if not path.is_file():
         raise dataset_error(path, "missing file", "point dataset.path at a robomimic .hdf5 file")
     try:
@@ -97,7 +124,7 @@ def demo_index(name: str) -> int:
 
 
 def demo_names(f: h5py.File, path: Path) -> list[str]:
-    """The `data/demo_N` groups, ordered by N."""
+    """The `data/demo_N` groups, ordered by N; a `demo_N` that is not a group is an error."""
     if "data" not in f or not isinstance(f["data"], h5py.Group):
         raise dataset_error(
             path, "no group 'data'", "a robomimic file keeps its trajectories under data/demo_N"
@@ -107,14 +134,42 @@ def demo_names(f: h5py.File, path: Path) -> list[str]:
         raise dataset_error(
             path, "no data/demo_N groups", "a robomimic file keeps its trajectories under data/demo_N"
         )
+    for name in names:
+        if not isinstance(f["data"][name], h5py.Group):
+            raise dataset_error(
+                path,
+                f"data/{name} is a dataset, not a group of datasets",
+                "a demo is a group holding actions, states and obs/<key>: repair or delete it",
+                name,
+            )
     return names
+
+
+def check_masks(f: h5py.File, path: Path, names: Sequence[str]) -> None:
+    """Every mask/<filter_key> lists demos the file has: a deleted demo leaves masks robomimic trips on."""
+    known, listing = set(names), {}
+    for key, demos in _masks(f).items():
+        for demo in set(demos) - known:
+            listing.setdefault(demo, []).append(f"mask/{key}")
+    if listing:
+        missing = sorted(listing, key=lambda d: (len(d), d))
+        where = ", ".join(sorted(listing[missing[0]]))
+        raise dataset_error(
+            path,
+            f"filter keys list {len(missing)} demo(s) the file does not have: {missing[0]} (in {where})"
+            + (f", and {', '.join(missing[1:4])}" if len(missing) > 1 else ""),
+            "remove them from the masks (or restore the demos): robomimic fails on such a key",
+        )
 
 
 def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
     """`obs/<key>` of every observation with at most 2 dimensions (not an image), sorted by key."""
     if OBS not in demo:
         raise dataset_error(
-            path, "no obs group", "select the state datasets by name with dataset.state=[...]", name
+            path,
+            f"no obs group (this demo has: {', '.join(_contents(demo)) or 'nothing'})",
+            "select the state datasets by name with dataset.state=[...], e.g. dataset.state=states",
+            name,
         )
     keys = [f"{OBS}/{k}" for k in sorted(demo[OBS]) if demo[OBS][k].ndim <= 2]
     if not keys:
@@ -122,6 +177,14 @@ def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
             path, "no low-dimensional observation keys", "select the state datasets with dataset.state", name
         )
     return keys
+
+
+def _contents(demo: h5py.Group, shown: int = 12) -> list[str]:
+    """The datasets of a demo by path, the top-level ones first (states, actions, obs/<key>, ...)."""
+    found: list[str] = []
+    demo.visititems(lambda key, node: found.append(key) if isinstance(node, h5py.Dataset) else None)
+    found.sort(key=lambda key: (key.count("/"), key))
+    return found[:shown] + ([f"... {len(found) - shown} more"] if len(found) > shown else [])
 
 
 def _read(demo: h5py.Group, key: str) -> np.ndarray | None:
@@ -151,9 +214,7 @@ def _concatenated(demo: h5py.Group, keys: Sequence[str], path: Path, name: str) 
                 path, f"dataset {key!r} is not numeric ({err})", "select numeric datasets", name
             ) from None
         if values is None:
-            available = sorted(f"{OBS}/{k}" for k in demo.get(OBS, {})) + sorted(
-                k for k in demo if isinstance(demo[k], h5py.Dataset)
-            )
+            available = _contents(demo)
             raise dataset_error(
                 path,
                 f"no dataset {key!r} (this demo has: {', '.join(available)})",
@@ -170,21 +231,37 @@ def _concatenated(demo: h5py.Group, keys: Sequence[str], path: Path, name: str) 
     return np.concatenate(parts, axis=1)
 
 
-def _control_freq(env_args: Any) -> float | None:
-    """Frames per second from env_args (robosuite's env_kwargs.control_freq), if recorded."""
+def _control_freq(path: Path, env_args: Any) -> float | None:
+    """Frames per second from env_args (robosuite's env_kwargs.control_freq): None if not recorded."""
     try:
         freq = json.loads(env_args)["env_kwargs"]["control_freq"]
-        return float(freq)
     except (TypeError, ValueError, KeyError):
         return None
+    try:
+        rate = float(freq)
+    except (TypeError, ValueError):
+        rate = float("nan")
+    if not np.isfinite(rate) or rate <= 0:
+        raise dataset_error(
+            path,
+            f"data attribute env_args gives control_freq {freq!r}, not a positive number of steps per second",
+            "fix env_args' env_kwargs.control_freq, or give the rate with dataset.fps=<frames per second>",
+        )
+    return rate
 
 
 def filter_keys(path: Path) -> dict[str, list[str]]:
     """Every mask/<filter_key> of the file, as lists of demo names."""
     with _open(path) as f:
-        if "mask" not in f:
-            return {}
-        return {k: [_text(v) for v in f["mask"][k][()]] for k in f["mask"]}
+        return _masks(f)
+
+
+def _masks(f: h5py.File) -> dict[str, list[str]]:
+    if "mask" not in f:
+        return {}
+    return {
+        k: [_text(v) for v in f["mask"][k][()]] for k in f["mask"] if isinstance(f["mask"][k], h5py.Dataset)
+    }
 
 
 def _text(value: bytes | str) -> str:
@@ -229,30 +306,25 @@ def write_robomimic(
             f.create_dataset(f"mask/{name}", data=np.array(list(demos), dtype="S"))
 
 
-def add_filter_key(source: Path, name: str, demos: Sequence[str], copy_to: Path | None) -> Path:
-    """Write mask/<name> listing `demos` into a copy at `copy_to` (atomically), or into `source` itself.
+def write_masks(path: Path, masks: Mapping[str, Sequence[str]]) -> None:
+    """Write each mask/<name> listing its demos into the file at `path`, replacing a key of that name.
 
-    An existing key of that name is replaced; demos must exist in the file.
+    Demos must exist in the file. Each key is staged under a hidden name and moved into place.
     """
-    with _open(source) as f:
-        unknown = sorted(set(demos) - set(demo_names(f, source)))
-    if unknown:
-        raise dataset_error(source, f"no demo {unknown[0]!r} for filter key {name!r}", "list existing demos")
-    if copy_to is None:
-        _write_mask(source, name, demos)
-        return source
-    with atomic_path(copy_to) as tmp:
-        shutil.copyfile(source, tmp)
-        _write_mask(tmp, name, demos)
-    return copy_to
-
-
-def _write_mask(path: Path, name: str, demos: Sequence[str]) -> None:
+    with _open(path) as f:
+        known = set(demo_names(f, path))
+    for name, demos in masks.items():
+        unknown = sorted(set(demos) - known)
+        if unknown:
+            raise dataset_error(
+                path, f"no demo {unknown[0]!r} for filter key {name!r}", "list existing demos"
+            )
     with h5py.File(path, "a") as f:
-        staged = f"mask/.{name}.new"
-        if staged in f:
-            del f[staged]
-        f.create_dataset(staged, data=np.array(list(demos), dtype="S"))
-        if f"mask/{name}" in f:
-            del f[f"mask/{name}"]
-        f.move(staged, f"mask/{name}")
+        for name, demos in masks.items():
+            staged = f"mask/.{name}.new"
+            if staged in f:
+                del f[staged]
+            f.create_dataset(staged, data=np.array(list(demos), dtype="S"))
+            if f"mask/{name}" in f:
+                del f[f"mask/{name}"]
+            f.move(staged, f"mask/{name}")
