@@ -9,6 +9,9 @@ records a failure (traceback in the job folder) instead of losing it.
 from __future__ import annotations
 
 import difflib
+import hashlib
+import importlib
+import inspect
 import json
 import logging
 import time
@@ -19,14 +22,20 @@ from pathlib import Path
 from typing import Any, get_type_hints
 
 import hydra
+import numpy as np
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import InstantiationException
 from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from study.atomic import write_text
 from study.checks import ConfigError
+from study.data.defects import make_dataset
 from study.learn.batched import Outcome
+from study.metrics import CONDITIONS, METRICS
+from study.metrics.base import EnvHandle, with_env
+from study.metrics.interface import PROBE_SIZE, check_behaviour, check_declaration
 from study.pipeline import layout
 from study.pipeline.config import StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.job import (
@@ -53,6 +62,19 @@ register()
 # The code a job's numbers come from is the import closure of `run_job`, less the Rerun side channel.
 JOB_CODE = "study.pipeline.job"
 SIDE_CHANNELS = ("study.recording", "study.progress", "study.atomic")
+PROBE_SEED_TAG = 271_828  # the interface probe's pool shares no random stream with the job's pool
+
+
+def _outside_metric_code(target: str | None) -> dict[str, str]:
+    """The source hash of a metric module from outside `study` (a user's package), by module name.
+
+    The study's own code is in `code_digest`; a user's metric is not, and an edit to it must
+    not let a rerun skip the job as finished."""
+    module = (target or "").rpartition(".")[0]
+    if not module or module == "study" or module.startswith("study."):
+        return {}
+    source = inspect.getsource(importlib.import_module(module))
+    return {module: hashlib.sha256(source.encode()).hexdigest()}
 
 
 def job_hash(cfg: DictConfig) -> str:
@@ -60,7 +82,10 @@ def job_hash(cfg: DictConfig) -> str:
     values = OmegaConf.to_container(cfg, resolve=True)
     for key in ("paths", "rerun", "threads"):
         values.pop(key, None)
-    return config_hash({"config": values, "code": code_digest(JOB_CODE, SIDE_CHANNELS)})
+    hashed = {"config": values, "code": code_digest(JOB_CODE, SIDE_CHANNELS)}
+    if outside := _outside_metric_code(cfg.metric.get("_target_")):
+        hashed["metric_code"] = outside  # only then: the study's own jobs keep their hashes
+    return config_hash(hashed)
 
 
 def unknown_keys(node: DictConfig, schema: type = StudyConfig, prefix: str = "") -> list[str]:
@@ -87,7 +112,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         )
     typed = OmegaConf.to_object(cfg)
     metric_cfg = cfg.metric
-    metric = None if metric_cfg.get("_target_") is None else instantiate(metric_cfg, _convert_="all")
+    metric = None if metric_cfg.get("_target_") is None else _build_metric(metric_cfg)
     variant = job_variant(cfg, runtime_choices)
     return JobSpec(
         regime=typed.regime,
@@ -108,6 +133,33 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         variant=variant_name(variant),
         variant_values=variant,
     )
+
+
+def _build_metric(metric_cfg: DictConfig) -> Any:
+    """The metric its YAML names: `_target_` called with every other key (`name` included)."""
+    try:
+        return instantiate(metric_cfg, _convert_="all")
+    except InstantiationException as err:
+        if isinstance(err.__cause__, ValueError):
+            raise  # a parameter out of range: the metric's own message names the key
+        raise ConfigError(
+            f"metric={metric_cfg.name}: cannot build {metric_cfg._target_} ({err}). Its module must be "
+            "importable (`pip install -e <your package>` or PYTHONPATH), and its YAML keys other than "
+            "`_target_` are its keyword arguments, `name` included"
+        ) from err
+
+
+def check_metric(spec: JobSpec) -> None:
+    """A metric from outside the study must keep the interface (`study.metrics.interface.RULES`):
+    checked on a probe pool of the job's testbed and regime before the job builds, scores or
+    trains anything. The study's own metrics are held to the same rules by the test suite."""
+    metric = spec.metric
+    if metric is None or type(metric) in METRICS.values():
+        return
+    check_declaration(metric, spec.metric_name, taken=CONDITIONS)
+    probe_seed = int(np.random.SeedSequence([spec.seed, PROBE_SEED_TAG]).generate_state(1)[0])
+    probe = make_dataset(spec.regime, spec.defects, spec.sim, PROBE_SIZE, probe_seed)
+    check_behaviour(with_env(metric, EnvHandle.for_job(spec.sim, spec.seed)), probe.views(), spec.seed)
 
 
 def _summary(result: JobResult) -> str:
@@ -185,6 +237,7 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
     multirun, name = _is_multirun(), _name(cfg)
     try:
         spec = build_spec(cfg, out_dir, hydra_cfg.runtime.choices)
+        check_metric(spec)
     except Exception as err:
         # Rejected before any work: never touch a finished result that lives in this folder.
         if multirun:

@@ -16,12 +16,12 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Iterator, Mapping
 from functools import cache
-from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
-CONF = Path(__file__).resolve().parents[2] / "conf"
+from study.pipeline.searchpath import CONF, option_file
+
 SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale")  # what shapes the numbers
 TOP_LEVEL = ("stage",)  # top-level values that shape them too
 IN_PATH = {"regime.name", "metric.name", "scale.name"}  # already folder names
@@ -39,7 +39,7 @@ def default_choices() -> dict[str, str]:
 def _option(group: str, choice: str) -> DictConfig:
     """A group option's values; one that extends another of its group (`defaults: [default, _self_]`,
     as conf/sim/rigid.yaml does) gets that one's values first."""
-    node = OmegaConf.load(CONF / group / f"{choice}.yaml")
+    node = OmegaConf.load(option_file(group, choice))  # conf/ or a hydra.searchpath entry
     bases = [str(b) for b in node.pop("defaults", []) if str(b) != "_self_"]
     return OmegaConf.merge(*(_option(group, b) for b in bases), node) if bases else node
 
@@ -48,7 +48,7 @@ def _group_file(group: str, choice: str) -> DictConfig:
     """A group option's YAML with its own defaults list applied (options of the same group it
     extends, e.g. `policy/chunk.yaml` on `mlp`), placed where it lands: at the root for
     `# @package _global_` files, else under the group's key."""
-    path = CONF / group / f"{choice}.yaml"
+    path = option_file(group, choice)
     node = _option(group, choice)
     return (
         node
