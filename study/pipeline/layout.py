@@ -7,6 +7,8 @@
 <outputs>/figures/                                             the notebooks' figures
 <outputs>/paper/                                               the book (Sphinx, myst-nb):
     source/  executed notebooks + landing page    html/index.html  the site    jupyter_execute/  scratch
+<outputs>/scorecard/<metric>/                                  a metric beside the study's (report.scorecard):
+    scorecard.md  study.csv  audit.csv
 <outputs>/validate/                                            the instrument check (study.validate):
     runs/..., cache/datasets/, instrument.parquet/.csv, jobs.parquet/.csv, expert.parquet/.csv
 """
@@ -59,6 +61,11 @@ def figures_dir(outputs: Path) -> Path:
 
 def paper_dir(outputs: Path) -> Path:
     return Path(outputs) / "paper"
+
+
+def scorecard_dir(outputs: Path, metric: str) -> Path:
+    """One metric's scorecard: its numbers beside the study's metrics."""
+    return Path(outputs) / "scorecard" / metric
 
 
 def validate_dir(outputs: Path) -> Path:
