@@ -301,11 +301,11 @@ def _scales(outputs: Path, target: str) -> list[str]:
 def build(outputs: Path, target: str, scale: str | None = None, n_boot: int = N_BOOT) -> dict[str, Path]:
     """Compute both tables and write them; nothing is written unless the metric has numbers."""
     scale = scale or next(iter(_scales(outputs, target)), None)
-    results = load_results(outputs, scale=scale, variant=None) if scale else pd.DataFrame()
-    study = study_table(results, target, n_boot) if not results.empty else pd.DataFrame()
+    results = load_results(outputs, scale=scale, variant=None)
+    study = study_table(results, target, n_boot)
     audit = audit_table(outputs, target, n_boot)
     if study.empty and audit.empty:
-        ran = sorted(set(results["metric"].dropna())) if "metric" in results else []
+        ran = sorted(set(results["metric"].dropna()))
         raise ScorecardError(
             f"metric {target!r} has no finished job in {layout.results_path(outputs)} and no audit under "
             f"{Path(outputs) / layout.AUDIT}; run `python -m study.run -m metric={target} ...` (and "
