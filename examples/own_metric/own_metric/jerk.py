@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 
@@ -26,8 +25,6 @@ class Jerk:
     """Score = -mean_t |d^3 p / dt^3|^2, p = states[:, ee_columns]."""
 
     name: str = "jerk"
-    label: ClassVar[str] = "jerk"
-    family: ClassVar[str] = "action-only"
     rate_hz: float = 20.0
     ee_columns: Sequence[int] = (0, 1, 2)
 
