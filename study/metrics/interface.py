@@ -80,7 +80,8 @@ def _scores(metric: Metric, views: Sequence[DemoView]) -> np.ndarray:
         raise InterfaceError(
             metric.name,
             "finite",
-            f"the demo at position {bad[0]} scored {float(scores[bad[0]])} ({len(bad)} of {len(views)} non-finite)",
+            f"the demo at position {bad[0]} scored {float(scores[bad[0]])} "
+            f"({len(bad)} of {len(views)} non-finite)",
         )
     return scores
 
@@ -98,7 +99,9 @@ def check_behaviour(metric: Metric, views: Sequence[DemoView], seed: int) -> Non
     again = _scores(metric, views)
     if (i := _first_mismatch(first, again)) is not None:
         raise InterfaceError(
-            metric.name, "deterministic", f"the demo at position {i} scored {float(first[i])!r}, then {float(again[i])!r}"
+            metric.name,
+            "deterministic",
+            f"the demo at position {i} scored {float(first[i])!r}, then {float(again[i])!r}",
         )
     order = _derangement(len(views), seed)
     permuted = _scores(metric, [views[j] for j in order])
