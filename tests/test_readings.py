@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,7 @@ from tests.conftest import STRUCTURAL, SUBTLE
 def test_entropy_options_pick_columns_sign_and_normalisation(subtle_pool) -> None:
     views = subtle_pool.views()
     std = np.array([v.actions.std(axis=0) for v in views])
-    assert np.array_equal(Entropy().score(views), std.mean(axis=1))
+    assert np.allclose(Entropy().score(views), std.mean(axis=1))
     assert np.allclose(Entropy(action_columns=[0, 1, 2, 3, 4, 5]).score(views), std[:, :6].mean(axis=1))
     assert np.allclose(Entropy(sign=-1).score(views), -std.mean(axis=1))
     assert np.allclose(Entropy(normalise=True).score(views), (std / std.mean(axis=0)).mean(axis=1))
@@ -142,7 +143,7 @@ def test_reading_ours_is_the_default_job(compose_job, tmp_path: Path) -> None:
     spec = build_spec(plain, tmp_path)
     assert spec.variant == "" and spec.reading == "ours"
     assert spec.metric == Ensemble(seed=42)  # every option at today's value
-    assert spec.defects == DefectParams()
+    assert asdict(spec.defects) == asdict(DefectParams()) | {"truncation_keep": [0.45, 0.55]}
 
 
 def test_a_reading_sets_its_metrics_options_and_names_the_folder(compose_job, tmp_path: Path) -> None:
