@@ -3,10 +3,10 @@
     python -m study.fit                         # fit seeds 1000..1004, held-out seeds 0..9 (the study's)
     python -m study.fit --scale smoke --fit-seeds 1000 --heldout-seeds 0,1   # seconds, for a quick look
 
-Writes `conf/reading/paper_fit.yaml` (the fitted reading; `reading=paper_fit` runs it) and, under
-`<outputs>/fit/`: `fit_entries.csv` (each entry on the fit seeds), `unreachable.csv`, `conflicts.csv`,
-`heldout_aurocs.csv` (reading x entry x seed), `residuals.csv` (per reading and entry, with CIs)
-and `fit.json` (the choice, the seeds, the objective).
+Writes the fitted reading to `conf/reading/paper_fit.yaml` (`reading=paper_fit` runs it; `--conf-dir`
+and `--name` put it elsewhere) and, under `<outputs>/fit/`: `fit_entries.csv` (each entry on the fit
+seeds), `unreachable.csv`, `conflicts.csv`, `heldout_aurocs.csv` (reading x entry x seed),
+`residuals.csv` (per reading and entry, with CIs) and `fit.json` (the choice, the seeds, the objective).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from study.pipeline.variant import CONF
 
 FIT_SEEDS = (1000, 1001, 1002, 1003, 1004)  # kept apart from the study's seeds 0..9 and the paper's 42, 0, 7
 HELDOUT_SEEDS = tuple(range(10))
-READINGS = ("ours", "author_code", "paper_fit")
+COMPARED = ("ours", "author_code")  # the readings judged beside the fitted one
 
 
 def seeds(text: str) -> tuple[int, ...]:
@@ -74,7 +74,7 @@ def reading_yaml(fit: Fit, args: argparse.Namespace) -> str:
     """The fitted reading as a `conf/reading/` file, saying what it was fitted on."""
     defects, metrics = fit.reading()
     n_within = int(fit.fitted["within"].sum())
-    body = {"reading": {"name": "paper_fit", "fitted": True, "metrics": metrics}}
+    body = {"reading": {"name": args.name, "fitted": True, "metrics": metrics}}
     if defects:
         body["defects"] = defects
     header = (
@@ -86,7 +86,14 @@ def reading_yaml(fit: Fit, args: argparse.Namespace) -> str:
         "# predictions.\n"
         "# Held-out residuals (seeds the fit never saw): <outputs>/fit/residuals.csv, notebook 09_readings.\n"
     )
-    return header + yaml.safe_dump(body, sort_keys=False, default_flow_style=None)
+    return header + yaml.dump(body, Dumper=_PlainDumper, sort_keys=False, default_flow_style=None)
+
+
+class _PlainDumper(yaml.SafeDumper):
+    """Writes a value shared by two options twice, never as a YAML anchor and alias."""
+
+    def ignore_aliases(self, data: object) -> bool:
+        return True
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -96,10 +103,14 @@ def main(argv: list[str] | None = None) -> int:
     overrides = [f"scale={args.scale}"]
     tables = auroc_tables(args.fit_seeds, cache, overrides)
     fit = search(tables, args.tolerance)
-    write_text(Path(args.reading_file), reading_yaml(fit, args))
+    conf_dir = Path(args.conf_dir).resolve()
+    reading_file = conf_dir / "reading" / f"{args.name}.yaml"
+    write_text(reading_file, reading_yaml(fit, args))
     n_within = int(fit.fitted["within"].sum())
-    print(f"fitted reading -> {args.reading_file} ({n_within} of 14 within on the fit seeds)")
-    aurocs = reading_aurocs(READINGS, args.heldout_seeds, cache, overrides)
+    print(f"fitted reading -> {reading_file} ({n_within} of 14 within on the fit seeds)")
+    if conf_dir != CONF.resolve():  # compose the held-out jobs with the reading where it was written
+        overrides.append(f"hydra.searchpath=[file://{conf_dir}]")
+    aurocs = reading_aurocs((*COMPARED, args.name), args.heldout_seeds, cache, overrides)
     table = residuals(aurocs, args.tolerance)
     out.mkdir(parents=True, exist_ok=True)
     for name, frame in {
