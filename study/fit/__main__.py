@@ -5,8 +5,9 @@
 
 Writes the fitted reading to `conf/reading/paper_fit.yaml` (`reading=paper_fit` runs it; `--conf-dir`
 and `--name` put it elsewhere) and, under `<outputs>/fit/`: `fit_entries.csv` (each entry on the fit
-seeds), `unreachable.csv`, `conflicts.csv`, `heldout_aurocs.csv` (reading x entry x seed),
-`residuals.csv` (per reading and entry, with CIs) and `fit.json` (the choice, the seeds, the objective).
+seeds), `option_effects.csv` (each choice alone), `unreachable.csv`, `conflicts.csv`,
+`heldout_aurocs.csv` (reading x entry x seed), `residuals.csv` (per reading and entry, with CIs) and
+`fit.json` (the choice, the seeds, the objective).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import yaml
 
 from study.atomic import write_text
 from study.fit.heldout import reading_aurocs, residuals
-from study.fit.search import TOLERANCE, Fit, search
+from study.fit.search import TOLERANCE, Fit, option_effects, search
 from study.fit.tables import auroc_tables
 from study.pipeline import layout
 from study.pipeline.config import project_path
@@ -115,6 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     for name, frame in {
         "fit_entries": fit.fitted,
+        "option_effects": option_effects(tables),
         "unreachable": fit.unreachable,
         "conflicts": fit.conflicts,
         "heldout_aurocs": aurocs,

@@ -121,3 +121,40 @@ def _conflicts(dev: dict[Entry, np.ndarray], shape: tuple[int, ...], tolerance: 
         if not np.logical_and(np.broadcast_to(reach[a], shape), np.broadcast_to(reach[b], shape)).any():
             rows.append({"entry_a": "/".join(a), "entry_b": "/".join(b)})
     return pd.DataFrame(rows, columns=["entry_a", "entry_b"])
+
+
+def option_effects(tables: Tables) -> pd.DataFrame:
+    """What each choice moves alone: every entry's fit-seed mean with one axis set to one option and
+    every other choice at ours. One row per (choice, option, regime, metric)."""
+    dev = deviations(tables)
+    rows = []
+    for axis_k, axis in enumerate(AXES):
+        n_options = _sizes()[axis_k]
+        for option in range(n_options):
+            index = tuple(option if k == axis_k else 0 for k in range(len(AXES)))
+            for (regime, metric), d in dev.items():
+                paper = AUROC[regime][metric].mean
+                value = float(np.broadcast_to(d, _sizes())[index])
+                rows.append(
+                    {
+                        "choice": axis,
+                        "option": _describe(axis, option),
+                        "regime": regime,
+                        "metric": metric,
+                        "fit_mean": paper + value,
+                        "paper": paper,
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def _describe(axis: str, option: int) -> str:
+    """An option as its YAML reads ("ours" for the study's own choice)."""
+    if axis == "pool":
+        chosen = POOL_OPTIONS[option]
+    elif axis == "ensemble":
+        chosen = ENSEMBLE_OPTIONS[option]
+    else:
+        chosen = METRIC_OPTIONS[axis][option]
+    chosen = {k: v for k, v in chosen.items() if not (k == "combine" and v == "rank_mean")}
+    return ", ".join(f"{k}={v}" for k, v in chosen.items()) or "ours"
