@@ -6,6 +6,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from study.checks import ConfigError
@@ -217,3 +218,37 @@ def test_fast_auroc_is_the_detection_auroc() -> None:
     rng = np.random.default_rng(3)
     scores, clean = np.round(rng.normal(size=200), 1), rng.random(200) < 0.6  # ties included
     assert fast_auroc(scores, clean) == pytest.approx(auroc(scores, clean), abs=1e-12)
+
+
+def test_the_fit_cli_writes_a_reading_that_jobs_run_and_trains_nothing(tmp_path: Path, monkeypatch) -> None:
+    """`python -m study.fit` at smoke scale: the fitted reading is a conf/reading file that composes,
+    its held-out residuals are written for every reading, and no policy is ever trained."""
+    import study.learn.batched as batched
+    import study.pipeline.job as job
+    from study.fit.__main__ import main
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the fit trained a policy")
+
+    monkeypatch.setattr(batched, "train_policies", forbidden)
+    monkeypatch.setattr(job, "train_jobs", forbidden)
+    conf, out = tmp_path / "conf", tmp_path / "out"
+    args = ["--scale", "smoke", "--fit-seeds", "1000", "--heldout-seeds", "0,1", "--name", "smoke_fit"]
+    assert main([*args, "--outputs", str(out), "--conf-dir", str(conf)]) == 0
+    reading = (conf / "reading" / "smoke_fit.yaml").read_text()
+    assert reading.startswith("# @package _global_") and "FITTED" in reading and "fitted: true" in reading
+    residuals = pd.read_csv(out / "fit" / "residuals.csv")
+    assert set(residuals["reading"]) == {"ours", "author_code", "smoke_fit"}
+    assert (residuals.groupby("reading").size() == 14).all() and (residuals["n_seeds"] == 2).all()
+    assert "success" not in " ".join(pd.read_csv(out / "fit" / "heldout_aurocs.csv").columns)
+    with hydra_conf():
+        cfg = job_config(["reading=smoke_fit", f"hydra.searchpath=[file://{conf}]", "scale=smoke"])
+    assert cfg.reading.name == "smoke_fit" and cfg.reading.fitted
+
+
+def test_fit_seeds_must_be_kept_apart_from_the_heldout_seeds(capsys) -> None:
+    from study.fit.__main__ import main
+
+    with pytest.raises(SystemExit):
+        main(["--fit-seeds", "0,1", "--heldout-seeds", "1,2"])
+    assert "share [1]" in capsys.readouterr().err
