@@ -86,6 +86,7 @@ dose: setup  ## 6 regimes x 6 contamination rates x {none, oracle} x seeds 0..9,
 
 fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))
+	$(PY) -m study.report.headline --readings --outputs $(abspath $(OUT)) --readme README.md
 
 readings: fit  ## the claims map under readings ours, author_code, paper_fit at 10 seeds (540 jobs, 180 the default's)
 	@echo "== readings: 3 readings x 2 regimes x 9 conditions x seeds 0..9 -> $(OUT)/runs"

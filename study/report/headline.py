@@ -20,6 +20,7 @@ import pandas as pd
 
 from study.metrics import DETECTORS, LABELS
 from study.pipeline.config import project_path
+from study.report import readings
 from study.report import reference as ref
 from study.report.claims import claims
 from study.report.results import load_results, paper_grid, reported_conditions, seeds_of
@@ -28,6 +29,7 @@ from study.report.tables import fmt_mean_sd, summary
 
 START, END = "<!-- headline:start -->", "<!-- headline:end -->"
 MAP_START, MAP_END = "<!-- claims-map:start -->", "<!-- claims-map:end -->"
+READ_START, READ_END = "<!-- readings:start -->", "<!-- readings:end -->"
 
 
 class HeadlineError(Exception):
@@ -138,15 +140,52 @@ def update_readme(outputs: Path, readme: Path, allow_smoke: bool = False) -> str
     return block
 
 
+def readings_block(outputs: Path) -> str:
+    """The fitted readings beside the paper, entry by entry, from `python -m study.fit`'s outputs."""
+    fit = readings.fit_outputs(outputs)
+    if fit is None:
+        raise HeadlineError(f"no fit in {outputs}: run `make fit` (python -m study.fit) first")
+    res = fit["residuals"]
+    table = readings.entry_table(res)
+    lines = [
+        "| entry | paper | " + " | ".join(table.columns[1:]) + " |",
+        "|---" * (len(table.columns) + 1) + "|",
+    ]
+    lines += [f"| {key} | " + " | ".join(str(v) for v in row) + " |" for key, row in table.iterrows()]
+    counts = ", ".join(f"{reading} {n}" for reading, n in readings.within_counts(res).items())
+    seeds = sorted(res["n_seeds"].unique())
+    lines += [
+        "",
+        f"Held-out mean ± sd over {seeds[0]} seeds (residual to the paper, its 95% bootstrap CI; ✓ within "
+        f"±0.05). Entries within ±0.05, of 14: {counts}. `paper_fit` was fitted on other seeds "
+        "(`python -m study.fit`, detection only); written by `make fit` from `outputs/fit/`.",
+    ]
+    return "\n".join(lines)
+
+
+def update_readings(outputs: Path, readme: Path) -> str:
+    """Rewrite the README's readings block from the fit's outputs; returns the block."""
+    block = readings_block(outputs)
+    readme.write_text(
+        rewrite(readme.read_text(encoding="utf-8"), block, READ_START, READ_END), encoding="utf-8"
+    )
+    return block
+
+
 def main(argv: list[str] | None = None) -> int:
     fmt = argparse.RawDescriptionHelpFormatter
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=fmt)
     parser.add_argument("--outputs", default="outputs", help="sweep folder (relative: from the project root)")
     parser.add_argument("--readme", default="README.md", help="file holding the headline markers")
     parser.add_argument("--allow-smoke", action="store_true", help="accept smoke-scale results")
+    parser.add_argument("--readings", action="store_true", help="rewrite only the readings block (make fit)")
     args = parser.parse_args(argv)
     outputs = Path(project_path(args.outputs))
     try:
+        if args.readings:
+            update_readings(outputs, Path(args.readme))
+            print(f"readings table in {args.readme} rewritten from {outputs / readings.FIT_DIR}")
+            return 0
         update_readme(outputs, Path(args.readme), args.allow_smoke)
     except HeadlineError as exc:
         print(f"error: {exc}", file=sys.stderr)
