@@ -56,10 +56,11 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--scale", default="paper", choices=["paper", "smoke"], help="pool sizes (conf/scale)"
     )
+    parser.add_argument("--name", default="paper_fit", help="the fitted reading's name (its file's stem)")
     parser.add_argument(
-        "--reading-file",
-        default=str(CONF / "reading" / "paper_fit.yaml"),
-        help="where the fitted reading goes",
+        "--conf-dir",
+        default=str(CONF),
+        help="config folder the fitted reading is written into, as reading/<name>.yaml (default: conf/)",
     )
     args = parser.parse_args(argv)
     if set(args.fit_seeds) & set(args.heldout_seeds):
