@@ -12,6 +12,7 @@ import pytest
 from study.checks import ConfigError
 from study.data.defects import DefectParams, make_dataset
 from study.fit import search as fit_search
+from study.fit import tables as fit_tables
 from study.fit.compose import hydra_conf, job_config
 from study.fit.space import ENSEMBLE_OPTIONS, METRIC_OPTIONS, POOL_OPTIONS
 from study.fit.tables import MEMBERS, REGIMES, Tables, fast_auroc
@@ -232,6 +233,10 @@ def test_the_fit_cli_writes_a_reading_that_jobs_run_and_trains_nothing(tmp_path:
 
     monkeypatch.setattr(batched, "train_policies", forbidden)
     monkeypatch.setattr(job, "train_jobs", forbidden)
+    # A smaller space keeps this to seconds: two pool options, the isolation forest as ours.
+    monkeypatch.setitem(METRIC_OPTIONS, "iforest", METRIC_OPTIONS["iforest"][:1])
+    monkeypatch.setattr(fit_tables, "POOL_OPTIONS", POOL_OPTIONS[:2])
+    monkeypatch.setattr(fit_search, "POOL_OPTIONS", POOL_OPTIONS[:2])
     conf, out = tmp_path / "conf", tmp_path / "out"
     args = ["--scale", "smoke", "--fit-seeds", "1000", "--heldout-seeds", "0,1", "--name", "smoke_fit"]
     assert main([*args, "--outputs", str(out), "--conf-dir", str(conf)]) == 0
