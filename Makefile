@@ -28,9 +28,8 @@ help:  ## list the targets
 	.venv/bin/rerun analytics disable >/dev/null 2>&1 || true
 	touch $@
 
-setup: .venv/.installed  ## create .venv with the pinned dependencies
-	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
-		echo "note: the book's browser test (part of make test) needs the system Chromium; as root: apt-get install -y chromium"
+setup: .venv/.installed  ## create .venv with the pinned dependencies and the system Chromium (the book's browser test)
+	@bash scripts/install-chromium.sh
 
 test: setup  ## run the test suite (what CI runs)
 	$(PY) -m pytest -q
