@@ -27,6 +27,7 @@ from omegaconf import DictConfig, OmegaConf
 from study.atomic import write_text
 from study.checks import ConfigError
 from study.learn.batched import Outcome
+from study.learn.precision import resolve_precision
 from study.pipeline import layout
 from study.pipeline.config import StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.job import (
@@ -41,7 +42,7 @@ from study.pipeline.job import (
 from study.pipeline.result import JobResult
 from study.pipeline.variant import CONF, variant_name
 from study.progress import progress
-from study.provenance import code_digest, config_hash
+from study.provenance import code_digest, config_hash, target_modules
 
 log = logging.getLogger("study")
 HYDRA_MADE = {"run.log"}  # what Hydra writes into a job folder before our code runs
@@ -50,17 +51,30 @@ METRIC_KEYS = {"_target_", "name"}  # all that `oracle` and `none` may hold: the
 register()
 
 
-# The code a job's numbers come from is the import closure of `run_job`, less the Rerun side channel.
+# The code a job's numbers come from is the import closure of `run_job`, less the Rerun side channel,
+# and that of every class or function its config builds from a `_target_` (a metric, its helpers).
 JOB_CODE = "study.pipeline.job"
 SIDE_CHANNELS = ("study.recording", "study.progress", "study.atomic")
 
 
+def job_code(values: Mapping[str, Any]) -> dict[str, str]:
+    """Code digest per module root a job runs: `JOB_CODE` and each `_target_`'s module."""
+    roots = dict.fromkeys([JOB_CODE, *target_modules(values)])
+    return {root: code_digest(root, SIDE_CHANNELS) for root in roots}
+
+
 def job_hash(cfg: DictConfig) -> str:
-    """Hash of every config value and source file that can change a job's numbers."""
+    """Hash of every config value and source file that can change a job's numbers.
+
+    `policy.precision: auto` counts as what it resolves to on this CPU: a bf16 result made
+    where AMX multiplies bf16 is not a finished fp32 job on a CPU without it."""
     values = OmegaConf.to_container(cfg, resolve=True)
     for key in ("paths", "rerun", "threads"):
         values.pop(key, None)
-    return config_hash({"config": values, "code": code_digest(JOB_CODE, SIDE_CHANNELS)})
+    policy = values.get("policy")
+    if isinstance(policy, dict) and "precision" in policy:
+        policy["precision"] = resolve_precision(str(policy["precision"]))
+    return config_hash({"config": values, "code": job_code(values)})
 
 
 def unknown_keys(node: DictConfig, schema: type = StudyConfig, prefix: str = "") -> list[str]:
