@@ -10,6 +10,7 @@ defaults:
   - rerun: save
   - scale: paper   # after rerun: a scale sets its own recording caps (smoke logs 40 demos, not 400)
   - _self_
+  - override hydra/sweeper: study   # the basic sweeper, composing each job once under the batched launcher
 
 seed: 42
 threads: 1   # torch and BLAS threads per job: two joblib jobs then fill two cores without oversubscribing

@@ -1,7 +1,9 @@
-"""The launcher's schema, `hydra/launcher/study_batched`; `conf/hydra/launcher/batched.yaml` sets it."""
+"""The plugins' schemas: `hydra/launcher/study_batched` (`conf/hydra/launcher/batched.yaml` sets it)
+and `hydra/sweeper/study` (selected in `conf/config.yaml`)."""
 
 from dataclasses import dataclass
 
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeperConf
 from hydra.core.config_store import ConfigStore
 
 
@@ -14,4 +16,14 @@ class BatchedLauncherConf:
 
 ConfigStore.instance().store(
     group="hydra/launcher", name="study_batched", node=BatchedLauncherConf, provider="demo-audit"
+)
+
+
+@dataclass
+class StudySweeperConf(BasicSweeperConf):
+    _target_: str = "hydra_plugins.study_batched_launcher.sweeper.StudySweeper"
+
+
+ConfigStore.instance().store(
+    group="hydra/sweeper", name="study", node=StudySweeperConf, provider="demo-audit"
 )

@@ -3,18 +3,18 @@
     python -m study.run -m +experiment=paper            # selects it
     python -m study.run -m hydra/launcher=batched metric=knn,iforest ...
 
-It composes every job of the sweep, groups the jobs that share a learner (the
-resolved `policy` config and `threads`: nothing else shapes a policy's training)
-into balanced groups of at most `group_size`, jobs of one pool side by side (the
-9 conditions of a (regime, seed) in the paper grid), and runs each group in a worker
-process: every job of the group goes through `begin_job` (validate, skip if
-finished, prepare) under its own Hydra job context, the prepared jobs' policies
-are trained together (`train_group`), and every job then goes through `end_job`
-(evaluate, write its folder) in its context again. These are the very steps a
-single job runs (`study.pipeline.run.main`), and a policy's numbers do not depend
-on the stack it was trained in, so job folders and results are the same as under
-any other launcher. Study code is imported inside the workers only: Hydra imports
-every plugin module at start-up, and this one stays light.
+It composes every job of the sweep, groups the jobs that share a learner (the resolved `policy`
+config and `threads`: nothing else shapes a policy's training) into balanced groups of at most
+`group_size`, jobs of one pool side by side (the 9 conditions of a (regime, seed) in the paper
+grid), puts the detect jobs (`stage=detect`) of one pool in one group (the pool then is built or
+loaded once, and scored by each metric in turn), and runs each group in a worker process: every
+job of the group goes through `begin_job` (validate, skip if finished, prepare) under its own
+Hydra job context, the prepared jobs' policies are trained together (`train_group`), and every
+job then goes through `end_job` (evaluate, write its folder) in its context again. These are the
+very steps a single job runs (`study.pipeline.run.main`), and a policy's numbers do not depend
+on the stack it was trained in, so job folders and results are the same as under any other
+launcher. Study code is imported inside the workers only: Hydra imports every plugin module at
+start-up, and this one stays light.
 """
 
 from __future__ import annotations
@@ -48,6 +48,9 @@ def _key(cfg: DictConfig, keys: Sequence[str]) -> Hashable:
         return object()
 
 
+POOL_KEYS = ("regime", "defects", "sim", "scale", "seed")
+
+
 def learner_key(cfg: DictConfig) -> Hashable:
     """What a job's training depends on besides its demos and seed: the policy config and threads."""
     return _key(cfg, ("policy", "threads"))
@@ -56,7 +59,7 @@ def learner_key(cfg: DictConfig) -> Hashable:
 def pool_key(cfg: DictConfig) -> str:
     """What a job's pool depends on (`study.pipeline.job.dataset_key` and the scale): jobs that share a
     pool go side by side, so a group loads one cached pool and two workers rarely build the same one."""
-    key = _key(cfg, ("regime", "defects", "sim", "scale", "seed"))
+    key = _key(cfg, POOL_KEYS)
     return key if isinstance(key, str) else ""
 
 
@@ -65,6 +68,26 @@ def run_order(cfg: DictConfig) -> tuple[float, str]:
     every cell, not every seed of a few cells), jobs of one pool side by side within a seed."""
     seed = OmegaConf.select(cfg, "seed", default=None)
     return (float(seed) if isinstance(seed, int | float) else float("inf"), pool_key(cfg))
+
+
+def is_detect(cfg: DictConfig) -> bool:
+    """A `stage=detect` job: it scores its pool and trains nothing."""
+    return OmegaConf.select(cfg, "stage", default=None) == "detect"
+
+
+def job_groups(configs: Sequence[DictConfig], size: int, workers: int) -> list[list[int]]:
+    """Training jobs in balanced stacks of one learner (`balanced_groups`); detect jobs one group per
+    pool, whatever its size, so a worker builds or loads the pool once and scores it with every metric.
+    Groups in run order (`run_order` of their first job)."""
+    order = [run_order(c) for c in configs]
+    train = [i for i, c in enumerate(configs) if not is_detect(c)]
+    detect = [i for i, c in enumerate(configs) if is_detect(c)]
+    keys = [learner_key(configs[i]) for i in train]
+    groups = [[train[k] for k in g] for g in balanced_groups(keys, size, workers, [order[i] for i in train])]
+    pools: dict[Hashable, list[int]] = {}
+    for i in sorted(detect, key=lambda i: order[i]):
+        pools.setdefault(_key(configs[i], POOL_KEYS), []).append(i)
+    return sorted([*groups, *pools.values()], key=lambda g: order[g[0]])
 
 
 def balanced_groups(
@@ -129,6 +152,8 @@ def run_group(configs: list[DictConfig], context: HydraContext, state: dict[Any,
 
 
 class BatchedLauncher(Launcher):
+    composes_before_running = True  # `compose_jobs` runs for the whole batch first (see sweeper.py)
+
     def __init__(self, n_jobs: int = 2, group_size: int = 9) -> None:
         for key, value in {"n_jobs": n_jobs, "group_size": group_size}.items():
             if not isinstance(value, int) or value < 1:
@@ -158,8 +183,7 @@ class BatchedLauncher(Launcher):
                 [(jobs[w::workers], self.hydra_context, self.config, state) for w in range(workers)],
             )
             configs = sorted((c for part in parts for c in part), key=lambda c: c.hydra.job.num)
-            keys, order = [learner_key(c) for c in configs], [run_order(c) for c in configs]
-            groups = balanced_groups(keys, self.group_size, self.n_jobs, order=order)
+            groups = job_groups(configs, self.group_size, self.n_jobs)
             log.info(
                 "Batched launcher: %d jobs in %d group(s) of at most %d, %d worker(s)",
                 len(configs),

@@ -14,8 +14,9 @@ already compared, and are not listed twice.
 from __future__ import annotations
 
 import hashlib
+import json
 from collections.abc import Iterator, Mapping
-from functools import cache
+from functools import cache, lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -31,9 +32,16 @@ MAX_LENGTH = 120  # longer variants keep their start and end in a hash
 
 @cache
 def default_choices() -> dict[str, str]:
-    """The option each group takes in `conf/config.yaml`'s defaults list."""
+    """The option each group takes in `conf/config.yaml`'s defaults list (Hydra's own groups, which it
+    overrides, shape no number)."""
     defaults = OmegaConf.load(CONF / "config.yaml").defaults
-    return {k: str(v) for item in defaults if isinstance(item, DictConfig) for k, v in item.items()}
+    return {
+        str(k): str(v)
+        for item in defaults
+        if isinstance(item, DictConfig)
+        for k, v in item.items()
+        if not str(k).startswith("override ")
+    }
 
 
 def _option(group: str, choice: str) -> DictConfig:
@@ -66,9 +74,25 @@ def choices_of(cfg: DictConfig, runtime: Mapping[str, Any] | None = None) -> dic
 
 
 def baseline(cfg: DictConfig, choices: Mapping[str, str], schema: type) -> DictConfig:
-    """What the defaults list composes for these group choices (and this seed)."""
-    layers = [_group_file(g, choice) for g, choice in choices.items()]
-    return OmegaConf.merge(OmegaConf.structured(schema), *layers, {"seed": cfg.seed, "paths": cfg.paths})
+    """What the defaults list composes for these group choices (and this seed), read-only: each
+    distinct (choices, seed, paths) is composed once per process, as a sweep asks for it per job."""
+    paths = json.dumps(OmegaConf.to_container(cfg.paths, resolve=True), sort_keys=True)
+    return _baseline(tuple(choices.items()), schema, cfg.seed, paths)
+
+
+@lru_cache(maxsize=256)
+def _baseline(choices: tuple[tuple[str, str], ...], schema: type, seed: int, paths: str) -> DictConfig:
+    base = OmegaConf.merge(_composed(choices, schema), {"seed": seed, "paths": json.loads(paths)})
+    OmegaConf.set_readonly(base, True)
+    return base
+
+
+@cache
+def _composed(choices: tuple[tuple[str, str], ...], schema: type) -> DictConfig:
+    """The schema and the chosen group files, merged (the costly part, shared by every seed)."""
+    base = OmegaConf.merge(OmegaConf.structured(schema), *(_group_file(g, c) for g, c in choices))
+    OmegaConf.set_readonly(base, True)
+    return base
 
 
 def _leaves(node: Any, prefix: str) -> Iterator[tuple[str, Any, bool]]:

@@ -1,0 +1,116 @@
+"""What a sweep does once instead of once per job: composing, the variant baseline, loading a pool."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from hydra_plugins.study_batched_launcher import sweeper as sweeper_module
+from hydra_plugins.study_batched_launcher.launcher import BatchedLauncher, job_groups
+from study.pipeline import job, variant
+from study.pipeline.config import StudyConfig, register
+from study.pipeline.run import build_spec
+
+from .test_run import CONF
+
+
+def composed(*overrides: str, hydra: bool = False):
+    return composed_all([list(overrides)], hydra=hydra)[0]
+
+
+def composed_all(jobs: list[list[str]], hydra: bool = False) -> list:
+    register()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return [compose("config", ["scale=smoke", *o], return_hydra_config=hydra) for o in jobs]
+
+
+class CountingLoader:
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def load_sweep_config(self, master_config, sweep_overrides):
+        self.calls += 1
+
+
+def _sweeper(launcher: object):
+    config = composed()  # Hydra's plugin scan re-runs the plugin modules: take the class after it
+    sweeper, loader = sweeper_module.StudySweeper(max_batch_size=None), CountingLoader()
+    sweeper.hydra_context = SimpleNamespace(config_loader=loader)
+    sweeper.config, sweeper.launcher = config, launcher
+    return sweeper, loader
+
+
+def test_the_sweeper_leaves_composing_to_the_batched_launcher() -> None:
+    assert composed(hydra=True).hydra.sweeper._target_.endswith("StudySweeper")
+    batch = [["metric=knn"], ["metric=none"]]
+    batched, composes = _sweeper(BatchedLauncher())
+    batched.validate_batch_is_legal(batch)
+    assert composes.calls == 0  # the launcher composes every job of the batch before it runs any
+    other, validates = _sweeper(SimpleNamespace())  # joblib, submitit: they compose in their jobs
+    other.validate_batch_is_legal(batch)
+    assert validates.calls == 2
+
+
+def test_the_variant_baseline_is_composed_once_per_choices(monkeypatch) -> None:
+    variant._composed.cache_clear()
+    variant._baseline.cache_clear()
+    calls = []
+    group_file = variant._group_file
+    monkeypatch.setattr(variant, "_group_file", lambda g, c: calls.append(g) or group_file(g, c))
+    configs = composed_all([["+severity=tremor_3", "stage=detect", f"seed={s}"] for s in (1, 2, 1)])
+    names = [variant.differences(c, variant.choices_of(c), StudyConfig) for c in configs]
+    assert len(calls) == len(variant.choices_of(configs[0]))  # each group file read once, for 3 jobs
+    assert names[0] == names[1] == names[2] == {"stage": "detect", "defects.tremor_amplitude": "0.01"}
+    interpolated = composed("metric=knn", "seed=5", "metric.seed=7")  # a seed unlike its baseline's
+    assert variant.differences(interpolated, variant.choices_of(interpolated), StudyConfig) == {
+        "metric.seed": "7"
+    }
+
+
+def test_detect_jobs_are_grouped_by_pool_and_trained_jobs_by_learner() -> None:
+    detect_jobs = [
+        [f"+severity=tremor_{level}", "stage=detect", f"metric={metric}", f"seed={seed}"]
+        for seed in (0, 1)
+        for level in (1, 3)
+        for metric in ("knn", "length")
+    ]
+    configs = composed_all([*detect_jobs, *[[f"metric={m}", "seed=0"] for m in ("knn", "none")]])
+    groups = job_groups(configs, size=9, workers=2)
+    detect = [g for g in groups if all(configs[i].stage == "detect" for i in g)]
+    assert sorted(len(g) for g in detect) == [2, 2, 2, 2]  # one group per (level, seed) pool
+    for group in detect:
+        pools = {(configs[i].seed, configs[i].defects.tremor_amplitude) for i in group}
+        assert len(pools) == 1 and {configs[i].metric.name for i in group} == {"knn", "length"}
+    trained = [g for g in groups if g not in detect]
+    assert sorted(len(g) for g in trained) == [1, 1]  # two workers: two stacks of one
+    assert sorted(i for g in groups for i in g) == list(range(len(configs)))
+    assert [configs[groups[k][0]].seed for k in range(len(groups))] == sorted(
+        configs[g[0]].seed for g in groups
+    )  # seed by seed
+
+
+def test_a_process_builds_or_loads_a_pool_once_for_its_jobs(tmp_path: Path, monkeypatch) -> None:
+    calls = []
+    cached = job.cached_dataset
+    monkeypatch.setattr(job, "cached_dataset", lambda *a: calls.append(a[1]) or cached(*a))
+    job._recent_pools.clear()
+    jobs = [["stage=detect", f"metric={m}", f"paths.outputs={tmp_path}"] for m in ("knn", "length", "none")]
+    *same, seed3 = composed_all([*jobs, ["stage=detect", "seed=3", f"paths.outputs={tmp_path}"]])
+    specs = [build_spec(cfg, tmp_path / str(k)) for k, cfg in enumerate(same)]
+    pools = [job.load_pool(spec) for spec in specs]
+    assert len(calls) == 1 and pools[0] is pools[1] is pools[2]
+    other = build_spec(seed3, tmp_path / "s3")
+    assert job.load_pool(other) is not pools[0] and len(calls) == 2
+    job._recent_pools.clear()
+    fresh = job.load_pool(specs[0])  # loaded from the cache file: the same demos as the one built
+    assert fresh is not pools[0] and [d.demo_id for d in fresh.demos] == [d.demo_id for d in pools[0].demos]
+    assert all((a.actions == b.actions).all() for a, b in zip(fresh.demos, pools[0].demos, strict=True))
+
+
+@pytest.fixture(autouse=True)
+def _clean_caches():
+    yield
+    job._recent_pools.clear()
