@@ -119,14 +119,14 @@ def test_a_failing_job_in_a_group_is_recorded_and_the_others_finish(tmp_path: Pa
     assert list(table["metric"]) == ["none"]
 
 
-def test_detect_jobs_share_a_group_with_training_jobs(tmp_path: Path) -> None:
-    """stage=detect jobs have nothing to train: in a group they finish beside the stacked ones,
-    with the results of the default launcher."""
+def test_detect_jobs_of_one_pool_share_a_group_beside_the_stacks(tmp_path: Path) -> None:
+    """stage=detect jobs have nothing to train: one pool's go in one group (its pool loaded once),
+    with the folders, files and results of the default launcher."""
     args = ("-m", "metric=knn,none", "stage=full,detect", "scale=smoke", "rerun=off")
     batched, default = tmp_path / "batched", tmp_path / "default"
     done = cli(*args, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}")
     assert done.returncode == 0, done.stderr
-    assert "4 jobs in 1 group(s)" in done.stdout + done.stderr
+    assert "4 jobs in 2 group(s)" in done.stdout + done.stderr  # the stack of two, the pool's two
     reference = cli(*args, f"paths.outputs={default}")
     assert reference.returncode == 0, reference.stderr
     assert _files(batched) == _files(default)
@@ -143,3 +143,10 @@ def test_detect_jobs_share_a_group_with_training_jobs(tmp_path: Path) -> None:
     )
     detect = job_dir(batched, "subtle", "knn", variant="stage=detect")
     assert (detect / "scores.csv").exists() and not (detect / "policy.pt").exists()
+
+
+def test_a_sweep_config_that_does_not_compose_fails_before_any_job(tmp_path: Path) -> None:
+    """The sweeper leaves composing to the batched launcher, which composes every job first."""
+    done = cli(*ARGS, "hydra/launcher=batched", "sim.horizn=5", f"paths.outputs={tmp_path}")
+    assert done.returncode != 0 and "horizn" in done.stderr
+    assert not (tmp_path / "runs").exists()

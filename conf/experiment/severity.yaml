@@ -3,7 +3,7 @@
 # Detection needs no policy, so every job stops after scoring (stage=detect): minutes, not hours.
 #   python -m study.run -m +experiment=severity
 defaults:
-  - override /hydra/launcher: joblib   # detect jobs train nothing: nothing to stack
+  - override /hydra/launcher: batched   # one pool's detect jobs in one process: its pool loaded once
 
 stage: detect
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
@@ -54,6 +55,7 @@ from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
 from study.pipeline.result import CorruptResult, JobResult
 from study.progress import progress
+from study.provenance import config_hash
 from study.recording import RerunConfig
 from study.recording.stream import write_recording
 from study.sim.env import PickPlaceEnv, SimConfig
@@ -111,12 +113,26 @@ def dataset_key(spec: JobSpec) -> dict[str, Any]:
     }
 
 
+RECENT_POOLS = 2  # pools a process keeps: a launcher runs one pool's jobs side by side
+_recent_pools: OrderedDict[str, Dataset] = OrderedDict()
+
+
 def load_pool(spec: JobSpec) -> Dataset:
+    """The job's pool: built, or loaded from the cache, once per process for consecutive jobs of it."""
+    key = dataset_key(spec)
+    memo = config_hash({"cache_dir": str(spec.cache_dir), **key})
+    if memo in _recent_pools:
+        _recent_pools.move_to_end(memo)
+        return _recent_pools[memo]
+
     def build() -> Dataset:
         return make_dataset(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed)
 
-    name = f"{spec.regime.name}-seed{spec.seed}"
-    return cached_dataset(spec.cache_dir, name, dataset_key(spec), build)
+    dataset = cached_dataset(spec.cache_dir, f"{spec.regime.name}-seed{spec.seed}", key, build)
+    _recent_pools[memo] = dataset
+    while len(_recent_pools) > RECENT_POOLS:
+        _recent_pools.popitem(last=False)
+    return dataset
 
 
 def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
