@@ -79,10 +79,11 @@ severity: setup  ## detection only: 5 injectors x 5 severities x 7 metrics x see
 	@echo "== severity: stage=detect -> $(OUT)/runs"
 	time $(PY) -m study.run -m +experiment=severity paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
-dose: setup  ## 6 regimes x 6 contamination rates x {none, oracle} x seeds 0..9, and the clean anchor (740 jobs)
-	@echo "== dose: the clean anchor, then the contaminated rates -> $(OUT)/runs"
-	time $(PY) -m study.run -m +experiment=dose regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+dose: setup  ## none: 6 regimes x 6 contamination rates x seeds 0..9; the oracle once per rate; the clean anchor (440 jobs)
+	@echo "== dose: the clean anchor, the contaminated rates, the oracle's curve -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=dose regime=clean regime.contamination=0 metric=none,oracle paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=dose paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=dose regime=any_defect metric=oracle paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

@@ -18,7 +18,9 @@
 # alone, and the subtle regime's mix, contaminates the pool at 0 to 60% (`+experiment=dose`,
 # `make dose`); a policy is trained on N demos drawn from the uncurated pool (`none`) and from its
 # clean demos only (`oracle`), over many training seeds, and judged on the large evaluation set.
-# The structural regime is early release alone, so its curve is early release's.
+# The structural regime is early release alone, so its curve is early release's. Which demos of a
+# pool are clean, and what they hold, depends on the rate and the seed, not on the injector, so the
+# oracle has one curve, run once per rate (`regime=any_defect`), drawn in every panel.
 #
 # * **change**: success at contamination c minus success on the all-clean pool (the anchor,
 #   contamination 0, one pool shared by every curve), paired by seed, in points;
@@ -29,6 +31,7 @@
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
 
 # %%
+import pandas as pd
 import seaborn as sns
 from IPython.display import Markdown, display
 
@@ -48,10 +51,11 @@ display(Markdown(rb.dose_note(jobs, missing)))
 # ({numref}`fig-dose`).
 
 # %%
-regimes = list(dict.fromkeys(dose["regime"]))
+regimes = [r for r in dict.fromkeys(dose["regime"]) if r != rb.ORACLE_POOL]
+oracle = dose[dose["regime"] == rb.ORACLE_POOL]  # the regime-free curve, beside every injector's
 fig, panels = report.panel_grid(regimes, "no dose jobs in this sweep", panel_size=(4, 3.3))
 for ax, regime in panels:
-    for metric, part in dose[dose["regime"] == regime].groupby("metric"):
+    for metric, part in pd.concat([dose[dose["regime"] == regime], oracle]).groupby("metric"):
         label = report.LABELS[metric]
         ax.plot(part["contamination"], part["success"], marker="o", label=label)
         ax.fill_between(part["contamination"], part["ci_low"], part["ci_high"], alpha=0.2)
@@ -64,8 +68,9 @@ report.figure(fig, OUTPUTS, "dose_response")
 # :::{glue:figure} dose_response
 # :name: fig-dose
 #
-# Success of the policy trained on the uncurated pool and on its clean demos only, against the share
-# of the pool the defect contaminates; bands: 95% bootstrap CI over training seeds.
+# Success of the policy trained on the uncurated pool and on its clean demos only (one curve for
+# every defect: the clean demos of a pool do not depend on it), against the share of the pool the
+# defect contaminates; bands: 95% bootstrap CI over training seeds.
 # :::
 
 # %% [markdown]

@@ -39,12 +39,13 @@ def _env() -> dict[str, str]:
 
 # The robustness experiments on a few of their cells (the full ones are hundreds of paper-scale
 # jobs): the paper-literal instrument's grid on two seeds, two injectors' dose curves at two rates
-# with their clean anchor, and three severity levels. Each leaves most of its grid missing on
-# purpose, so the pages must say what is missing and report the rest.
+# with their clean anchor and the oracle's curve, and three severity levels. Each leaves most of its
+# grid missing on purpose, so the pages must say what is missing and report the rest.
 ROBUSTNESS_SUBSETS = (
     ("robustness", "+instrument=paper_literal", "seed=0,7"),
     ("dose", "regime=tremor,early_release", "regime.contamination=0.2,0.6", "seed=0,1"),
-    ("dose", "regime=clean", "regime.contamination=0", "seed=0,1"),
+    ("dose", "regime=clean", "regime.contamination=0", "metric=none,oracle", "seed=0,1"),
+    ("dose", "regime=any_defect", "metric=oracle", "regime.contamination=0.2,0.6", "seed=0,1"),
     ("severity", "+severity=early_release_0,early_release_4,tremor_0", "seed=0,1"),
 )
 
@@ -261,8 +262,8 @@ def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_
     table = report.load_results(sweep, variant=None)
     assert table["path"].is_unique  # no two jobs of the experiments share a folder
     dose = robustness.dose_results(table)
-    ours = dose[dose["regime"] != "subtle"]  # subtle at 0.4 under none and oracle: the paper grid's own jobs
-    assert len(ours) == 2 * 2 * 2 * 2 + 2 * 2  # 2 injectors x 2 rates x 2 conditions x 2 seeds; the anchor
+    ours = dose[dose["regime"] != "subtle"]  # subtle at 0.4 under none: the paper grid's own jobs
+    assert len(ours) == 2 * 2 * 2 + 2 * 2 + 2 * 2  # none: 2 injectors x 2 rates x 2 seeds; oracle; anchor
     assert set(robustness.contamination_of(ours).round(2)) == {0.0, 0.2, 0.6}
     literal = table[table["variant"] == "sim=default,policy=mlp"]
     assert len(literal) == 2 * 9 * 2 and set(literal["policy"]) == {"mlp"}

@@ -134,11 +134,10 @@ def test_dose_results_keep_only_the_dose_grid_and_count_what_is_missing() -> Non
     assert len(jobs) == 21 and set(jobs["metric"]) == {"none", "oracle"}
     missing = robustness.dose_missing(jobs)
     grid = robustness.experiment_params("dose")
-    expected = (
-        len(grid["seed"])
-        * len(grid["metric"])
-        * (1 + len(grid["regime"]) * len(grid["regime.contamination"]))
-    )
+    rates, seeds = len(grid["regime.contamination"]), len(grid["seed"])
+    # no curation on every regime and rate, the oracle once per rate, both on the clean anchor
+    expected = seeds * (len(grid["regime"]) * rates + rates + 2)
+    assert expected == 440
     assert len(missing) == expected - 21
     assert not (
         (missing["regime"] == "tremor")
@@ -204,3 +203,66 @@ def test_one_clearly_lower_rate_among_harmless_ones_is_no_onset() -> None:
         "regime"
     )
     assert np.isnan(onset.loc["tremor", "onset"]) and "no clear harm" in onset.loc["tremor", "verdict"]
+
+
+def test_the_oracle_is_one_curve_per_rate_read_beside_every_injector() -> None:
+    rows = [_row("clean", m, s, 80.0) for m in ("none", "oracle") for s in SEEDS]
+    for level, success in ((0.2, 78.0), (0.6, 74.0)):
+        extra = {"regime.contamination": f"{level:g}"}
+        variant = f"regime.contamination={level:g}"
+        rows += [_row(robustness.ORACLE_POOL, "oracle", s, success, variant, **extra) for s in SEEDS]
+        for regime in ("tremor", "detour"):
+            rows += [_row(regime, "none", s, success - 30 * level, variant, **extra) for s in SEEDS]
+    stale = [_row("tremor", "oracle", s, 10.0, "regime.contamination=0.2") for s in SEEDS]  # per regime
+    jobs = robustness.dose_results(pd.DataFrame(rows + stale))
+    assert not ((jobs["regime"] == "tremor") & (jobs["metric"] == "oracle")).any()
+    dose = robustness.dose_table(jobs, n_boot=200)
+    assert set(dose.loc[dose["regime"] == "tremor", "metric"]) == {"none"}
+    oracle = dose[dose["regime"] == robustness.ORACLE_POOL].set_index("contamination")
+    assert set(oracle["metric"]) == {"oracle"} and list(oracle.index) == [0.0, 0.2, 0.6]
+    assert oracle.loc[0.6, "change"] == pytest.approx(-6.0)  # paired with the anchor's oracle jobs
+    assert robustness.onset_of_harm(dose)["regime"].tolist() == ["tremor", "detour"]
+    sentences = robustness.dose_sentences(dose)
+    assert len(sentences) == 2 and all("the oracle, on the clean demos" in s for s in sentences)
+    assert all("-6.0 points" in s for s in sentences)
+    missing = robustness.dose_missing(jobs)
+    assert not ((missing["regime"] == robustness.ORACLE_POOL) & (missing["contamination"] == 0.2)).any()
+    assert ((missing["regime"] == robustness.ORACLE_POOL) & (missing["contamination"] == 0.1)).sum() == 10
+
+
+def test_the_clean_demos_of_a_pool_are_the_same_whichever_injector_spoils_it(tmp_path) -> None:
+    """Why the oracle's curve is run once per rate: its training set is the same for every regime."""
+    from hydra import compose, initialize_config_dir
+
+    from study.pipeline.config import register
+    from study.pipeline.job import prepare_job
+    from study.pipeline.run import build_spec
+    from tests.test_run import CONF
+
+    register()
+    regimes = [*robustness.DOSE_REGIMES, robustness.ORACLE_POOL]
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        configs = [
+            compose(
+                "config",
+                [
+                    f"regime={r}",
+                    "regime.contamination=0.3",
+                    "metric=oracle",
+                    "scale=smoke",
+                    "stage=detect",
+                    f"paths.outputs={tmp_path}",
+                    "seed=4",
+                ],
+            )
+            for r in regimes
+        ]
+    trained = []
+    for regime, cfg in zip(regimes, configs, strict=True):
+        job = prepare_job(build_spec(cfg, tmp_path / regime))
+        trained.append(job.curated.dataset.by_id(job.curated.train_ids))
+    reference = trained[-1]
+    for regime, demos in zip(regimes, trained, strict=True):
+        assert [d.demo_id for d in demos] == [d.demo_id for d in reference], regime
+        for a, b in zip(demos, reference, strict=True):
+            assert (a.observations == b.observations).all() and (a.actions == b.actions).all(), regime

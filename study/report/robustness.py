@@ -27,6 +27,9 @@ DOSE_REGIMES: tuple[str, ...] = (*INJECTORS, "subtle")
 SAME_CURVE = {"structural": "early_release"}
 DOSE_CONDITIONS = (NO_CURATION, ORACLE)
 ANCHOR = "clean"  # conf/regime/clean.yaml: the contamination-0 pool every curve starts from
+# conf/regime/any_defect.yaml: the oracle trains on a pool's clean demos, the same whichever injector
+# spoils the rest, so its curve is swept once per rate on this regime (`make dose`) and read for all.
+ORACLE_POOL = "any_defect"
 DEFAULT_CONTAMINATION = 0.4  # what a regime file sets; the dose sweep varies it
 DEFAULT_VARIANT = "default"  # how the claims map names the default testbed and learner
 SOLID = 0.9  # a detector "holds up" over a severity sweep if its AUROC CI stays above this everywhere
@@ -53,7 +56,8 @@ def experiment_params(name: str) -> dict[str, list[str]]:
 
 
 def dose_missing(dose: pd.DataFrame) -> pd.DataFrame:
-    """(regime, metric, contamination, seed) of `+experiment=dose` and its anchor that has no finished job."""
+    """(regime, metric, contamination, seed) of `make dose` (`+experiment=dose`, its clean anchor and the
+    oracle's curve on `ORACLE_POOL`) that has no finished job."""
     grid = experiment_params("dose")
     have = set(
         zip(
@@ -64,12 +68,16 @@ def dose_missing(dose: pd.DataFrame) -> pd.DataFrame:
             strict=True,
         )
     )
-    wanted = [
+    rates = grid["regime.contamination"]
+    wanted = [(ANCHOR, m, 0.0, int(s)) for s in grid["seed"] for m in DOSE_CONDITIONS]
+    wanted += [
         (r, m, round(float(c), 6), int(s))
         for s in grid["seed"]
         for m in grid["metric"]
-        for r, c in [(ANCHOR, 0.0)] + [(r, c) for r in grid["regime"] for c in grid["regime.contamination"]]
+        for r in grid["regime"]
+        for c in rates
     ]
+    wanted += [(ORACLE_POOL, ORACLE, round(float(c), 6), int(s)) for s in grid["seed"] for c in rates]
     rows = [w for w in wanted if w not in have]
     return pd.DataFrame(rows, columns=["regime", "metric", "contamination", "seed"])
 
@@ -80,9 +88,14 @@ def _full(results: pd.DataFrame) -> pd.Series:
 
 def dose_results(results: pd.DataFrame) -> pd.DataFrame:
     """The dose sweep's jobs in a table of every variant (`load_results(..., variant=None)`): full
-    jobs of `none` and `oracle` on a dose regime or the clean anchor, varying at most the contamination."""
+    jobs varying at most the contamination, of `none` on a dose regime, of `oracle` on `ORACLE_POOL`,
+    and of both on the clean anchor."""
     pure = results["variant"].fillna("").map(lambda v: variant_keys(v) <= {"regime.contamination"})
-    wanted = results["regime"].isin((*DOSE_REGIMES, ANCHOR)) & results["metric"].isin(DOSE_CONDITIONS)
+    regime, metric = results["regime"], results["metric"]
+    wanted = (regime.isin(DOSE_REGIMES) & (metric == NO_CURATION)) | (
+        (regime == ORACLE_POOL) & (metric == ORACLE)
+    )
+    wanted |= (regime == ANCHOR) & metric.isin(DOSE_CONDITIONS)
     return results[pure & wanted & _full(results)].reset_index(drop=True)
 
 
@@ -126,7 +139,7 @@ def contamination_of(results: pd.DataFrame) -> pd.Series:
 def dose_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
     """Success (mean, 95% CI over seeds) per (regime, condition, contamination), and the paired change
     against the same condition's uncontaminated pool (contamination 0) of the same seed. The clean
-    anchor's jobs (regime `clean`) are every regime's contamination 0."""
+    anchor's jobs (regime `clean`) are every curve's contamination 0, for the conditions it has."""
     column = success_column(results)
     data = results.assign(contamination=contamination_of(results))
     anchor = data[data["regime"] == ANCHOR]
@@ -134,7 +147,8 @@ def dose_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEE
     regimes = [r for r in DOSE_REGIMES if r in present] + sorted(present - set(DOSE_REGIMES))
     rows = []
     for regime in regimes:
-        curve = pd.concat([data[data["regime"] == regime], anchor.assign(regime=regime)])
+        own = data[data["regime"] == regime]
+        curve = pd.concat([own, anchor[anchor["metric"].isin(set(own["metric"]))].assign(regime=regime)])
         for metric, part in curve.groupby("metric"):
             wide = part.pivot_table(index="seed", columns="contamination", values=column, aggfunc="mean")
             rows += _curve_rows(regime, str(metric), wide, n_boot, seed)
@@ -209,10 +223,14 @@ def dose_note(jobs: pd.DataFrame, missing: pd.DataFrame) -> str:
 
 
 def dose_sentences(dose: pd.DataFrame) -> list[str]:
-    """Per curve: no curation from the clean pool to the highest contamination, and the oracle beside it."""
+    """Per curve: no curation from the clean pool to the highest contamination, and the oracle beside it
+    (its own curve on `ORACLE_POOL`, or the regime's where a sweep ran the oracle per regime)."""
     sentences = []
+    oracle = dose[(dose["regime"] == ORACLE_POOL) & (dose["metric"] == ORACLE)]
     for regime in dict.fromkeys(dose["regime"]):
         part = dose[(dose["regime"] == regime) & (dose["contamination"] > 0)]
+        if ORACLE not in set(part["metric"]):
+            part = pd.concat([part, oracle[oracle["contamination"] > 0]])
         ends = {m: p.loc[p["contamination"].idxmax()] for m, p in part.groupby("metric")}
         if NO_CURATION not in ends:
             continue
