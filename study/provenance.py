@@ -79,6 +79,7 @@ def _targets(values: Any) -> Iterator[str]:
             yield from _targets(value)
 
 
+@functools.cache
 def target_module(target: str) -> str:
     """The module a `_target_` lives in: its longest prefix that imports ('a.b.Class.method' -> 'a.b')."""
     parts = target.split(".")
