@@ -130,8 +130,15 @@ def _end(end_job: Callable[..., str], job: Any, outcome: Any, cfg: DictConfig) -
     return end_job(cfg, job, outcome)
 
 
+def _detect(begin_job: Callable[..., Any], end_job: Callable[..., str], cfg: DictConfig) -> str:
+    """A detect job's steps in one job context: it has nothing to train, so nothing to wait for."""
+    job = begin_job(cfg)
+    return job if isinstance(job, str) else end_job(cfg, job, None)
+
+
 def run_group(configs: list[DictConfig], context: HydraContext, state: dict[Any, Any]) -> list[JobReturn]:
-    """One group: begin every job, train the prepared ones together, end each (in a worker process)."""
+    """One group: begin every job, train the prepared ones together, end each (in a worker process).
+    A detect job begins and ends in one job context (Hydra copies the whole config for each)."""
     setup_globals()
     Singleton.set_state(state)
     from study.pipeline.run import begin_job, end_job, train_group  # heavy: only where jobs run
@@ -139,6 +146,9 @@ def run_group(configs: list[DictConfig], context: HydraContext, state: dict[Any,
     returns: list[JobReturn | None] = [None] * len(configs)
     prepared = []
     for i, cfg in enumerate(configs):
+        if is_detect(cfg):
+            returns[i] = _run(context, cfg, functools.partial(_detect, begin_job, end_job))
+            continue
         begun = _run(context, cfg, begin_job)
         if begun.status == JobStatus.COMPLETED and not isinstance(begun.return_value, str):
             prepared.append((i, begun.return_value))
