@@ -19,7 +19,9 @@ from .test_run import CONF, ONE_FAILING_JOB, cli, job_dir
 
 TIMINGS = {"score_seconds", "train_seconds", "eval_seconds", "record_seconds", "total_seconds"}
 EXECUTION = TIMINGS | {"train_samples_per_second", "train_group_size", "path"}
-ARGS = ("-m", "metric=knn,oracle,none", "regime=structural", "scale=smoke")
+# Three trained jobs (one stack) and the same three as detect jobs (one pool's group): one sweep
+# each under the batched and the default launcher, shared by the tests below.
+ARGS = ("-m", "metric=knn,oracle,none", "stage=full,detect", "regime=structural", "scale=smoke")
 
 
 def test_groups_are_balanced_and_never_mix_learners() -> None:
@@ -78,12 +80,15 @@ def _files(outputs: Path) -> list[str]:
 
 def test_batched_jobs_have_the_folders_and_numbers_of_single_jobs(sweeps) -> None:
     batched, default, done = sweeps
-    assert "3 jobs in 1 group(s)" in done.stdout + done.stderr
+    assert "6 jobs in 2 group(s)" in done.stdout + done.stderr  # the stack of three, the pool's three
     assert _files(batched) == _files(default)
-    ours, theirs = (pd.read_parquet(o / "results.parquet") for o in (batched, default))
-    assert set(ours["train_group_size"]) == {3} and set(theirs["train_group_size"]) == {1}
+    ours, theirs = (pd.read_parquet(o / "results.parquet").sort_values("path") for o in (batched, default))
+    full = ours["stage"] == "full"
+    assert set(ours.loc[full, "train_group_size"]) == {3} and set(theirs.loc[full, "train_group_size"]) == {1}
     columns = [c for c in ours.columns if c not in EXECUTION]
-    pd.testing.assert_frame_equal(ours[columns], theirs[columns])
+    pd.testing.assert_frame_equal(
+        ours[columns].reset_index(drop=True), theirs[columns].reset_index(drop=True)
+    )
     for metric in ("knn", "oracle", "none"):
         a, b = job_dir(batched, "structural", metric), job_dir(default, "structural", metric)
         assert (a / "scores.csv").read_bytes() == (b / "scores.csv").read_bytes()
@@ -101,7 +106,7 @@ def test_a_batched_rerun_skips_finished_jobs(sweeps) -> None:
     before = result.stat().st_mtime_ns
     again = cli(*ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}")
     assert again.returncode == 0, again.stderr
-    assert (again.stdout + again.stderr).count("already finished with this config, skipped") == 3
+    assert (again.stdout + again.stderr).count("already finished with this config, skipped") == 6
     assert result.stat().st_mtime_ns == before
 
 
@@ -119,30 +124,20 @@ def test_a_failing_job_in_a_group_is_recorded_and_the_others_finish(tmp_path: Pa
     assert list(table["metric"]) == ["none"]
 
 
-def test_detect_jobs_of_one_pool_share_a_group_beside_the_stacks(tmp_path: Path) -> None:
+def test_detect_jobs_of_one_pool_share_a_group_beside_the_stacks(sweeps) -> None:
     """stage=detect jobs have nothing to train: one pool's go in one group (its pool loaded once),
-    with the folders, files and results of the default launcher."""
-    args = ("-m", "metric=knn,none", "stage=full,detect", "scale=smoke", "rerun=off")
-    batched, default = tmp_path / "batched", tmp_path / "default"
-    done = cli(*args, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}")
-    assert done.returncode == 0, done.stderr
-    assert "4 jobs in 2 group(s)" in done.stdout + done.stderr  # the stack of two, the pool's two
-    reference = cli(*args, f"paths.outputs={default}")
-    assert reference.returncode == 0, reference.stderr
-    assert _files(batched) == _files(default)
-    ours, theirs = (pd.read_parquet(o / "results.parquet").sort_values("path") for o in (batched, default))
-    columns = [c for c in ours.columns if c not in EXECUTION]
-    pd.testing.assert_frame_equal(
-        ours[columns].reset_index(drop=True), theirs[columns].reset_index(drop=True)
-    )
-    by_stage = ours.set_index(["stage", "metric"])
-    assert set(by_stage.loc["full", "train_group_size"]) == {2}  # the two trained jobs: one stack
+    with the folders, files and results of the default launcher (compared above)."""
+    batched, _, _ = sweeps
+    by_stage = pd.read_parquet(batched / "results.parquet").set_index(["stage", "metric"])
     assert set(by_stage.loc["detect", "train_group_size"]) == {0}
     assert (
         by_stage.loc["detect", "precision"].isna().all() and by_stage.loc["full", "precision"].notna().all()
     )
-    detect = job_dir(batched, "subtle", "knn", variant="stage=detect")
+    detect = job_dir(batched, "structural", "knn", variant="stage=detect")
     assert (detect / "scores.csv").exists() and not (detect / "policy.pt").exists()
+    assert (detect / "scores.csv").read_bytes() == (
+        job_dir(batched, "structural", "knn") / "scores.csv"
+    ).read_bytes()
 
 
 def test_a_sweep_config_that_does_not_compose_fails_before_any_job(tmp_path: Path) -> None:
