@@ -11,6 +11,7 @@ defaults:
   - scale: paper   # after rerun: a scale sets its own recording caps (smoke logs 40 demos, not 400)
   - reading: ours  # last: a reading sets defects and sim options (conf/reading/; ours sets none)
   - _self_
+  - override hydra/sweeper: study   # the basic sweeper, composing each job once under the batched launcher
 
 seed: 42
 threads: 1   # torch and BLAS threads per job: two joblib jobs then fill two cores without oversubscribing

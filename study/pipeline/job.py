@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
@@ -54,6 +55,7 @@ from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
 from study.pipeline.result import CorruptResult, JobResult
 from study.progress import progress
+from study.provenance import config_hash
 from study.recording import RerunConfig
 from study.recording.stream import write_recording
 from study.sim.env import PickPlaceEnv, SimConfig
@@ -115,16 +117,29 @@ def pool_key(
     }
 
 
+RECENT_POOLS = 2  # pools a process keeps: a launcher runs one pool's jobs side by side
+_recent_pools: OrderedDict[str, Dataset] = OrderedDict()
+
+
 def cached_pool(
     regime: RegimeConfig, defects: DefectParams, sim: SimConfig, pool_size: int, seed: int, cache_dir: Path
 ) -> Dataset:
-    """The pool of one (regime, seed), built once and then read from `cache_dir`."""
+    """The pool of one (regime, seed): built, or loaded from `cache_dir`, once per process for
+    consecutive uses of it."""
+    key = pool_key(regime, defects, sim, pool_size, seed)
+    memo = config_hash({"cache_dir": str(cache_dir), **key})
+    if memo in _recent_pools:
+        _recent_pools.move_to_end(memo)
+        return _recent_pools[memo]
 
     def build() -> Dataset:
         return make_dataset(regime, defects, sim, pool_size, seed)
 
-    key = pool_key(regime, defects, sim, pool_size, seed)
-    return cached_dataset(cache_dir, f"{regime.name}-seed{seed}", key, build)
+    dataset = cached_dataset(cache_dir, f"{regime.name}-seed{seed}", key, build)
+    _recent_pools[memo] = dataset
+    while len(_recent_pools) > RECENT_POOLS:
+        _recent_pools.popitem(last=False)
+    return dataset
 
 
 def dataset_key(spec: JobSpec) -> dict[str, Any]:

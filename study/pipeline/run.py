@@ -9,9 +9,6 @@ records a failure (traceback in the job folder) instead of losing it.
 from __future__ import annotations
 
 import difflib
-import hashlib
-import importlib
-import inspect
 import json
 import logging
 import time
@@ -33,6 +30,7 @@ from study.atomic import write_text
 from study.checks import ConfigError
 from study.data.defects import make_dataset
 from study.learn.batched import Outcome
+from study.learn.precision import resolve_precision
 from study.metrics import CONDITIONS, DETECTORS, METRICS
 from study.metrics.base import EnvHandle, with_env
 from study.metrics.interface import PROBE_SIZE, check_behaviour, check_declaration
@@ -51,7 +49,7 @@ from study.pipeline.reading import metric_config
 from study.pipeline.result import JobResult
 from study.pipeline.variant import CONF, variant_name
 from study.progress import progress
-from study.provenance import code_digest, config_hash
+from study.provenance import code_digest, config_hash, target_modules
 
 log = logging.getLogger("study")
 HYDRA_MADE = {"run.log"}  # what Hydra writes into a job folder before our code runs
@@ -60,33 +58,31 @@ METRIC_KEYS = {"_target_", "name"}  # all that `oracle` and `none` may hold: the
 register()
 
 
-# The code a job's numbers come from is the import closure of `run_job`, less the Rerun side channel.
+# The code a job's numbers come from is the import closure of `run_job`, less the Rerun side channel,
+# and that of every class or function its config builds from a `_target_` (a metric, its helpers).
 JOB_CODE = "study.pipeline.job"
 SIDE_CHANNELS = ("study.recording", "study.progress", "study.atomic")
 PROBE_SEED_TAG = 271_828  # the interface probe's pool shares no random stream with the job's pool
 
 
-def _outside_metric_code(target: str | None) -> dict[str, str]:
-    """The source hash of a metric module from outside `study` (a user's package), by module name.
-
-    The study's own code is in `code_digest`; a user's metric is not, and an edit to it must
-    not let a rerun skip the job as finished."""
-    module = (target or "").rpartition(".")[0]
-    if not module or module == "study" or module.startswith("study."):
-        return {}
-    source = inspect.getsource(importlib.import_module(module))
-    return {module: hashlib.sha256(source.encode()).hexdigest()}
+def job_code(values: Mapping[str, Any]) -> dict[str, str]:
+    """Code digest per module root a job runs: `JOB_CODE` and each `_target_`'s module."""
+    roots = dict.fromkeys([JOB_CODE, *target_modules(values)])
+    return {root: code_digest(root, SIDE_CHANNELS) for root in roots}
 
 
 def job_hash(cfg: DictConfig) -> str:
-    """Hash of every config value and source file that can change a job's numbers."""
+    """Hash of every config value and source file that can change a job's numbers.
+
+    `policy.precision: auto` counts as what it resolves to on this CPU: a bf16 result made
+    where AMX multiplies bf16 is not a finished fp32 job on a CPU without it."""
     values = OmegaConf.to_container(cfg, resolve=True)
     for key in ("paths", "rerun", "threads"):
         values.pop(key, None)
-    hashed = {"config": values, "code": code_digest(JOB_CODE, SIDE_CHANNELS)}
-    if outside := _outside_metric_code(cfg.metric.get("_target_")):
-        hashed["metric_code"] = outside  # only then: the study's own jobs keep their hashes
-    return config_hash(hashed)
+    policy = values.get("policy")
+    if isinstance(policy, dict) and "precision" in policy:
+        policy["precision"] = resolve_precision(str(policy["precision"]))
+    return config_hash({"config": values, "code": job_code(values)})
 
 
 def unknown_keys(node: DictConfig, schema: type = StudyConfig, prefix: str = "") -> list[str]:
