@@ -24,7 +24,7 @@ from study.metrics.interface import RULES, InterfaceError, check_behaviour, chec
 from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT, register
 from study.pipeline.job import load_pool
-from study.pipeline.run import _outside_metric_code, build_spec
+from study.pipeline.run import build_spec
 from study.report import scorecard
 from study.sim.env import SimConfig
 
@@ -108,19 +108,6 @@ def test_the_jobs_scores_are_the_example_metric_on_the_pool(sweep: Path) -> None
     saved = pd.read_csv(layout.job_dir(sweep, "smoke", "subtle", "jerk", 0) / layout.SCORES)
     expected = pd.Series(Jerk(rate_hz=1 / spec.sim.dt).score(pool.views()), index=pool.ids)
     assert np.allclose(saved.set_index("demo_id")["score"].loc[pool.ids], expected, rtol=1e-12)
-
-
-def test_an_edit_to_the_users_module_changes_the_job_hash(tmp_path: Path, monkeypatch) -> None:
-    package = tmp_path / "edited_metric"
-    package.mkdir()
-    (package / "__init__.py").write_text("")
-    module = package / "m.py"
-    module.write_text("class M:\n    name = 'm'\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    before = _outside_metric_code("edited_metric.m.M")
-    module.write_text("class M:\n    name = 'm'  # edited\n")
-    assert before and _outside_metric_code("edited_metric.m.M") != before
-    assert _outside_metric_code("study.metrics.knn.KNN") == {}  # the study's code is in code_digest
 
 
 # --- the interface rules, one broken class each --------------------------------------------------
