@@ -75,9 +75,10 @@ def _ensemble_cell(
     for k, option in enumerate(ENSEMBLE_OPTIONS):
         combiner = Ensemble(**{key: v for key, v in params.items() if key != "_target_"} | option)
         members = members_of(option)
+        parts = {m: [combiner.transformed(x) for x in scores[m]] for m in members}  # once per option
         axes = [range(len(scores[m])) if m in members else [0] for m in MEMBERS]
         for pick in product(*axes):
             chosen = dict(zip(MEMBERS, pick, strict=True))
-            value = fast_auroc(combiner.combined([scores[m][chosen[m]] for m in members]), clean)
+            value = fast_auroc(combiner.weighted([parts[m][chosen[m]] for m in members]), clean)
             index = tuple(slice(None) if m not in members else chosen[m] for m in MEMBERS)
             out[index + (k,)] = value  # a non-member's option does not change the ensemble

@@ -108,12 +108,18 @@ class Ensemble:
 
     def combined(self, member_scores: Sequence[np.ndarray]) -> np.ndarray:
         """The ensemble score from its members' scores (in `members` order)."""
+        return self.weighted([self.transformed(s) for s in member_scores])
+
+    def transformed(self, scores: np.ndarray) -> np.ndarray:
+        """One member's scores as `combine` reads them: ranks in [0, 1], z-scores, or raw values."""
         if self.combine == "weighted_raw":
-            parts = [np.asarray(s, dtype=np.float64) for s in member_scores]
-        elif self.combine == "zscore_mean":
-            parts = [zscore(np.asarray(s, dtype=np.float64)) for s in member_scores]
-        else:
-            parts = [rank_normalise(s) for s in member_scores]
+            return np.asarray(scores, dtype=np.float64)
+        if self.combine == "zscore_mean":
+            return zscore(np.asarray(scores, dtype=np.float64))
+        return rank_normalise(scores)
+
+    def weighted(self, parts: Sequence[np.ndarray]) -> np.ndarray:
+        """The weighted mean (equal weights unless `weights`) of the members' transformed scores."""
         if self.weights is None:
             return np.mean(parts, axis=0)
         return np.sum([w * p for w, p in zip(self.weights, parts, strict=True)], axis=0)
