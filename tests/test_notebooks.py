@@ -47,7 +47,10 @@ ROBUSTNESS_SUBSETS = (
     ("dose", "regime=clean", "regime.contamination=0", "metric=none,oracle", "seed=0,1"),
     ("dose", "regime=any_defect", "metric=oracle", "regime.contamination=0.2,0.6", "seed=0,1"),
     ("severity", "+severity=early_release_0,early_release_4,tremor_0", "seed=0,1"),
+    ("readings", "reading=author_code", "seed=0"),
 )
+# The readings page reads the fit's tables: a smoke fit on one fit seed, judged on one held-out seed.
+SMOKE_FIT = ("--scale", "smoke", "--fit-seeds", "1000", "--heldout-seeds", "0", "--name", "smoke_fit")
 
 
 def run_experiment(out: Path, experiment: str, *overrides: str) -> subprocess.CompletedProcess:
@@ -66,6 +69,24 @@ def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
         run = run_experiment(out, experiment, *overrides)
         if run.returncode != 0:  # some job failed: the notebooks must still report on the rest
             warnings.warn(f"smoke sweep exited {run.returncode}: {run.stderr[-400:]}", stacklevel=1)
+    fit = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "study.fit",
+            *SMOKE_FIT,
+            "--outputs",
+            str(out),
+            "--conf-dir",
+            str(out / "conf"),
+        ],
+        cwd=PROJECT_ROOT,
+        env=_env(),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert fit.returncode == 0, fit.stderr[-2000:]
     aggregate(out)  # the sweep's own callback does not run if hydra aborted early
     table = pd.read_parquet(out / "results.parquet")
     assert len(table) > 0, run.stderr[-2000:]
@@ -99,7 +120,7 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
 
 def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # noqa: ANN001
     html, run, seconds = book
-    assert len(SOURCES) == 9
+    assert len(SOURCES) == 10
     # a sweep without an instrument check: page 6 says so instead of failing
     assert "No instrument check found" in _outputs_text(
         nbformat.read(layout.book_source_dir(sweep) / "06_instrument.ipynb", as_version=4)
@@ -135,6 +156,9 @@ def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # no
         nbformat.read(layout.book_source_dir(sweep) / "04_detection_vs_recovery.ipynb", as_version=4)
     )
     assert "meet the target" in recovery or "meets the target" in recovery
+    readings = _outputs_text(nbformat.read(layout.book_source_dir(sweep) / "09_readings.ipynb", as_version=4))
+    assert "Entries within ±0.05 of the paper" in readings and "smoke_fit" in readings
+    assert "author_code" in readings  # its (one-seed) grid is a column of the claims under each reading
 
 
 def _anchors(page: Path) -> set[str]:
