@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from dataclasses import asdict
 from pathlib import Path
 
@@ -257,3 +259,15 @@ def test_fit_seeds_must_be_kept_apart_from_the_heldout_seeds(capsys) -> None:
     with pytest.raises(SystemExit):
         main(["--fit-seeds", "0,1", "--heldout-seeds", "1,2"])
     assert "share [1]" in capsys.readouterr().err
+
+
+def test_a_fresh_process_composes_a_job_through_the_compose_api() -> None:
+    """The fit composes outside `@hydra.main`, where Hydra has not scanned its plugins: the study's
+    sweeper and launcher configs must still be found (`register` stores them)."""
+    code = (
+        "from study.fit.compose import hydra_conf, job_config\n"
+        "with hydra_conf():\n"
+        "    print(job_config(['reading=author_code', 'metric=entropy']).reading.name)\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0 and run.stdout.strip() == "author_code", run.stderr[-1500:]
