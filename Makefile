@@ -62,6 +62,7 @@ paper: sweep  ## set up, run the paper grid, aggregate, build the book (the last
 
 view: setup  ## open a job's recording: make view RUN=outputs/runs/paper/structural/knn/seed=42
 	@test -n "$(RUN)" || { echo "usage: make view RUN=<job folder>"; exit 2; }
+	@test -f "$(RUN)/recording.rrd" || { echo "no recording in $(RUN): a job with rerun=off or stage=detect writes none; pick a job folder that holds recording.rrd"; exit 2; }
 	.venv/bin/rerun "$(RUN)/recording.rrd"
 
 headline: setup  ## rewrite the README's headline table from $(OUT)/results.parquet
