@@ -84,3 +84,12 @@ def test_the_command_rejects_an_unknown_option(tmp_path: Path, capsys: pytest.Ca
     assert not (tmp_path / "validate").exists()
     note = instrument.instrument_note(instrument.load_instrument(tmp_path))
     assert note.startswith("**No instrument check found**") and "make validate" in note
+
+
+def test_one_seed_and_an_empty_collect_are_refused(tmp_path: Path, capsys) -> None:
+    """One seed has no between-seed sd; --collect on a folder with no jobs has nothing to tabulate."""
+    assert cli.main(["--outputs", str(tmp_path), "--scale", "smoke", "--seeds", "1"]) == 2
+    assert "--seeds must be >= 2" in capsys.readouterr().err
+    assert cli.main(["--outputs", str(tmp_path), "--scale", "smoke", "--collect"]) == 2
+    assert "found no finished instrument job" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())  # nothing written

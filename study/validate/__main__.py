@@ -72,8 +72,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
     sims = args.sims or options("sim")
     policies = args.policies or list(dict.fromkeys([*DEFAULT_POLICIES, default_choices()["policy"]]))
-    if args.seeds < 1 or args.jobs < 1 or (args.n_eval is not None and args.n_eval < 1):
-        print("error: --seeds, --jobs and --n-eval must be >= 1", file=sys.stderr)
+    if args.seeds < 2 or args.jobs < 1 or (args.n_eval is not None and args.n_eval < 1):
+        print("error: --seeds must be >= 2 (a between-seed sd), --jobs and --n-eval >= 1", file=sys.stderr)
         return 2
     try:
         todo = cells(sims, policies, args.conditions, range(args.seeds), args.scale)
@@ -83,10 +83,16 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     outputs = Path(project_path(args.outputs))
     folder = layout.validate_dir(outputs)
+    collected = collect(outputs) if args.collect else []
+    if args.collect and not collected:
+        print(
+            f"error: --collect found no finished instrument job under {folder}; run it first", file=sys.stderr
+        )
+        return 2
     folder.mkdir(parents=True, exist_ok=True)
     print(f"== instrument check: {'collect' if args.collect else len(todo)} jobs -> {folder}", flush=True)
     if args.collect:
-        rows, failures = collect(outputs), []
+        rows, failures = collected, []
         sims = list(dict.fromkeys(row["sim"] for row in rows)) or sims
     else:
         rows, failures = run_cells(todo, outputs, args.n_eval, args.jobs, _report(time.perf_counter()))
