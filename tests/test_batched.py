@@ -11,9 +11,8 @@ from torch import nn
 
 from study.data.defects import DefectParams, make_dataset
 from study.data.demos import Dataset
-from study.learn.batched import StackedNet, train_policies
+from study.learn.batched import StackedNet, train_policies, train_policy
 from study.learn.policy import PolicyConfig
-from study.learn.train import train_policy
 from study.sim.env import SimConfig
 
 from .conftest import SUBTLE

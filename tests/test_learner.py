@@ -9,10 +9,11 @@ import torch
 
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Demo
+from study.learn.batched import train_policy
 from study.learn.control import ChunkExecutor, controller
 from study.learn.policy import PolicyConfig
 from study.learn.rollouts import eval_episodes, evaluate
-from study.learn.train import split_holdout, train_policy
+from study.learn.train import split_holdout
 from study.learn.windows import demo_windows, make_windows
 from study.sim.env import PickPlaceEnv, SimConfig
 

@@ -8,9 +8,9 @@ import torch
 
 from study.data.defects import DefectParams, make_dataset
 from study.data.demos import Dataset
+from study.learn.batched import train_policy
 from study.learn.policy import PolicyConfig
 from study.learn.rollouts import eval_episodes, evaluate
-from study.learn.train import train_policy
 from study.sim.env import PickPlaceEnv, SimConfig
 
 from .conftest import STRUCTURAL

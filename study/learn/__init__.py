@@ -1,6 +1,7 @@
 """Stage 4, the downstream judge: curation (keep, sample N), behaviour cloning, batched rollouts
 and how each evaluation episode ends."""
 
+from study.learn.batched import train_policy
 from study.learn.control import ChunkExecutor, controller
 from study.learn.curation import (
     CurationConfig,
@@ -14,7 +15,7 @@ from study.learn.curation import (
 from study.learn.outcomes import FAILURE_MODES, failure_shares, outcomes
 from study.learn.policy import MLPPolicy, PolicyConfig
 from study.learn.rollouts import Rollouts, eval_episodes, evaluate
-from study.learn.train import TrainResult, train_policy
+from study.learn.train import TrainResult
 
 __all__ = [
     "FAILURE_MODES",

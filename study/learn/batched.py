@@ -327,3 +327,16 @@ def _note_divergence(block: torch.Tensor, start: int, diverged: dict[int, tuple[
         if i not in diverged:
             row = int(torch.nonzero(bad[:, i])[0])
             diverged[i] = (start + row, float(block[row, i]))
+
+
+def train_policy(
+    demos: list[Demo],
+    config: PolicyConfig,
+    seed: int,
+    on_progress: Callable[[int], None] | None = None,
+) -> TrainResult:
+    """Fit the MLP by masked MSE on normalised action chunks; `on_progress(n)`: n more steps done."""
+    outcome = train_policies([demos], config, [seed], on_progress)[0]
+    if isinstance(outcome, FloatingPointError):
+        raise outcome
+    return outcome

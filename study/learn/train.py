@@ -4,9 +4,10 @@ Optional, each from `PolicyConfig`: an exponential moving average of the weights
 policy), and a held-out share of the training demos whose loss picks the checkpoint (a measured
 training length). Deterministic for a seed on CPU.
 
-The loop itself is the stacked one (`study.learn.batched`), which trains several policies that
-share a learner as one model; `train_policy` is that loop with a single policy, so a policy
-trained alone and the same policy trained beside others give the same numbers.
+This module holds the loop's parts (schedules, batches, the held-out split); the loop itself is the
+stacked one (`study.learn.batched`), which trains several policies that share a learner as one
+model; `batched.train_policy` is that loop with a single policy, so a policy trained alone and the
+same policy trained beside others give the same numbers.
 """
 
 from __future__ import annotations
@@ -45,21 +46,6 @@ def split_holdout(demos: Sequence[Demo], share: float, seed: int) -> tuple[list[
     rng = np.random.default_rng(np.random.SeedSequence([seed, HOLDOUT_SEED_TAG]))
     held = set(rng.choice(len(demos), size=n_val, replace=False).tolist())
     return [d for i, d in enumerate(demos) if i not in held], [d for i, d in enumerate(demos) if i in held]
-
-
-def train_policy(
-    demos: list[Demo],
-    config: PolicyConfig,
-    seed: int,
-    on_progress: Callable[[int], None] | None = None,
-) -> TrainResult:
-    """Fit the MLP by masked MSE on normalised action chunks; `on_progress(n)`: n more steps done."""
-    from study.learn.batched import train_policies  # it builds on this module
-
-    outcome = train_policies([demos], config, [seed], on_progress)[0]
-    if isinstance(outcome, FloatingPointError):
-        raise outcome
-    return outcome
 
 
 def epoch_batches(n: int, batch_size: int, generator: torch.Generator) -> Iterator[torch.Tensor]:
