@@ -1,9 +1,8 @@
-"""The plugins' schemas: `hydra/launcher/study_batched` (`conf/hydra/launcher/batched.yaml` sets it)
-and `hydra/sweeper/study` (selected in `conf/config.yaml`)."""
+"""The launcher's schema, `hydra/launcher/study_batched` (`conf/hydra/launcher/batched.yaml` sets it);
+the sweeper's config is the file `conf/hydra/sweeper/study.yaml`."""
 
 from dataclasses import dataclass
 
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeperConf
 from hydra.core.config_store import ConfigStore
 
 
@@ -16,14 +15,4 @@ class BatchedLauncherConf:
 
 ConfigStore.instance().store(
     group="hydra/launcher", name="study_batched", node=BatchedLauncherConf, provider="demo-audit"
-)
-
-
-@dataclass
-class StudySweeperConf(BasicSweeperConf):
-    _target_: str = "hydra_plugins.study_batched_launcher.sweeper.StudySweeper"
-
-
-ConfigStore.instance().store(
-    group="hydra/sweeper", name="study", node=StudySweeperConf, provider="demo-audit"
 )

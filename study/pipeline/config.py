@@ -78,10 +78,7 @@ class StudyConfig:
 
 
 def register() -> None:
-    """The schema, the resolvers and the study's Hydra plugins' configs: what composing needs, also
-    through the compose API (where Hydra has not scanned its plugins)."""
-    import hydra_plugins.study_batched_launcher.config  # noqa: F401  (hydra/sweeper=study, the launcher)
-
+    """The schema and the resolvers: what composing needs, also through the compose API."""
     store = ConfigStore.instance()
     store.store(name="study_schema", node=StudyConfig)
     if not OmegaConf.has_resolver("project_path"):
