@@ -7,7 +7,7 @@ JOBS ?= 2
 export RERUN_ANALYTICS := 0
 export PYTHONHASHSEED := 0
 
-# The reported grid uses 10 seeds (0..9, issue 13); SEEDS=3 is the paper's protocol, seeds 42,0,7;
+# The reported grid uses 10 seeds (0..9, docs/decisions.md: seeds); SEEDS=3 is the paper's protocol, seeds 42,0,7;
 # any other N runs seeds 0..N-1.
 ifeq ($(SEEDS),3)
 SEED_LIST := 42,0,7
@@ -68,7 +68,7 @@ view: setup  ## open a job's recording: make view RUN=outputs/runs/paper/structu
 headline: setup  ## rewrite the README's headline table from $(OUT)/results.parquet
 	$(PY) -m study.report.headline --outputs $(abspath $(OUT)) --readme README.md
 
-robustness: claims-map severity dose  ## the robustness study (issue 13): claims map, severity, dose; resumable
+robustness: claims-map severity dose  ## the robustness study (docs/decisions.md): claims map, severity, dose; resumable
 	@echo "== robustness: done; make notebooks OUT=$(OUT) draws its pages"
 
 claims-map: setup  ## the paper grid at 10 seeds under each instrument variant (360 jobs)

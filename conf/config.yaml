@@ -2,11 +2,11 @@
 #   python -m study.run -m metric=knn,iforest regime=structural
 defaults:
   - study_schema
-  - sim: rigid      # fingers stop at the block, as a parallel gripper's (issue 11); sim=default is the compliant model
+  - sim: rigid      # fingers stop at the block, as a parallel gripper's (docs/decisions.md); sim=default is the compliant model
   - defects: default
   - regime: subtle
   - metric: knn
-  - policy: chunk    # ACT chunking: the most stable learner on clean demos (issue 11); policy=mlp is the paper's
+  - policy: chunk    # ACT chunking: the most stable learner on clean demos (docs/decisions.md); policy=mlp is the paper's
   - rerun: save
   - scale: paper   # after rerun: a scale sets its own recording caps (smoke logs 40 demos, not 400)
   - reading: ours  # last: a reading sets defects and sim options (conf/reading/; ours sets none)

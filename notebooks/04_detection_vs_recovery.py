@@ -129,7 +129,7 @@ else:
 
 # %% [markdown]
 # ## The target: good in both regimes, under both judges
-# What the paper says no metric does (and issue 14 asks of the policy-aware ones): detection AUROC
+# What the paper says no metric does (and the policy-aware ones are built to do): detection AUROC
 # ≥ 0.95 in the subtle *and* the structural regime, and at least 2/3 of the oracle-vs-contaminated
 # gap recovered downstream in both. Judged on seed means for every metric of this sweep; `margin`
 # is the smallest of the four (value − threshold), its CI from resampling seeds, `verdict` as for

@@ -513,7 +513,7 @@ LEROBOT_BAD = {  # case: (corrupt, overrides, what the message must name: file, 
         {},
         ("meta/info.json", "", "unsupported codebase_version 'v2.1'", "convert_dataset_v21_to_v30"),
     ),
-    # found on damaged files (issue 25): each was a traceback, a silent acceptance or a misleading message
+    # found on damaged files: each was a traceback, a silent acceptance or a misleading message
     "list of strings": (
         _list_of(pa.string()),
         {},

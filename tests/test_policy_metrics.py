@@ -1,4 +1,4 @@
-"""Policy-aware metrics (issue 14): detection, order invariance, determinism, bad input, label wall."""
+"""Policy-aware metrics: detection, order invariance, determinism, bad input, label wall."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 # The default learner (conf/config.yaml): action chunking with temporal ensembling (ACT, Zhao et al.
-# 2023) on the paper's MLP. Chosen by issue 11's instrument criteria: among the options whose clean
+# 2023) on the paper's MLP. Chosen by the instrument criteria (docs/decisions.md): among the options whose clean
 # success lies in [50, 90]%, the smallest between-seed sd, and the fewest components among ties.
 defaults:
   - mlp

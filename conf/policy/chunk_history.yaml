@@ -1,5 +1,5 @@
 # Action chunks with temporal ensembling (conf/policy/chunk.yaml) on a short history (history.yaml).
-# Screened, not chosen (issue 11): clean success above 90%, too near the ceiling to see a curation help.
+# Screened, not chosen (docs/decisions.md): clean success above 90%, too near the ceiling to see a curation help.
 defaults:
   - chunk
   - _self_

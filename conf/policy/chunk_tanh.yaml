@@ -1,5 +1,5 @@
 # Action chunks with temporal ensembling (conf/policy/chunk.yaml) and tanh-bounded outputs (tanh.yaml).
-# Screened, not chosen (issue 11): no smaller seed spread than chunk alone, one component more.
+# Screened, not chosen (docs/decisions.md): no smaller seed spread than chunk alone, one component more.
 defaults:
   - chunk
   - _self_

@@ -1,5 +1,5 @@
 # An exponential moving average of the weights is the policy (as diffusion_policy and ACT-style trainers do).
-# Screened, not chosen (issue 11): indistinguishable from mlp; the cosine schedule already anneals the
+# Screened, not chosen (docs/decisions.md): indistinguishable from mlp; the cosine schedule already anneals the
 # last steps, so the average and the last weights nearly coincide.
 defaults:
   - mlp

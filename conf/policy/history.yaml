@@ -1,5 +1,5 @@
 # The paper's MLP on a short observation history: averages the per-step perception noise.
-# Screened, not chosen (issue 11): a wide seed spread on the rigid gripper, and clean success near
+# Screened, not chosen (docs/decisions.md): a wide seed spread on the rigid gripper, and clean success near
 # the ceiling on the others.
 defaults:
   - mlp

@@ -1,5 +1,5 @@
 # A held-out split of the N training demos chooses the training length (the checkpoint with the lowest
-# held-out loss). Screened, not chosen (issue 11): the held-out loss still falls at the last step, so it
+# held-out loss). Screened, not chosen (docs/decisions.md): the held-out loss still falls at the last step, so it
 # picks the full length and only trains on fewer demos than the protocol's N.
 defaults:
   - mlp

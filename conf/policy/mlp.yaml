@@ -1,6 +1,6 @@
 # The paper-literal learner (policy=mlp): a three-layer MLP from one observation to one action
 # (study/learn/policy.py), trained by MSE (study/learn/train.py). Kept selectable, not the default:
-# its clean-demo success spreads over tens of points between training seeds (issue 11's check).
+# its clean-demo success spreads over tens of points between training seeds (docs/decisions.md, the instrument).
 hidden: 256         # two hidden layers of 256: ample for an 11-D -> 7-D map
 lr: 3.0e-4          # AdamW; 1e-3 memorises the per-step perception noise and drops clean success sharply
 weight_decay: 0.0   # no extra regularisation: the learning rate and step count already avoid overfitting

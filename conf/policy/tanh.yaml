@@ -1,5 +1,5 @@
 # tanh-bounded outputs on the training actions' range, as robomimic's BC (its actor squashes with tanh).
-# Screened, not chosen (issue 11): stable, but no smaller seed spread than chunking.
+# Screened, not chosen (docs/decisions.md): stable, but no smaller seed spread than chunking.
 defaults:
   - mlp
   - _self_

@@ -84,7 +84,7 @@ def headline_block(results: pd.DataFrame, date: str) -> str:
     lines.append(
         f"Run of {date}: scale `{scales}`, {len(seeds)} seed(s) ({', '.join(map(str, seeds))}), "
         f"{len(results)} finished jobs; mean ± sd over seeds (population sd, as the paper). "
-        "Paper: its Tables I, II and IV (`study/reference.py`)."
+        "Paper: its Tables I, II and IV (`study/report/reference.py`)."
     )
     return "\n".join(lines)
 

@@ -63,7 +63,7 @@ def load_results(outputs: Path, scale: str | None = None, variant: str | None = 
     table["seed"] = pd.to_numeric(table["seed"], errors="coerce").astype("Int64")
     table["auroc"] = pd.to_numeric(table["auroc"], errors="coerce")
     table["success"] = 100.0 * pd.to_numeric(table["success_rate"], errors="coerce")
-    if "success_rate_large" in table:  # the large evaluation set (issue 11), where the jobs have it
+    if "success_rate_large" in table:  # the large evaluation set (docs/decisions.md), where the jobs have it
         table["success_large"] = 100.0 * pd.to_numeric(table["success_rate_large"], errors="coerce")
     return table.reset_index(drop=True)
 

@@ -1,4 +1,4 @@
-"""The target the paper says no metric reaches: good in both regimes, under both judges (issue 14).
+"""The target the paper says no metric reaches: good in both regimes, under both judges.
 
 A metric meets it when, on seed means,
 
