@@ -89,9 +89,10 @@ fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit see
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))
 	$(PY) -m study.report.headline --readings --outputs $(abspath $(OUT)) --readme README.md
 
-readings: fit  ## the claims map under readings ours, author_code, paper_fit at 10 seeds (540 jobs, 180 the default's)
-	@echo "== readings: 3 readings x 2 regimes x 9 conditions x seeds 0..9 -> $(OUT)/runs"
-	time $(PY) -m study.run -m +experiment=readings paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+readings: fit  ## the claims map under readings ours, author_code, paper_fit at 10 seeds; a job two readings share runs once (400 jobs)
+	@echo "== readings: 3 readings x 2 regimes x 9 conditions x seeds 0..9, less the jobs a reading shares -> $(OUT)/runs"
+	$(PY) -m study.fit.shared --outputs $(abspath $(OUT)) > $(OUT)/fit/readings_sweeps.txt
+	while read -r sweep; do time $(PY) -m study.run -m +experiment=readings $$sweep paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS) || exit 1; done < $(OUT)/fit/readings_sweeps.txt
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

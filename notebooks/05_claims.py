@@ -28,6 +28,7 @@ import pandas as pd
 from IPython.display import Markdown, display
 
 from study import report
+from study.report import readings as rd
 from study.report import robustness as rb
 
 OUTPUTS, results = report.open_sweep(OUTPUTS)
@@ -125,7 +126,7 @@ else:
 # instrument and fails under another depends on a choice the paper leaves open.
 
 # %%
-claims_map = rb.claims_map(report.load_results(OUTPUTS, variant=None))
+claims_map = rb.claims_map(report.load_results(OUTPUTS, variant=None), sources=rd.job_sources(OUTPUTS))
 display(
     report.table(
         claims_map.rename_axis("claim"),

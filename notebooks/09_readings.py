@@ -102,10 +102,12 @@ if fit is not None:
 # ## The claims under each reading
 # The claims map's columns: the default instrument under each reading (and the instruments of
 # `conf/instrument/`), each judged on its own paper-grid jobs and seeds ({numref}`tab-readings-claims`).
-# A reading without a column has not run its grid in this sweep (`make readings`).
+# A reading without a column has not run its grid in this sweep (`make readings`). A reading that
+# leaves a condition and the pool as an earlier reading has them makes the same job, which
+# `make readings` runs once (`python -m study.fit.shared`): the column counts it under both.
 
 # %%
-claims_map = rb.claims_map(report.load_results(OUTPUTS, variant=None))
+claims_map = rb.claims_map(report.load_results(OUTPUTS, variant=None), sources=rd.job_sources(OUTPUTS))
 display(
     report.table(
         claims_map.rename_axis("claim"),

@@ -14,6 +14,7 @@ import pytest
 from study.checks import ConfigError
 from study.data.defects import DefectParams, make_dataset
 from study.fit import search as fit_search
+from study.fit import shared as fit_shared
 from study.fit import tables as fit_tables
 from study.fit.compose import hydra_conf, job_config
 from study.fit.space import ENSEMBLE_OPTIONS, METRIC_OPTIONS, POOL_OPTIONS
@@ -23,6 +24,7 @@ from study.metrics.detection import auroc
 from study.metrics.features import abs_action_summary
 from study.metrics.smoothness import sparc
 from study.pipeline.run import build_spec
+from study.report import readings as report_readings
 from study.report import reference
 from study.sim.env import SimConfig
 from tests.conftest import STRUCTURAL, SUBTLE
@@ -271,3 +273,40 @@ def test_a_fresh_process_composes_a_job_through_the_compose_api() -> None:
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0 and run.stdout.strip() == "author_code", run.stderr[-1500:]
+
+
+def test_a_reading_shares_the_jobs_it_leaves_as_an_earlier_reading_has_them() -> None:
+    # author_code sets metric options only: its oracle and none are ours's jobs, its entropy is its own
+    sources = fit_shared.job_sources(("ours", "author_code"), ("oracle", "none", "entropy"))
+    assert sources == {
+        ("ours", "oracle"): "ours",
+        ("ours", "none"): "ours",
+        ("ours", "entropy"): "ours",
+        ("author_code", "oracle"): "ours",
+        ("author_code", "none"): "ours",
+        ("author_code", "entropy"): "author_code",
+    }
+    assert fit_shared.sweeps(sources) == [
+        (("ours",), ("oracle", "none")),
+        (("ours", "author_code"), ("entropy",)),
+    ]
+
+
+def test_the_claims_map_counts_a_shared_job_for_every_reading_it_stands_for() -> None:
+    results = pd.DataFrame(
+        {
+            "variant": ["", "", "reading=author_code"],
+            "metric": ["oracle", "entropy", "entropy"],
+            "regime": ["structural"] * 3,
+            "seed": [0, 0, 0],
+            "success": [0.9, 0.8, 0.1],
+        }
+    )
+    sources = fit_shared.sources_table(
+        {("author_code", "oracle"): "ours", ("author_code", "entropy"): "author_code"}
+    )
+    shared = report_readings.with_shared_jobs(results, sources)
+    author = shared[shared["variant"] == "reading=author_code"].set_index("metric")["success"]
+    assert author.to_dict() == {"entropy": 0.1, "oracle": 0.9}  # its own entropy, ours's oracle
+    assert len(shared[shared["variant"] == ""]) == 2  # the source keeps its rows
+    assert report_readings.with_shared_jobs(results, None) is results

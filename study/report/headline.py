@@ -89,9 +89,9 @@ def headline_block(results: pd.DataFrame, date: str) -> str:
     return "\n".join(lines)
 
 
-def claims_map_block(everything: pd.DataFrame) -> str:
+def claims_map_block(everything: pd.DataFrame, sources: pd.DataFrame | None = None) -> str:
     """The claims map as markdown: one row per claim, one column per instrument that ran the full grid."""
-    table = claims_map(everything)
+    table = claims_map(everything, sources=sources)
     if table.empty:
         return "_No instrument variant has a complete paper grid yet: run `make claims-map`._"
     statements = {c.cid: c.statement for c in claims()}
@@ -135,7 +135,7 @@ def update_readme(outputs: Path, readme: Path, allow_smoke: bool = False) -> str
         raise HeadlineError(f"{readme} does not exist")
     block = headline_block(results, run_date(outputs, results))
     text = rewrite(readme.read_text(encoding="utf-8"), block)
-    text = rewrite(text, claims_map_block(everything), MAP_START, MAP_END)
+    text = rewrite(text, claims_map_block(everything, readings.job_sources(outputs)), MAP_START, MAP_END)
     readme.write_text(text, encoding="utf-8")
     return block
 

@@ -12,8 +12,11 @@ from pathlib import Path
 import pandas as pd
 
 from study.metrics import LABELS
+from study.pipeline.reading import OURS
+from study.pipeline.variant import variant_name
 
 FIT_DIR = "fit"
+SOURCES_FILE = "job_sources.csv"  # written by `python -m study.fit.shared --outputs` (make readings)
 FILES = ("residuals", "option_effects", "unreachable", "conflicts", "fit_entries")
 
 
@@ -83,3 +86,33 @@ def testbed_sentence(fit: dict[str, pd.DataFrame], tolerance: float = 0.05) -> s
         "(how defective demos differ from clean ones in the simulator: the placement range, the idle tail, "
         "the noise model), not of how a metric is read."
     )
+
+
+def job_sources(outputs: Path) -> pd.DataFrame | None:
+    """(reading, condition, source): whose job each reading's job is, or None before `make readings`."""
+    path = Path(outputs) / FIT_DIR / SOURCES_FILE
+    return pd.read_csv(path) if path.exists() else None
+
+
+def reading_variant(reading: str) -> str:
+    """The job-folder variant of a reading's jobs ("" for the default reading)."""
+    return "" if reading == OURS else variant_name({"reading": reading})
+
+
+def with_shared_jobs(results: pd.DataFrame, sources: pd.DataFrame | None) -> pd.DataFrame:
+    """`results` plus, for each reading whose job for a condition computes what an earlier reading's
+    does (`study.fit.shared`), that reading's rows under its own variant, where it has none of its own:
+    the jobs that `make readings` ran once, counted for every reading they stand for."""
+    if sources is None or results.empty:
+        return results
+    have = set(zip(results["variant"], results["metric"], results["regime"], results["seed"], strict=True))
+    copies = []
+    for row in sources[sources["source"] != sources["reading"]].itertuples():
+        source = results[
+            (results["variant"] == reading_variant(row.source)) & (results["metric"] == row.condition)
+        ]
+        target = reading_variant(row.reading)
+        keys = zip(source["metric"], source["regime"], source["seed"], strict=True)
+        keep = [(target, *key) not in have for key in keys]
+        copies.append(source[keep].assign(variant=target, reading=row.reading))
+    return pd.concat([results, *copies], ignore_index=True)

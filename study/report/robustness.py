@@ -18,6 +18,7 @@ from study.metrics import DETECTORS, LABELS, NO_CURATION, ORACLE, PAPER_CONDITIO
 from study.pipeline.variant import CONF, NAMED, variant_name
 from study.report.bootstrap import BOOT_SEED, N_BOOT, ci
 from study.report.claims import MIN_SEEDS
+from study.report.readings import with_shared_jobs
 from study.report.results import REGIMES, paper_grid
 from study.report.verdicts import check_claims
 
@@ -381,14 +382,17 @@ def is_paper_grid(results: pd.DataFrame) -> bool:
     return {(r, m) for r in REGIMES for m in PAPER_CONDITIONS} <= have
 
 
-def claims_map(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
+def claims_map(
+    results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED, sources: pd.DataFrame | None = None
+) -> pd.DataFrame:
     """Claims C1..C10 (rows) x testbed/learner variants (columns) -> 'yes' / 'no' / 'inconclusive'.
 
     `results` holds every variant (load it with `variant=None`); only full jobs count, and each
     variant is judged on its own paper-grid jobs and seeds with the same bootstrap as the claims page
     (a dose sweep's anchor and single-injector regimes share the default variant but not its grid).
+    `sources` (`readings.job_sources`) lets a reading count the jobs it shares with an earlier one.
     """
-    data = paper_grid(results)
+    data = paper_grid(with_shared_jobs(results, sources))
     data = data[data["success"].notna()] if "success" in data else data
     columns, names = {}, instrument_names()
     for variant, part in data.groupby(data["variant"].fillna(""), sort=True):
