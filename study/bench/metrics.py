@@ -28,7 +28,7 @@ from study.sim.env import SimConfig
 
 STEPS, STATE_DIM, ACTION_DIM = 100, 10, 7
 POLICY_AWARE_SIZES = (400, 1000)
-POLICY_AWARE_BUDGET_SECONDS = 60.0  # docs/decisions.md, policy-aware metrics: each on a 400-demo pool, one core
+POLICY_AWARE_BUDGET_SECONDS = 60.0  # each on a 400-demo pool, one core (docs/decisions.md)
 STRUCTURAL = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
 
 
