@@ -94,7 +94,11 @@ class AggregateOnMultirunEnd(Callback):
         self.started = time.time()
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        _, problems = aggregate(self.outputs)
+        try:
+            _, problems = aggregate(self.outputs)
+        except Exception as err:  # Hydra only warns of a callback's error: the sweep would exit 0
+            table = layout.results_path(self.outputs)
+            raise SystemExit(f"aggregating {self.outputs} failed, {table} is not updated: {err}") from err
         failed = [p for p in problems if p.get("status") in FAILED and p.get("time", 0) >= self.started]
         if failed:
             log.error("%d job(s) of this sweep failed; see their traceback.txt", len(failed))

@@ -1,15 +1,17 @@
 """The typed record a finished job writes as `result.json`, and its reader.
 
 `result.json` is written last and atomically, so it exists only for a job that
-finished; a file that does not parse as this record is treated as unfinished.
+finished; a file that does not parse as this record, or holds a value of the wrong
+type (`"auroc": "abc"`, a missing key), is treated as unfinished.
 """
 
 from __future__ import annotations
 
 import json
+import types
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Union, get_args, get_origin, get_type_hints
 
 from study.atomic import write_text
 
@@ -68,7 +70,14 @@ class JobResult:
         try:
             data = json.loads(Path(path).read_text())
             known = {f.name for f in fields(cls)}
-            return cls(**{k: v for k, v in data.items() if k in known})
+            values = {k: v for k, v in data.items() if k in known}
+            hints = get_type_hints(cls)
+            wrong = [
+                f"{k}={v!r} is not {_describe(hints[k])}" for k, v in values.items() if not _is(v, hints[k])
+            ]
+            if wrong:  # a record of the wrong types would be skipped as done and break the results table
+                raise TypeError("; ".join(wrong))
+            return cls(**values)
         except (ValueError, TypeError, AttributeError) as err:
             raise CorruptResult(f"{path} is not a readable result record ({err}); rerun its job") from err
 
@@ -79,3 +88,25 @@ class JobResult:
         row |= {f"auroc_{defect}": value for defect, value in self.auroc_by_defect.items()}
         row |= {f"failure_{mode}": share for mode, share in self.failure_modes.items()}
         return row | self.variant_values
+
+
+def _is(value: Any, hint: Any) -> bool:
+    """True if a JSON value is of the field type `hint` (an int passes for a float, a bool for neither)."""
+    origin, args = get_origin(hint), get_args(hint)
+    if origin in (Union, types.UnionType):
+        return any(_is(value, arg) for arg in args)
+    if origin is list:
+        return isinstance(value, list) and all(_is(v, args[0]) for v in value)
+    if origin is dict:
+        return isinstance(value, dict) and all(_is(k, args[0]) and _is(v, args[1]) for k, v in value.items())
+    if hint is type(None):
+        return value is None
+    if hint is float:
+        return isinstance(value, int | float) and not isinstance(value, bool)
+    if hint is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, hint)
+
+
+def _describe(hint: Any) -> str:
+    return hint.__name__ if isinstance(hint, type) and get_origin(hint) is None else str(hint)
