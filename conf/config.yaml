@@ -31,6 +31,8 @@ hydra:
   job:
     chdir: false
   callbacks:
+    reject:      # a single run's bad config is refused before Hydra makes its job folder
+      _target_: study.pipeline.run.RejectBeforeRun
     aggregate:
       _target_: study.pipeline.aggregate.AggregateOnMultirunEnd
       outputs: ${project_path:${paths.outputs}}

@@ -8,6 +8,7 @@ records a failure (traceback in the job folder) instead of losing it.
 
 from __future__ import annotations
 
+import copy
 import difflib
 import json
 import logging
@@ -22,9 +23,10 @@ import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
+from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from hydra.utils import instantiate
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from study.atomic import write_text
 from study.checks import ConfigError
@@ -34,7 +36,7 @@ from study.learn.precision import resolve_precision
 from study.metrics import CONDITIONS, DETECTORS, METRICS
 from study.metrics.base import EnvHandle, with_env
 from study.metrics.interface import PROBE_SIZE, check_behaviour, check_declaration
-from study.pipeline import layout
+from study.pipeline import layout, lock
 from study.pipeline.config import StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.job import (
     JobSpec,
@@ -160,6 +162,21 @@ def check_metric(spec: JobSpec) -> None:
     check_behaviour(with_env(metric, EnvHandle.for_job(spec.sim, spec.seed)), probe.views(), spec.seed)
 
 
+class RejectBeforeRun(Callback):
+    """Hydra callback: a single run's config is checked before Hydra makes its job folder, so a
+    rejected config creates nothing (not even `runs/` under a fresh `paths.outputs`). In a multirun
+    `begin_job` checks each job and records a rejection in its folder, as the sweep reports it."""
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        task = copy.deepcopy(config)
+        with read_write(task), open_dict(task):
+            del task["hydra"]
+        try:
+            check_metric(build_spec(task, Path(config.hydra.run.dir), config.hydra.runtime.choices))
+        except Exception as err:  # SystemExit, not an exception: Hydra would only warn of one and run on
+            raise SystemExit(f"config rejected: {err}") from err
+
+
 def _summary(result: JobResult) -> str:
     auroc = "  n/a" if result.auroc is None else f"{result.auroc:.3f}"
     success = "n/a (detect only)" if result.success_rate is None else f"{result.success_rate:.2f}"
@@ -226,9 +243,11 @@ def _name(cfg: DictConfig) -> str:
 
 
 def begin_job(cfg: DictConfig) -> PreparedJob | str:
-    """Validate, skip a finished job, write config.yaml, prepare (pool, scores, curation).
+    """Validate, lock the job folder, skip a finished job, write config.yaml, prepare (pool, scores,
+    curation). A job another process holds the lock of is skipped: two sweeps share the work.
 
-    Returns the prepared job, or the job's status if it ends here ("skipped", "failed").
+    Returns the prepared job (its folder still locked, until `end_job`), or the job's status if it
+    ends here ("skipped", "failed").
     """
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)
@@ -242,14 +261,29 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
             log.error("%s: config rejected: %s", name, err)
             _record_failure(out_dir, cfg, err, keep_result=True)
             return "failed"
-        _discard_if_empty(out_dir, outputs_dir(cfg))
+        _discard_if_empty(out_dir, outputs_dir(cfg))  # `RejectBeforeRun` has usually refused it already
         raise SystemExit(f"config rejected: {err}") from err
+    if not lock.try_lock(out_dir):
+        log.info("%s: running in another process, skipped (%s is locked)", name, out_dir / layout.LOCK)
+        return "skipped"
+    try:
+        job = _begin_locked(spec, cfg, list(hydra_cfg.overrides.task))
+    except BaseException:
+        lock.unlock(out_dir)
+        raise
+    if isinstance(job, str):
+        lock.unlock(out_dir)
+    return job
+
+
+def _begin_locked(spec: JobSpec, cfg: DictConfig, overrides: list[str]) -> PreparedJob | str:
+    out_dir, name = spec.out_dir, _name(cfg)
     if finished(out_dir, spec.config_hash):
         log.info("%s: already finished with this config, skipped (%s)", name, out_dir / layout.RESULT)
         (out_dir / layout.FAILURE).unlink(missing_ok=True)
         return "skipped"
     (out_dir / layout.RESULT).unlink(missing_ok=True)  # a result of another config is stale
-    _write_config(out_dir, cfg, list(hydra_cfg.overrides.task))
+    _write_config(out_dir, cfg, overrides)
     try:
         with job_threads(spec.threads):
             return prepare_job(spec)
@@ -277,18 +311,22 @@ def train_group(jobs: list[PreparedJob]) -> list[Outcome | Exception | None]:
 
 
 def end_job(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception | None) -> str:
-    """Evaluate and write the job's outputs (result.json last), or record its training failure."""
+    """Evaluate and write the job's outputs (result.json last), or record its training failure;
+    then release the job folder's lock."""
     out_dir = job.spec.out_dir
-    if isinstance(trained, Exception):
-        return _failed(out_dir, cfg, trained)
     try:
-        with job_threads(job.spec.threads):
-            result = finish_job(job, trained)
-    except Exception as err:
-        return _failed(out_dir, cfg, err)
-    (out_dir / layout.FAILURE).unlink(missing_ok=True)
-    log.info(_summary(result))
-    return "ok"
+        if isinstance(trained, Exception):
+            return _failed(out_dir, cfg, trained)
+        try:
+            with job_threads(job.spec.threads):
+                result = finish_job(job, trained)
+        except Exception as err:
+            return _failed(out_dir, cfg, err)
+        (out_dir / layout.FAILURE).unlink(missing_ok=True)
+        log.info(_summary(result))
+        return "ok"
+    finally:
+        lock.unlock(out_dir)
 
 
 def _failed(out_dir: Path, cfg: DictConfig, err: Exception) -> str:
