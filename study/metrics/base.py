@@ -4,6 +4,10 @@ A metric sees a sequence of `DemoView` (states and actions only) and returns
 one finite score per view, in the same order, higher = looks like a better
 demo. It never sees ids or labels; the caller zips scores back to ids.
 
+A metric that compares demos with each other needs a pool of some size: it declares
+`check_pool_size(pool_size)` (raising through `require_pool`), which the job calls with
+the config, before any pool is built.
+
 A metric that rolls a policy out in the simulator (Demo-SCORE) declares
 `needs_env = True` and is handed an `EnvHandle` by the job through `with_env`:
 the simulator's physics and a seed for its own episodes, nothing else. The
@@ -87,6 +91,21 @@ def checked_scores(metric: Metric, views: Sequence[DemoView], demo_ids: Sequence
             f"({len(bad)} non-finite scores in all); fix the metric or its parameters"
         )
     return scores
+
+
+def require_pool(pool_size: int, need: int, who: str, fix: str = "raise scale.pool_size") -> None:
+    """Reject a pool of `pool_size` demos where `who` (a metric, the option that sets `need`) needs `need`."""
+    if pool_size < need:
+        raise checks.ConfigError(
+            f"scale.pool_size={pool_size} is too small for {who}: it needs at least {need} demos; {fix}"
+        )
+
+
+def check_pool_size(metric: Metric, pool_size: int) -> None:
+    """Reject, before any work, a pool too small for `metric`, if it declares `check_pool_size`."""
+    check = getattr(metric, "check_pool_size", None)
+    if callable(check):
+        check(pool_size)
 
 
 def require(ok: bool, param: str, value: object, allowed: str) -> None:

@@ -25,7 +25,7 @@ import numpy as np
 
 from study.data.demos import DemoView
 from study.metrics import learned
-from study.metrics.base import MetricError, require_int
+from study.metrics.base import MetricError, require_int, require_pool
 
 
 def fold_of(group: np.ndarray, folds: int, seed: int) -> np.ndarray:
@@ -53,6 +53,11 @@ class BCLoss:
         self.folds = require_int("folds", self.folds, 2)
         self.seed = require_int("seed", self.seed, 0)
         self.training = learned.Training(self.hidden, self.epochs, self.max_steps, self.batch_size, self.lr)
+
+    def check_pool_size(self, pool_size: int) -> None:
+        """Each of the k folds is held out in turn: the pool needs k demos at least."""
+        who = f"metric {self.name!r} with metric.folds={self.folds}"
+        require_pool(pool_size, self.folds, who, "raise scale.pool_size or lower metric.folds")
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         order, group = learned.content_order(views)

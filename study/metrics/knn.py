@@ -37,7 +37,7 @@ from sklearn.preprocessing import StandardScaler
 
 from study.data.demos import DemoView
 from study.metrics import features
-from study.metrics.base import require, require_int
+from study.metrics.base import require, require_int, require_pool
 
 
 def trajectory_features(views: Sequence[DemoView], n_points: int) -> np.ndarray:
@@ -89,6 +89,10 @@ class KNN:
         self.n_points = require_int("n_points", self.n_points, 2)
         self.max_reference = require_int("max_reference", self.max_reference, self.k + 1)
         self.seed = require_int("seed", self.seed, 0)
+
+    def check_pool_size(self, pool_size: int) -> None:
+        """A demo's score is its distance to other demos: the pool needs two at least."""
+        require_pool(pool_size, 2, f"metric {self.name!r} (distances to a demo's nearest other demos)")
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         if len(views) < 2:

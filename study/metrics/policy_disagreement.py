@@ -32,7 +32,7 @@ import numpy as np
 
 from study.data.demos import DemoView
 from study.metrics import learned
-from study.metrics.base import MetricError, require, require_int
+from study.metrics.base import MetricError, require, require_int, require_pool
 
 
 def bootstrap_rows(group: np.ndarray, owner: np.ndarray, members: int, seed: int) -> list[np.ndarray]:
@@ -71,6 +71,10 @@ class PolicyDisagreement:
         require(self.loss_tolerance > 0, "loss_tolerance", self.loss_tolerance, "> 0")
         self.seed = require_int("seed", self.seed, 0)
         self.training = learned.Training(self.hidden, self.epochs, self.max_steps, self.batch_size, self.lr)
+
+    def check_pool_size(self, pool_size: int) -> None:
+        """Bootstrap resamples of a single demo are all that demo: nothing to disagree about."""
+        require_pool(pool_size, 2, f"metric {self.name!r} (a bootstrap ensemble of its demos)")
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         order, group = learned.content_order(views)

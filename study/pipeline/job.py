@@ -49,7 +49,7 @@ from study.learn.precision import resolve_precision
 from study.learn.rollouts import eval_episodes, evaluate
 from study.learn.train import TrainResult
 from study.metrics import NO_CURATION, ORACLE
-from study.metrics.base import EnvHandle, Metric, checked_scores, with_env
+from study.metrics.base import EnvHandle, Metric, check_pool_size, checked_scores, with_env
 from study.metrics.detection import auroc, per_defect_auroc
 from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
@@ -88,7 +88,9 @@ class JobSpec:
     reading: str = "ours"  # the conf/reading option: whose reading of the paper's open choices
 
     def __post_init__(self) -> None:
-        """Reject a pool too small for N before any work is done."""
+        """Reject a pool too small for its metric or for N before any work is done."""
+        if self.metric is not None:
+            check_pool_size(self.metric, self.scale.pool_size)
         n_keep = n_kept(self.keep_fraction, self.scale.pool_size)
         if self.scale.n_train > n_keep:
             raise ValueError(
