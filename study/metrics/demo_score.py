@@ -27,7 +27,8 @@ Our version, one round of it:
   Demo-SCORE guards against over-fitting the rollouts the same way, by small
   models and early stopping.
 * If every rollout succeeds (or every one fails), nothing separates the
-  demos: each scores the one outcome's rate, with a warning in the log.
+  demos: the metric raises, naming the options to change, so the job is
+  recorded as failed instead of curating by demo id (every score alike).
 
 The simulator comes from the job through `EnvHandle` (`needs_env`): physics
 and a seed for the rollouts' initial states and action noise, from streams of
@@ -37,7 +38,6 @@ their own; the handle carries nothing about the pool or its labels.
 from __future__ import annotations
 
 import dataclasses
-import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import ClassVar
@@ -51,7 +51,6 @@ from study.data.demos import DemoView
 from study.metrics import learned
 from study.metrics.base import EnvHandle, MetricError, require_int
 
-log = logging.getLogger(__name__)
 INITIAL_STATES, NEIGHBOUR_CHOICE = 1, 2  # the handle's streams used by the rollouts
 
 
@@ -131,14 +130,20 @@ class DemoScore:
         rollouts = roll_out(self.env, steps, self.n_rollouts, self.n_neighbours)
         rate = float(rollouts.success.mean())
         if rate in (0.0, 1.0):
-            outcome = "succeeded" if rate else "failed"
-            message = "%s: all %d rollouts %s; nothing to contrast, every demo scores %g"
-            log.warning(message, self.name, self.n_rollouts, outcome, rate)
-            return np.full(len(views), rate)
+            raise MetricError(self._degenerate(bool(rate)))
         with learned.seeded(self.seed):
             classifier = self._classifier(steps, rollouts)
         logit = learned.predict(classifier, steps.x, self.name)[0, :, 0]
         return learned.per_view_mean(1.0 / (1.0 + np.exp(-logit)), steps.owner, len(views))
+
+    def _degenerate(self, succeeded: bool) -> str:
+        """Why every rollout having one outcome leaves no score, and what to change."""
+        fix = "raise metric.n_rollouts" + ("" if succeeded else " or lower metric.n_neighbours")
+        outcome = "succeeded" if succeeded else "failed"
+        return (
+            f"metric {self.name!r}: all {self.n_rollouts} rollouts of the pool's policy {outcome}, so "
+            f"the success classifier has nothing to contrast and every demo would score alike; {fix}"
+        )
 
     def _classifier(self, steps: learned.Steps, rollouts: Rollouts) -> learned.MLPEnsemble:
         n, horizon, _ = rollouts.states.shape
