@@ -2,6 +2,7 @@
 
 <outputs>/runs/<scale>/<regime>/<metric>/[<variant>/]seed=<seed>/   one job's folder
     result.json  scores.csv  policy.pt  recording.rrd  config.yaml  (failure.json, traceback.txt)
+    .lock  (held by the process running the job: study.pipeline.lock)
 <outputs>/results.parquet, results.csv                         every finished job, one row each
 <outputs>/cache/datasets/                                      contaminated pools, keyed by hash
 <outputs>/figures/                                             the notebooks' figures
@@ -26,6 +27,7 @@ SCORES = "scores.csv"
 POLICY = "policy.pt"
 RECORDING = "recording.rrd"
 CONFIG = "config.yaml"
+LOCK = ".lock"
 RESULTS_TABLE = "results"  # .parquet and .csv
 JOB_MARKERS = (RESULT, FAILURE, CONFIG)  # a folder holding one of these is a job's
 
