@@ -91,7 +91,7 @@ def pick_examples(outputs, results):
         pool = report.job_pool(outputs, results, regime)
         if pool is None:
             continue
-        wanted = ([CLEAN] if not picks else []) + list(report.DEFECTS[regime])
+        wanted = ([CLEAN] if not picks else []) + list(report.PAPER_REGIMES[regime])
         for name in wanted:
             demo = next((d for d in pool.demos if pool.labels[d.demo_id].defect == name), None)
             if demo is not None:

@@ -30,7 +30,7 @@ from study.bench.audit import bench as bench_audit
 from study.data.defects import make_dataset
 from study.data.formats import DatasetError, Episodes, filter_keys
 from study.metrics import PAPER_DETECTORS
-from study.metrics import build_metric as plain_metric
+from study.metrics import metric_named
 from study.metrics.detection import auroc
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.job import score_pool
@@ -164,7 +164,7 @@ def _spec(fmt: str, path: Path, out_dir: Path, metric: str = "length", **dataset
     return AuditSpec(
         dataset=DatasetConfig(format=fmt, path=str(path), **dataset),
         metric_name=metric,
-        metric=plain_metric(metric),
+        metric=metric_named(metric),
         export=ExportConfig(filter_key=f"audit_{metric}"),
         rerun=RerunConfig(mode="off"),
         out_dir=out_dir,
@@ -418,7 +418,7 @@ def test_output_folder_names_and_reruns_reproduce(exported: dict[str, Path], tmp
     tables = []
     for run in ("a", "b"):
         spec = _spec("lerobot", exported["lerobot"], tmp_path / run, metric="iforest")
-        spec.metric = plain_metric("iforest", seed=SEED)
+        spec.metric = metric_named("iforest", seed=SEED)
         run_audit(spec, load_dataset(spec.dataset))
         tables.append((tmp_path / run / SCORES).read_text())
     assert tables[0] == tables[1], "same config and seed: the same scores, byte for byte"

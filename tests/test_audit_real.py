@@ -36,7 +36,7 @@ from study.audit.sweep import AuditSweep
 from study.checks import ConfigError
 from study.data.formats import DatasetError, Episodes, filter_keys, read_episodes
 from study.export import PoolExportConfig
-from study.metrics import build_metric as plain_metric
+from study.metrics import metric_named
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.layout import AUDIT_RESULT, CURATED, KEEP_LIST, RANK_CORRELATIONS, RECORDING, SCORES
 from study.recording import RerunConfig
@@ -94,7 +94,7 @@ def _spec(path: Path, out: Path, metric: str = "length", **export: object) -> Au
     return AuditSpec(
         dataset=DatasetConfig(format="robomimic", path=str(path), state="states", keep_fraction=1.0),
         metric_name=metric,
-        metric=plain_metric(metric),
+        metric=metric_named(metric),
         export=ExportConfig(**export),
         rerun=RerunConfig(mode="off"),
         out_dir=out,
@@ -206,11 +206,11 @@ def test_smoothness_warns_only_when_no_state_name_says_end_effector() -> None:
             names,
         )
 
-    smooth = plain_metric("smoothness", rate_hz=10.0)
+    smooth = metric_named("smoothness", rate_hz=10.0)
     joints = episodes(("observation.state",), ("shoulder_pan.pos", "elbow.pos", "wrist.pos"))
     [warning] = columns.warnings("smoothness", smooth, joints)
     assert "[0, 1, 2] (shoulder_pan.pos, elbow.pos, wrist.pos)" in warning and "metric.ee_columns" in warning
-    assert columns.warnings("length", plain_metric("length"), joints) == []
+    assert columns.warnings("length", metric_named("length"), joints) == []
     for features, names in (
         (
             ("obs/robot0_eef_pos",),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from study.data.demos import DemoView
-from study.metrics import METRICS, build_metric, features
+from study.metrics import METRICS, metric_named, features
 from study.metrics.base import MetricError, checked_scores
 from study.metrics.ensemble import Ensemble, rank_normalise
 from study.metrics.entropy import Entropy
@@ -115,7 +115,7 @@ def off_manifold_pool(n: int = 30, odd: int = 11) -> list[DemoView]:
 
 @pytest.mark.parametrize("name", ["knn", "alignment"])
 def test_state_off_manifold_demo_ranks_lowest_with_identical_actions(name: str) -> None:
-    assert np.argmin(build_metric(name).score(off_manifold_pool(odd=11))) == 11
+    assert np.argmin(metric_named(name).score(off_manifold_pool(odd=11))) == 11
 
 
 def test_knn_needs_two_demos_and_shrinks_k_for_small_pools() -> None:
@@ -149,7 +149,7 @@ def test_ensemble_is_mean_of_member_ranks() -> None:
 def test_every_metric_scores_mixed_lengths_and_arbitrary_dims(name: str) -> None:
     rng = np.random.default_rng(6)
     views = random_views(8, rng, steps=100) + random_views(7, rng, steps=50)
-    scores = build_metric(name).score(views)
+    scores = metric_named(name).score(views)
     assert scores.shape == (15,) and np.isfinite(scores).all()
 
 
@@ -165,7 +165,7 @@ def test_scores_follow_the_views_when_the_pool_is_shuffled(name: str, params: di
     rng = np.random.default_rng(7)
     views = random_views(150, rng, steps=60) + random_views(150, rng, steps=35)
     order = rng.permutation(len(views))
-    metric = build_metric(name, **params)
+    metric = metric_named(name, **params)
     before, after = metric.score(views), metric.score([views[i] for i in order])
     assert np.allclose(before[order], after, rtol=1e-9, atol=1e-12)
 
@@ -188,13 +188,13 @@ def test_nan_scores_are_caught_naming_the_demo() -> None:
 
 def test_registry_rejects_unknown_names_and_bad_parameters() -> None:
     with pytest.raises(ValueError, match="valid names: alignment"):
-        build_metric("oracle")
+        metric_named("oracle")
     with pytest.raises(ValueError, match=r"metric\.k=0 .*>= 1"):
-        build_metric("knn", k=0)
+        metric_named("knn", k=0)
     with pytest.raises(ValueError, match=r"metric\.rate_hz"):
-        build_metric("smoothness", rate_hz=-1.0)
+        metric_named("smoothness", rate_hz=-1.0)
     with pytest.raises(ValueError, match=r"metric\.members"):
-        build_metric("ensemble", members=["knn"])
+        metric_named("ensemble", members=["knn"])
 
 
 def test_resample_interpolates_over_normalised_time() -> None:
@@ -228,9 +228,9 @@ def test_knn_reference_subset_keeps_ranking_and_excludes_self() -> None:
 def test_chunked_feature_pipeline_gives_the_same_scores(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(10)
     views = random_views(6, rng, steps=30) + random_views(5, rng, steps=17)
-    whole = build_metric(name).score(views)
+    whole = metric_named(name).score(views)
     monkeypatch.setattr(features, "CHUNK", 4)
-    assert np.allclose(build_metric(name).score(views), whole)
+    assert np.allclose(metric_named(name).score(views), whole)
 
 
 def test_pool_with_mixed_action_dims_is_rejected() -> None:

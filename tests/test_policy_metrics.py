@@ -27,7 +27,7 @@ from study.metrics import (
     EnvHandle,
     MetricError,
     auroc,
-    build_metric,
+    metric_named,
     family,
     family_of,
     learned,
@@ -53,7 +53,7 @@ HANDLE = EnvHandle.for_job(SimConfig(), 3)
 def fast(name: str, **params: object):
     """The metric with a short training budget (deminf has none), handed the simulator if it needs it."""
     extra = {} if name == "deminf" else FAST
-    return with_env(build_metric(name, **(extra | params)), HANDLE)
+    return with_env(metric_named(name, **(extra | params)), HANDLE)
 
 
 def separable_pool(n: int = 30, steps: int = 40, seed: int = 0) -> tuple[list[DemoView], np.ndarray]:
@@ -194,7 +194,7 @@ def test_a_pool_smaller_than_the_folds_or_the_ensemble_names_the_key() -> None:
     with pytest.raises(MetricError, match=r"policy_disagreement.*metric\.members"):
         fast("policy_disagreement").score([views[0]] * 3)
     with pytest.raises(MetricError, match=r"deminf.*metric\.ks"):
-        build_metric("deminf").score([DemoView(np.zeros((3, 2)), np.zeros((3, 1)))])
+        metric_named("deminf").score([DemoView(np.zeros((3, 2)), np.zeros((3, 1)))])
 
 
 @pytest.mark.parametrize("name", ["bc_loss", "policy_disagreement", "demo_score"])
@@ -219,7 +219,7 @@ def test_diverging_models_name_the_learning_rate(name: str, structural_pool: Dat
 )
 def test_bad_parameters_are_rejected_naming_the_key(name: str, key: str, value: object) -> None:
     with pytest.raises(ConfigError, match=rf"metric\.{key}="):
-        build_metric(name, **{key: value})
+        metric_named(name, **{key: value})
 
 
 def _spec(tmp_path: Path, metric, pool_size: int = 12, n_train: int = 4) -> JobSpec:
@@ -243,8 +243,8 @@ def _spec(tmp_path: Path, metric, pool_size: int = 12, n_train: int = 4) -> JobS
 @pytest.mark.parametrize(
     ("metric", "match"),
     [
-        (build_metric("bc_loss", folds=20), r"metric\.folds=20"),
-        (build_metric("bc_loss", lr=1e30, epochs=5.0), r"metric\.lr"),
+        (metric_named("bc_loss", folds=20), r"metric\.folds=20"),
+        (metric_named("bc_loss", lr=1e30, epochs=5.0), r"metric\.lr"),
     ],
 )
 def test_a_failing_metric_leaves_the_job_folder_unwritten(tmp_path: Path, metric, match: str) -> None:
@@ -272,11 +272,11 @@ def test_the_env_handle_carries_the_simulator_and_a_seed_only() -> None:
 
 
 def test_only_metrics_that_declare_it_get_the_simulator() -> None:
-    knn = build_metric("knn")
+    knn = metric_named("knn")
     assert with_env(knn, HANDLE) is knn
     assert not any(getattr(cls, "needs_env", False) for n, cls in METRICS.items() if n != "demo_score")
     with pytest.raises(MetricError, match="demo_score.*simulator"):
-        build_metric("demo_score").score(separable_pool(n=5)[0])
+        metric_named("demo_score").score(separable_pool(n=5)[0])
 
 
 def test_demo_score_rejects_views_not_recorded_in_the_simulator() -> None:
@@ -285,7 +285,7 @@ def test_demo_score_rejects_views_not_recorded_in_the_simulator() -> None:
 
 
 def test_the_jobs_scores_do_not_move_when_the_labels_are_shuffled(tmp_path: Path) -> None:
-    spec = _spec(tmp_path, build_metric("demo_score", n_rollouts=20, seed=3), pool_size=40, n_train=12)
+    spec = _spec(tmp_path, metric_named("demo_score", n_rollouts=20, seed=3), pool_size=40, n_train=12)
     pool = job_module.load_pool(spec)
     ids = pool.ids
     moved = np.random.default_rng(0).permutation(ids)

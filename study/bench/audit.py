@@ -22,7 +22,7 @@ from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_d
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
-from study.metrics import PAPER_DETECTORS, build_metric
+from study.metrics import PAPER_DETECTORS, metric_named
 from study.pipeline.layout import CURATED
 from study.recording import RerunConfig
 from study.sim.env import SimConfig
@@ -31,8 +31,8 @@ SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
 
 
 def _metric(name: str, fps: float):
-    fields = {f.name for f in dataclasses.fields(build_metric(name))}
-    return build_metric(name, **({"rate_hz": fps} if "rate_hz" in fields else {}))
+    fields = {f.name for f in dataclasses.fields(metric_named(name))}
+    return metric_named(name, **({"rate_hz": fps} if "rate_hz" in fields else {}))
 
 
 def bench(workdir: Path, n_episodes: int = 10_000, seed: int = 0) -> tuple[pd.DataFrame, dict[str, float]]:

@@ -23,7 +23,7 @@ from study.learn.batched import train_policies
 from study.learn.curation import CurationConfig
 from study.learn.policy import MLPPolicy, PolicyConfig
 from study.learn.precision import has_amx_bf16
-from study.metrics import DETECTORS, PAPER_CONDITIONS, build_metric
+from study.metrics import DETECTORS, PAPER_CONDITIONS, metric_named
 from study.pipeline.config import ScaleConfig
 from study.pipeline.job import JobSpec, finish_job, prepare_job, train_jobs
 from study.pipeline.layout import RECORDING
@@ -164,7 +164,7 @@ def bench_spec(name: str, seed: int, out_dir: Path, cache: Path, tag: str) -> Jo
     return JobSpec(
         regime=RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4),
         metric_name=name,
-        metric=build_metric(name) if name in DETECTORS else None,
+        metric=metric_named(name) if name in DETECTORS else None,
         seed=seed,
         sim=sim,
         defects=DefectParams(),

@@ -1,10 +1,10 @@
-"""Stage 3, the curation metrics: one scorer per file, registered here by config name.
+"""Stage 3, the curation metrics: one scorer per file, each registered on its class (`registry`).
 
-This module owns the names: `DETECTORS` (every audited metric: the paper's
-seven in its order, then the policy-aware ones), `PAPER_DETECTORS` (the seven
-the paper's tables and claims are about), `CONDITIONS` and `PAPER_CONDITIONS`
-(those plus `oracle` and `none`, which read labels or skip curation and are
-handled by the runner), each metric's display label and family.
+The name lists are read from the registry, never typed: `DETECTORS` (every audited metric: the
+paper's seven in its order, then the policy-aware ones), `PAPER_DETECTORS` (the seven the paper's
+tables and claims are about), `CONDITIONS` and `PAPER_CONDITIONS` (those plus `oracle` and
+`none`, which read labels or skip curation and are handled by the runner), each metric's display
+label and family. Importing a metric's module registers it, so every metric is imported here.
 """
 
 from __future__ import annotations
@@ -21,32 +21,21 @@ from study.metrics.iforest import IForest
 from study.metrics.knn import KNN
 from study.metrics.length import Length
 from study.metrics.policy_disagreement import PolicyDisagreement
+from study.metrics.registry import FAMILIES, register_metric, registered
 from study.metrics.smoothness import Smoothness
 
+METRICS: dict[str, type] = {entry.name: entry.cls for entry in registered()}
 # The paper's seven, in its order: what its tables and claims are about.
-PAPER_METRICS: dict[str, type] = {
-    "smoothness": Smoothness,
-    "entropy": Entropy,
-    "length": Length,
-    "iforest": IForest,
-    "ensemble": Ensemble,
-    "knn": KNN,
-    "alignment": Alignment,
-}
-# Not in the paper: scorers that fit a policy or an estimator to the pool (issue 14).
+PAPER_METRICS: dict[str, type] = {entry.name: entry.cls for entry in registered() if entry.paper}
+# Not in the paper: scorers that fit a policy or an estimator to the pool.
 POLICY_AWARE_METRICS: dict[str, type] = {
-    "bc_loss": BCLoss,
-    "policy_disagreement": PolicyDisagreement,
-    "deminf": DemInf,
-    "demo_score": DemoScore,
+    name: cls for name, cls in METRICS.items() if cls.family == "policy-aware"
 }
-METRICS: dict[str, type] = PAPER_METRICS | POLICY_AWARE_METRICS
 ORACLE, NO_CURATION = "oracle", "none"
 DETECTORS: tuple[str, ...] = tuple(METRICS)
 PAPER_DETECTORS: tuple[str, ...] = tuple(PAPER_METRICS)
 CONDITIONS: tuple[str, ...] = (*DETECTORS, ORACLE, NO_CURATION)
 PAPER_CONDITIONS: tuple[str, ...] = (*PAPER_DETECTORS, ORACLE, NO_CURATION)
-FAMILIES: tuple[str, ...] = ("action-only", "state-aware", "policy-aware")
 LABELS: dict[str, str] = {name: cls.label for name, cls in METRICS.items()} | {
     ORACLE: "oracle (clean only)",
     NO_CURATION: "no curation",
@@ -67,8 +56,8 @@ def family(name: str) -> tuple[str, ...]:
     return tuple(k for k, cls in METRICS.items() if cls.family == name)
 
 
-def build_metric(name: str, **params: object) -> Metric:
-    """The metric registered as `name`, built with `params` (validated by the metric)."""
+def metric_named(name: str, **params: object) -> Metric:
+    """A new instance of the metric registered as `name`, with `params` (validated by the metric)."""
     if name not in METRICS:
         raise ValueError(f"unknown metric {name!r}; valid names: {', '.join(sorted(METRICS))}")
     return METRICS[name](**params)
@@ -78,6 +67,7 @@ __all__ = [
     "CONDITIONS",
     "DETECTORS",
     "FAMILIES",
+    "KNN",
     "LABELS",
     "METRICS",
     "NO_CURATION",
@@ -86,15 +76,26 @@ __all__ = [
     "PAPER_DETECTORS",
     "PAPER_METRICS",
     "POLICY_AWARE_METRICS",
+    "Alignment",
+    "BCLoss",
+    "DemInf",
+    "DemoScore",
+    "Ensemble",
+    "Entropy",
     "EnvHandle",
+    "IForest",
+    "Length",
     "Metric",
     "MetricError",
+    "PolicyDisagreement",
+    "Smoothness",
     "auroc",
-    "build_metric",
     "checked_scores",
     "family",
     "family_of",
+    "metric_named",
     "per_defect_auroc",
+    "register_metric",
     "roc_curve",
     "with_env",
 ]

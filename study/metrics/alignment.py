@@ -27,10 +27,12 @@ import numpy as np
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_int
+from study.metrics.registry import register_metric
 
 KINDS = ("trajectory", "mean_state_cosine")
 
 
+@register_metric(order=7, paper=True)
 @dataclass
 class Alignment:
     """Minus the mean over normalised time of the distance to the pool's mean state trajectory."""

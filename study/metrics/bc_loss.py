@@ -26,6 +26,7 @@ import numpy as np
 from study.data.demos import DemoView
 from study.metrics import learned
 from study.metrics.base import MetricError, require_int
+from study.metrics.registry import register_metric
 
 
 def fold_of(group: np.ndarray, folds: int, seed: int) -> np.ndarray:
@@ -34,6 +35,7 @@ def fold_of(group: np.ndarray, folds: int, seed: int) -> np.ndarray:
     return shuffled[group] % folds
 
 
+@register_metric(order=8)
 @dataclass
 class BCLoss:
     """Minus the held-out per-step action error of a BC model cross-fitted over k folds."""

@@ -41,6 +41,7 @@ from sklearn.neighbors import KDTree
 from study.data.demos import DemoView
 from study.metrics import learned
 from study.metrics.base import MetricError, require, require_int
+from study.metrics.registry import register_metric
 from study.metrics.vae import vae_embedding
 
 EMBEDDINGS = ("pca", "vae")
@@ -73,6 +74,7 @@ def ksg_per_sample(z_s: np.ndarray, z_a: np.ndarray, ks: Sequence[int]) -> np.nd
     return -total / len(ks)
 
 
+@register_metric(order=10)
 @dataclass
 class DemInf:
     """Mean over a demo's steps of the per-sample KSG estimate of I(state; action)."""

@@ -50,6 +50,7 @@ from torch.nn import functional
 from study.data.demos import DemoView
 from study.metrics import learned
 from study.metrics.base import EnvHandle, MetricError, require_int
+from study.metrics.registry import register_metric
 
 log = logging.getLogger(__name__)
 INITIAL_STATES, NEIGHBOUR_CHOICE = 1, 2  # the handle's streams used by the rollouts
@@ -83,6 +84,7 @@ def roll_out(handle: EnvHandle, steps: learned.Steps, n: int, n_neighbours: int)
     return Rollouts(states, env.success(state))
 
 
+@register_metric(order=11)
 @dataclass
 class DemoScore:
     """Mean over a demo's states of a classifier of rollout success, from the pool's own policy."""

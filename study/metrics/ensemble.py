@@ -31,14 +31,10 @@ from study.metrics.base import Metric, require, require_int
 from study.metrics.entropy import Entropy
 from study.metrics.iforest import IForest
 from study.metrics.length import Length
+from study.metrics.registry import register_metric
 from study.metrics.smoothness import Smoothness
 
-MEMBERS: dict[str, type] = {
-    "smoothness": Smoothness,
-    "entropy": Entropy,
-    "length": Length,
-    "iforest": IForest,
-}
+MEMBERS: dict[str, type] = {cls.name: cls for cls in (Smoothness, Entropy, Length, IForest)}
 COMBINES = ("rank_mean", "zscore_mean", "weighted_raw")
 
 
@@ -55,6 +51,7 @@ def rank_normalise(scores: np.ndarray) -> np.ndarray:
     return (rankdata(scores) - 1.0) / (len(scores) - 1.0)
 
 
+@register_metric(order=5, paper=True)
 @dataclass
 class Ensemble:
     """The members' scores combined (`combine`: rank mean, z-score mean or raw weighted sum)."""

@@ -28,8 +28,10 @@ import numpy as np
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_columns
+from study.metrics.registry import register_metric
 
 
+@register_metric(order=2, paper=True)
 @dataclass
 class Entropy:
     """Mean over action columns of the per-column std over time; sign +1: more spread scores higher."""

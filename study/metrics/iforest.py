@@ -29,10 +29,12 @@ from sklearn.preprocessing import StandardScaler
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_int
+from study.metrics.registry import register_metric
 
 FEATURES = {"action_summary": features.action_summary, "abs_action_summary": features.abs_action_summary}
 
 
+@register_metric(order=4, paper=True)
 @dataclass
 class IForest:
     """`IsolationForest.score_samples` of each demo's action summary, fitted on the pool itself."""

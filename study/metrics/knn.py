@@ -38,6 +38,7 @@ from sklearn.preprocessing import StandardScaler
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_int
+from study.metrics.registry import register_metric
 
 
 def trajectory_features(views: Sequence[DemoView], n_points: int) -> np.ndarray:
@@ -70,6 +71,7 @@ def mean_neighbour_distance(x: np.ndarray, k: int, reference: np.ndarray | None 
     return distance[~own].reshape(n, k).mean(axis=1)
 
 
+@register_metric(order=6, paper=True)
 @dataclass
 class KNN:
     """Minus the mean distance to the k nearest demos in standardised trajectory-feature space."""

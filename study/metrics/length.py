@@ -20,10 +20,12 @@ import numpy as np
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_columns
+from study.metrics.registry import register_metric
 
 KINDS = ("steps", "action_path")
 
 
+@register_metric(order=3, paper=True)
 @dataclass
 class Length:
     """Score = T (`kind=steps`) or minus the action-space path length (`kind=action_path`)."""

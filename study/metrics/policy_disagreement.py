@@ -33,6 +33,7 @@ import numpy as np
 from study.data.demos import DemoView
 from study.metrics import learned
 from study.metrics.base import MetricError, require, require_int
+from study.metrics.registry import register_metric
 
 
 def bootstrap_rows(group: np.ndarray, owner: np.ndarray, members: int, seed: int) -> list[np.ndarray]:
@@ -48,6 +49,7 @@ def bootstrap_rows(group: np.ndarray, owner: np.ndarray, members: int, seed: int
     return out
 
 
+@register_metric(order=9)
 @dataclass
 class PolicyDisagreement:
     """Mean per-step compatibility of a demo with a bootstrap ensemble of BC models."""

@@ -35,6 +35,7 @@ import numpy as np
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_columns, require_int
+from study.metrics.registry import register_metric
 
 SIGNALS = ("ee_speed", "action_norm")
 
@@ -74,6 +75,7 @@ def _sparc_rows(block: np.ndarray, rate_hz: float, fc: float, amp_th: float) -> 
     return -(segments * inside).sum(axis=1)
 
 
+@register_metric(order=1, paper=True)
 @dataclass
 class Smoothness:
     """SPARC of a speed profile (`signal`: end-effector speed or action norm); higher = smoother."""

@@ -5,7 +5,7 @@ print is computed by these modules from a sweep's saved outputs, or read from
 `study.report.reference`. Nothing here simulates or trains.
 """
 
-from study.data.defects import PAPER_REGIMES as DEFECTS
+from study.data.defects import PAPER_REGIMES
 from study.metrics import (
     CONDITIONS,
     DETECTORS,
@@ -102,7 +102,7 @@ __all__ = [
     "COMPARABLE_AUROC",
     "CONDITIONS",
     "Claim",
-    "DEFECTS",
+    "PAPER_REGIMES",
     "DETECTORS",
     "DIFFERENT_SHARE",
     "EXACT_TOL",
