@@ -37,15 +37,16 @@ export:
   robomimic: copy               # mask/<filter_key> goes into a copy (curated.hdf5) | in_place | off
   filter_key: audit_{metric}    # {metric}: the metric's name, so metric=all writes one mask per metric
   # One curated copy per audited file, beside the metric folders: every audit of the file adds its masks.
-  copy_to: ${project_path:${paths.outputs}}/audit/${dataset_name:${oc.select:dataset.path,""},${dataset.name}}/curated.hdf5
+  copy_to: ${curated_copy:${paths.outputs},${dataset_name:${oc.select:dataset.path,""},${dataset.name}}}
 
 hydra:
   output_subdir: null           # no .hydra folder: config.yaml is written beside the results, once they exist
+  # <outputs>/audit/<dataset>/<metric>/: the folders are study.pipeline.layout's (audit_dir, ...)
   run:
-    dir: ${project_path:${paths.outputs}}/audit/${dataset_name:${oc.select:dataset.path,""},${dataset.name}}/${metric.name}
+    dir: ${audit_dir:${paths.outputs},${dataset_name:${oc.select:dataset.path,""},${dataset.name}},${metric.name}}
   sweep:
-    dir: ${project_path:${paths.outputs}}/audit/${dataset_name:${oc.select:dataset.path,""},${dataset.name}}
-    subdir: ${metric.name}
+    dir: ${audit_dataset_dir:${paths.outputs},${dataset_name:${oc.select:dataset.path,""},${dataset.name}}}
+    subdir: ${metric.name}   # the metric's folder in the dataset's: layout.audit_dir (a test holds them equal)
   job:
     chdir: false
   callbacks:

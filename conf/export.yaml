@@ -25,6 +25,6 @@ export:
 hydra:
   output_subdir: null
   run:
-    dir: ${project_path:${paths.outputs}}/export/${regime.name}-seed${seed}-n${scale.pool_size}
+    dir: ${export_dir:${paths.outputs},${regime.name},${seed},${scale.pool_size}}   # layout.export_dir
   job:
     chdir: false

@@ -8,7 +8,7 @@ typed objects, before any work starts.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,12 +22,10 @@ from study.learn.curation import CurationConfig
 from study.learn.policy import PolicyConfig
 from study.pipeline import layout
 from study.pipeline.reading import ReadingConfig
+from study.pipeline.searchpath import PROJECT_ROOT
 from study.pipeline.variant import choices_of, differences, variant_name
 from study.recording.stream import RerunConfig
 from study.sim.env import SimConfig
-
-PROJECT_ROOT = Path(__file__).resolve().parents[2]
-
 
 FULL, DETECT = "full", "detect"  # a job's stages: all of it, or stop after scoring
 STAGES = (FULL, DETECT)
@@ -81,18 +79,35 @@ def register() -> None:
     """The schema and the resolvers: what composing needs, also through the compose API."""
     store = ConfigStore.instance()
     store.store(name="study_schema", node=StudyConfig)
-    if not OmegaConf.has_resolver("project_path"):
-        OmegaConf.register_new_resolver("project_path", project_path)
-    if not OmegaConf.has_resolver("job_subdir"):
-        OmegaConf.register_new_resolver("job_subdir", job_subdir)
-    if not OmegaConf.has_resolver("reciprocal"):  # a sample rate from a period: rate_hz = 1 / sim.dt
-        OmegaConf.register_new_resolver("reciprocal", lambda x: 1.0 / float(x))
+    resolvers = {
+        "project_path": project_path,
+        "job_subdir": job_subdir,
+        "reciprocal": lambda x: 1.0 / float(x),  # a sample rate from a period: rate_hz = 1 / sim.dt
+        # The folders of `python -m study.audit` and `python -m study.export`: the layout's.
+        "audit_dataset_dir": _under_outputs(layout.audit_dataset_dir),
+        "audit_dir": _under_outputs(layout.audit_dir),
+        "curated_copy": _under_outputs(layout.curated_copy),
+        "export_dir": _under_outputs(_export_dir),
+    }
+    for name, resolver in resolvers.items():
+        if not OmegaConf.has_resolver(name):
+            OmegaConf.register_new_resolver(name, resolver)
 
 
 def project_path(path: str) -> str:
     """Absolute path; a relative one is taken from the project root."""
     p = Path(path).expanduser()
     return str(p if p.is_absolute() else PROJECT_ROOT / p)
+
+
+def _under_outputs(folder: Callable[..., Path]) -> Callable[..., str]:
+    """A resolver for a layout folder: `${name:${paths.outputs},<its other arguments>}`."""
+    return lambda outputs, *parts: str(folder(Path(project_path(outputs)), *parts))
+
+
+def _export_dir(outputs: Path, regime: str, seed: int, pool_size: int) -> Path:
+    """The export's folder of one pool (the pool of a study job with the same choices)."""
+    return layout.export_dir(outputs, layout.pool_name(regime, int(seed), int(pool_size)))
 
 
 def outputs_dir(cfg: DictConfig) -> Path:

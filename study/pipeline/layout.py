@@ -101,8 +101,17 @@ CURATED = "curated.hdf5"
 RANK_CORRELATIONS = "correlations.csv"
 
 
+def audit_dataset_dir(outputs: Path, dataset: str) -> Path:
+    """Every audit of one dataset: a folder per metric, its sweep's multirun.yaml, the curated copy."""
+    return Path(outputs) / AUDIT / dataset
+
+
 def audit_dir(outputs: Path, dataset: str, metric: str) -> Path:
-    return Path(outputs) / AUDIT / dataset / metric
+    return audit_dataset_dir(outputs, dataset) / metric
+
+
+def curated_copy(outputs: Path, dataset: str) -> Path:
+    return audit_dataset_dir(outputs, dataset) / CURATED
 
 
 def pool_name(regime: str, seed: int, pool_size: int) -> str:

@@ -5,6 +5,9 @@ the study's `conf/`, then each `hydra.searchpath` entry a user adds (`pkg://own_
 `file:///path/to/conf`). Code that re-reads an option's YAML (the variant baseline,
 `study.pipeline.variant`) looks in the same sources, in the same order, so an option from a
 user's package is found there as it was by Hydra.
+
+The project root and its `conf/` are defined here and nowhere else (relative output paths are
+taken from the same root, `study.pipeline.config.project_path`).
 """
 
 from __future__ import annotations
@@ -14,7 +17,8 @@ from pathlib import Path
 
 from hydra.core.hydra_config import HydraConfig
 
-CONF = Path(__file__).resolve().parents[2] / "conf"
+PROJECT_ROOT = Path(__file__).resolve().parents[2]  # the checkout: conf/, notebooks/, default outputs/
+CONF = PROJECT_ROOT / "conf"
 
 
 def _package_dirs(package: str) -> list[Path]:
