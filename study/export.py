@@ -25,8 +25,9 @@ from study.data.defects import make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
-from study.pipeline.config import PROJECT_ROOT, StudyConfig, outputs_dir, register
+from study.pipeline.config import StudyConfig, outputs_dir, register
 from study.pipeline.layout import pool_name
+from study.pipeline.searchpath import CONF
 
 log = logging.getLogger("study.export")
 
@@ -55,7 +56,7 @@ register()
 ConfigStore.instance().store(name="export_schema", node=ExportAppConfig)
 
 
-@hydra.main(version_base="1.3", config_path=str(PROJECT_ROOT / "conf"), config_name="export")
+@hydra.main(version_base="1.3", config_path=str(CONF), config_name="export")
 def main(cfg: DictConfig) -> None:
     """Export the pool; a rejected config is one message, exit status 1, and no output folder."""
     out_dir = Path(HydraConfig.get().runtime.output_dir)

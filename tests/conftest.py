@@ -1,11 +1,16 @@
-"""Shared fixtures: small datasets built once per test session."""
+"""Shared fixtures: small datasets built once per test session, and `compose`, the one way tests
+compose a config (the study's `conf/` through Hydra's compose API, as the CLIs do)."""
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 import pytest
 import torch
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir
+from omegaconf import DictConfig
 
 os.environ.setdefault("RERUN_ANALYTICS", "0")
 
@@ -14,12 +19,33 @@ os.environ.setdefault("RERUN_ANALYTICS", "0")
 # training step many times slower, not faster.
 torch.set_num_threads(1)
 
+from study.audit.config import register as register_audit  # noqa: E402
 from study.data.defects import DefectParams, RegimeConfig, make_dataset  # noqa: E402
 from study.data.demos import Dataset  # noqa: E402
+from study.pipeline.config import register as register_study  # noqa: E402
+from study.pipeline.searchpath import CONF  # noqa: E402
 from study.sim.env import SimConfig  # noqa: E402
 
 SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
 STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)
+
+
+# What each top config needs in Hydra's ConfigStore (its schema, group options) and OmegaConf's resolvers.
+REGISTER = {"config": register_study, "audit": register_audit}
+
+
+def compose_config(*overrides: str, config_name: str = "config", hydra: bool = False) -> DictConfig:
+    """`conf/<config_name>.yaml` with `overrides`, as `python -m study.run` (or study.audit) composes it;
+    `hydra=True` keeps the `hydra` node (run and sweep dirs, launcher, sweeper params)."""
+    REGISTER[config_name]()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return hydra_compose(config_name, overrides=list(overrides), return_hydra_config=hydra)
+
+
+@pytest.fixture(scope="session")
+def compose() -> Callable[..., DictConfig]:
+    """`compose(*overrides, config_name="config", hydra=False)`: see `compose_config`."""
+    return compose_config
 
 
 @pytest.fixture(scope="session")

@@ -19,18 +19,16 @@ import h5py
 import numpy as np
 import pandas as pd
 import pytest
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from study.audit.app import build_metric
-from study.audit.config import DatasetConfig, ExportConfig, LabelsConfig, register
+from study.audit.config import DatasetConfig, ExportConfig, LabelsConfig
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.audit.labels import read_labels
 from study.bench.audit import bench as bench_audit
 from study.data.defects import make_dataset
 from study.data.formats import DatasetError, Episodes, filter_keys
-from study.metrics import PAPER_DETECTORS
-from study.metrics import metric_named
+from study.metrics import PAPER_DETECTORS, metric_named
 from study.metrics.detection import auroc
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.job import score_pool
@@ -53,7 +51,6 @@ from tests.test_formats import _robomimic_like, corrupted
 from tests.test_formats import small as small  # noqa: F401  (the fixture, for the bad-input runs)
 from tests.test_recording import column, read
 
-CONF = PROJECT_ROOT / "conf"
 ENV = os.environ | {"RERUN_ANALYTICS": "0", "PYTHONPATH": str(PROJECT_ROOT), "HYDRA_FULL_ERROR": "0"}
 SEED, POOL = 5, pool_name("subtle", 5, 40)  # the smoke scale's 40-demo pool
 
@@ -81,19 +78,15 @@ def exported(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="module")
-def study_scores() -> dict[str, pd.Series]:
+def study_scores(compose) -> dict[str, pd.Series]:
     """The study's own scores of the same pool: scores.csv of `study.run ... metric=<m>`, by demo id."""
-    register()
     out = {}
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        for name in PAPER_DETECTORS:
-            cfg = compose(
-                "config", overrides=["regime=subtle", "scale=smoke", f"seed={SEED}", f"metric={name}"]
-            )
-            spec = build_spec(cfg, Path("unused"))
-            pool = make_dataset(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed)
-            out[name] = pd.Series(score_pool(spec, pool), index=pool.ids)
-            out["is_clean"] = pd.Series(pool.labels.is_clean(pool.ids), index=pool.ids)
+    for name in PAPER_DETECTORS:
+        cfg = compose("regime=subtle", "scale=smoke", f"seed={SEED}", f"metric={name}")
+        spec = build_spec(cfg, Path("unused"))
+        pool = make_dataset(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed)
+        out[name] = pd.Series(score_pool(spec, pool), index=pool.ids)
+        out["is_clean"] = pd.Series(pool.labels.is_clean(pool.ids), index=pool.ids)
     return out
 
 
@@ -336,14 +329,8 @@ def test_recording_colours_episodes_by_score_in_the_study_layout(tmp_path: Path)
 
 
 @pytest.fixture(scope="module")
-def compose_audit():
-    register()
-
-    def _compose(*overrides: str):
-        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-            return compose("audit", overrides=list(overrides), return_hydra_config=True)
-
-    return _compose
+def compose_audit(compose):
+    return lambda *overrides: compose(*overrides, config_name="audit", hydra=True)
 
 
 @pytest.mark.parametrize("metric", PAPER_DETECTORS)

@@ -22,14 +22,13 @@ import h5py
 import numpy as np
 import pandas as pd
 import pytest
-from hydra import compose, initialize_config_dir
 from hydra.core.utils import JobReturn, JobStatus
 from omegaconf import OmegaConf
 
 from study.atomic import atomic_path
 from study.audit import columns
 from study.audit.app import build_members
-from study.audit.config import OFFLINE_METRICS, DatasetConfig, ExportConfig, LabelsConfig, register
+from study.audit.config import OFFLINE_METRICS, DatasetConfig, ExportConfig, LabelsConfig
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.audit.labels import read_labels
 from study.audit.sweep import AuditSweep
@@ -37,7 +36,6 @@ from study.checks import ConfigError
 from study.data.formats import DatasetError, Episodes, filter_keys, read_episodes
 from study.export import PoolExportConfig
 from study.metrics import metric_named
-from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.layout import AUDIT_RESULT, CURATED, KEEP_LIST, RANK_CORRELATIONS, RECORDING, SCORES
 from study.recording import RerunConfig
 from tests.test_audit import cli
@@ -143,13 +141,11 @@ def test_the_audit_mask_keeps_robomimics_validation_split(robosuite: dict[str, P
 
 
 def test_metric_all_scores_every_offline_metric_into_one_table(
-    robosuite: dict[str, Path], tmp_path: Path
+    compose, robosuite: dict[str, Path], tmp_path: Path
 ) -> None:
     path = _copy(robosuite, "lift", tmp_path)
-    register()
     cheap = ["metric.members.bc_loss.folds=3", "metric.members.bc_loss.epochs=2"]
-    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
-        cfg = compose("audit", overrides=["metric=all", f"dataset.path={path}", "dataset.fps=20", *cheap])
+    cfg = compose("metric=all", f"dataset.path={path}", "dataset.fps=20", *cheap, config_name="audit")
     dataset = DatasetConfig(format="robomimic", path=str(path), state="states", fps=20.0, keep_fraction=0.6)
     episodes = load_dataset(dataset)
     spec = AuditSpec(

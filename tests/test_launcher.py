@@ -10,12 +10,10 @@ import pandas as pd
 import pytest
 import torch
 import yaml
-from hydra import compose, initialize_config_dir
 
 from hydra_plugins.study_batched_launcher.launcher import balanced_groups
-from study.pipeline.config import register
 
-from .test_run import CONF, ONE_FAILING_JOB, cli, job_dir
+from .test_run import ONE_FAILING_JOB, cli, job_dir
 
 TIMINGS = {"score_seconds", "train_seconds", "eval_seconds", "record_seconds", "total_seconds"}
 EXECUTION = TIMINGS | {"train_samples_per_second", "train_group_size", "path"}
@@ -34,17 +32,15 @@ def test_groups_are_balanced_and_never_mix_learners() -> None:
     assert balanced_groups(["a"] * 4, 2, 1, order=pools) == [[0, 2], [1, 3]]
 
 
-def test_a_sweep_runs_seed_by_seed_with_each_pools_jobs_side_by_side() -> None:
+def test_a_sweep_runs_seed_by_seed_with_each_pools_jobs_side_by_side(compose) -> None:
     from hydra_plugins.study_batched_launcher.launcher import run_order
 
-    register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        configs = [
-            compose("config", overrides=[f"seed={seed}", f"regime={regime}", f"metric={metric}"])
-            for regime in ("subtle", "structural")
-            for metric in ("none", "oracle")
-            for seed in (10, 2)  # sweep order: seed innermost, as conf/experiment/paper.yaml
-        ]
+    configs = [
+        compose(f"seed={seed}", f"regime={regime}", f"metric={metric}")
+        for regime in ("subtle", "structural")
+        for metric in ("none", "oracle")
+        for seed in (10, 2)  # sweep order: seed innermost, as conf/experiment/paper.yaml
+    ]
     order = [run_order(c) for c in configs]
     groups = balanced_groups(["a"] * len(configs), 4, 1, order=order)
     seeds = [[configs[i].seed for i in g] for g in groups]
@@ -56,10 +52,8 @@ def test_a_sweep_runs_seed_by_seed_with_each_pools_jobs_side_by_side() -> None:
     )
 
 
-def test_the_paper_experiment_selects_the_batched_launcher() -> None:
-    register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=["+experiment=paper"], return_hydra_config=True)
+def test_the_paper_experiment_selects_the_batched_launcher(compose) -> None:
+    cfg = compose("+experiment=paper", hydra=True)
     assert cfg.hydra.launcher._target_.endswith("BatchedLauncher")
     assert cfg.hydra.launcher.n_jobs == 2 and cfg.hydra.launcher.group_size == 9
 

@@ -7,23 +7,18 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from hydra import compose, initialize_config_dir
 
 from study.pipeline import layout
-from study.pipeline.config import PROJECT_ROOT, register
 from study.pipeline.result import JobResult
 from study.pipeline.run import build_spec
+from tests.conftest import compose_config
 from tests.test_run import cli
-
-CONF = PROJECT_ROOT / "conf"
 
 
 def job_folder(*overrides: str) -> str:
     """The folder Hydra would run a job in, relative to paths.outputs."""
-    register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=list(overrides), return_hydra_config=True)
-        return str(Path(cfg.hydra.run.dir).relative_to(Path(cfg.paths.outputs)))
+    cfg = compose_config(*overrides, hydra=True)
+    return str(Path(cfg.hydra.run.dir).relative_to(Path(cfg.paths.outputs)))
 
 
 def test_a_default_job_folder_is_readable() -> None:
@@ -61,10 +56,10 @@ def test_smoke_and_paper_scale_never_share_a_folder() -> None:
 
 
 @pytest.mark.parametrize(("scale", "demos", "rollouts"), [("paper", 400, 50), ("smoke", 40, 6)])
-def test_each_scale_sets_its_recording_caps(scale: str, demos: int, rollouts: int, tmp_path: Path) -> None:
-    register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        spec = build_spec(compose("config", overrides=[f"scale={scale}"]), tmp_path)
+def test_each_scale_sets_its_recording_caps(
+    compose, scale: str, demos: int, rollouts: int, tmp_path: Path
+) -> None:
+    spec = build_spec(compose(f"scale={scale}"), tmp_path)
     assert (spec.rerun.max_demos, spec.rerun.max_rollouts) == (demos, rollouts)
 
 

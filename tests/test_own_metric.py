@@ -16,13 +16,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from hydra import compose, initialize_config_dir
 
 from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
 from study.metrics.interface import RULES, InterfaceError, check_behaviour, check_declaration
 from study.pipeline import layout
-from study.pipeline.config import PROJECT_ROOT, register
+from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.job import load_pool
 from study.pipeline.run import build_spec
 from study.report import scorecard
@@ -75,10 +74,8 @@ def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return outputs
 
 
-def test_the_example_yaml_composes_through_the_searchpath() -> None:
-    register()
-    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
-        cfg = compose("config", overrides=["metric=jerk", "sim.dt=0.1", SEARCHPATH])
+def test_the_example_yaml_composes_through_the_searchpath(compose) -> None:
+    cfg = compose("metric=jerk", "sim.dt=0.1", SEARCHPATH)
     assert cfg.metric._target_ == "own_metric.jerk.Jerk" and cfg.metric.name == "jerk"
     assert cfg.metric.rate_hz == pytest.approx(10.0)  # follows the simulator's control period
     assert "k" not in cfg.metric  # none of kNN's parameters leak into a user's metric
@@ -96,13 +93,9 @@ def test_the_example_runs_with_its_own_folder_and_results_row(sweep: Path) -> No
         assert "_target_: own_metric.jerk.Jerk" in (folder / layout.CONFIG).read_text()
 
 
-def test_the_jobs_scores_are_the_example_metric_on_the_pool(sweep: Path) -> None:
+def test_the_jobs_scores_are_the_example_metric_on_the_pool(compose, sweep: Path) -> None:
     """scores.csv is Jerk.score of the job's own pool, demo by demo (rebuilt from the cache key)."""
-    register()
-    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
-        cfg = compose(
-            "config", overrides=["regime=subtle", "scale=smoke", "seed=0", f"paths.outputs={sweep}"]
-        )
+    cfg = compose("regime=subtle", "scale=smoke", "seed=0", f"paths.outputs={sweep}")
     spec = build_spec(cfg, Path("unused"))  # the pool does not depend on the metric
     pool = load_pool(spec)
     saved = pd.read_csv(layout.job_dir(sweep, "smoke", "subtle", "jerk", 0) / layout.SCORES)

@@ -8,21 +8,17 @@ import sys
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from study import provenance
 from study.learn import precision
-from study.pipeline.config import register
 from study.pipeline.run import job_code, job_hash
 
-from .test_run import CONF
 
-
-def composed(*overrides: str):
-    register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return compose("config", overrides=["scale=smoke", *overrides])
+@pytest.fixture
+def composed(compose):
+    """A smoke-scale job's config."""
+    return lambda *overrides: compose("scale=smoke", *overrides)
 
 
 @pytest.fixture
@@ -33,7 +29,7 @@ def fresh_digests():
     provenance.code_digest.cache_clear()
 
 
-def test_the_hash_of_a_knn_job_follows_the_knn_module(monkeypatch, fresh_digests) -> None:
+def test_the_hash_of_a_knn_job_follows_the_knn_module(monkeypatch, fresh_digests, composed) -> None:
     cfg = composed("metric=knn")
     assert "study.metrics.knn" in job_code(OmegaConf.to_container(cfg, resolve=True))
     before = job_hash(cfg)
@@ -49,7 +45,7 @@ def test_the_hash_of_a_knn_job_follows_the_knn_module(monkeypatch, fresh_digests
 
 
 def test_a_job_hash_follows_a_target_module_outside_the_package(
-    tmp_path: Path, monkeypatch, fresh_digests
+    tmp_path: Path, monkeypatch, fresh_digests, composed
 ) -> None:
     module = tmp_path / "my_scorer.py"
     module.write_text("class Scorer:\n    scale = 1.0\n")
@@ -64,12 +60,12 @@ def test_a_job_hash_follows_a_target_module_outside_the_package(
     monkeypatch.delitem(sys.modules, "my_scorer")
 
 
-def test_a_target_that_does_not_import_is_named(fresh_digests) -> None:
+def test_a_target_that_does_not_import_is_named(fresh_digests, composed) -> None:
     with pytest.raises(ImportError, match="no_such_module.Scorer"):
         job_hash(composed("metric=length", "metric._target_=no_such_module.Scorer"))
 
 
-def test_the_hash_keeps_the_precision_auto_resolves_to(monkeypatch) -> None:
+def test_the_hash_keeps_the_precision_auto_resolves_to(monkeypatch, composed) -> None:
     cfg = composed("policy.precision=auto")
     monkeypatch.setattr(precision, "has_amx_bf16", lambda: True)
     on_amx = job_hash(cfg)

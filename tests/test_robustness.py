@@ -93,9 +93,9 @@ def test_a_detect_stage_job_scores_and_stops(tmp_path) -> None:
 
 
 def test_the_severity_sweep_composes_five_levels_of_each_injector() -> None:
-    from study.pipeline.config import PROJECT_ROOT
+    from study.pipeline.searchpath import CONF
 
-    levels = sorted(p.stem for p in (PROJECT_ROOT / "conf" / "severity").glob("*.yaml"))
+    levels = sorted(p.stem for p in (CONF / "severity").glob("*.yaml"))
     assert len(levels) == 25
     assert {name.rsplit("_", 1)[0] for name in levels} == set(robustness.INJECTORS)
 
@@ -230,33 +230,14 @@ def test_the_oracle_is_one_curve_per_rate_read_beside_every_injector() -> None:
     assert ((missing["regime"] == robustness.ORACLE_POOL) & (missing["contamination"] == 0.1)).sum() == 10
 
 
-def test_the_clean_demos_of_a_pool_are_the_same_whichever_injector_spoils_it(tmp_path) -> None:
+def test_the_clean_demos_of_a_pool_are_the_same_whichever_injector_spoils_it(compose, tmp_path) -> None:
     """Why the oracle's curve is run once per rate: its training set is the same for every regime."""
-    from hydra import compose, initialize_config_dir
-
-    from study.pipeline.config import register
     from study.pipeline.job import prepare_job
     from study.pipeline.run import build_spec
-    from tests.test_run import CONF
 
-    register()
     regimes = [*robustness.DOSE_REGIMES, robustness.ORACLE_POOL]
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        configs = [
-            compose(
-                "config",
-                [
-                    f"regime={r}",
-                    "regime.contamination=0.3",
-                    "metric=oracle",
-                    "scale=smoke",
-                    "stage=detect",
-                    f"paths.outputs={tmp_path}",
-                    "seed=4",
-                ],
-            )
-            for r in regimes
-        ]
+    common = ["regime.contamination=0.3", "metric=oracle", "scale=smoke", "stage=detect", "seed=4"]
+    configs = [compose(f"regime={r}", *common, f"paths.outputs={tmp_path}") for r in regimes]
     trained = []
     for regime, cfg in zip(regimes, configs, strict=True):
         job = prepare_job(build_spec(cfg, tmp_path / regime))

@@ -12,15 +12,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from study.metrics import CONDITIONS, NO_CURATION, ORACLE
 from study.pipeline import layout
-from study.pipeline.config import PROJECT_ROOT, register
+from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.run import build_spec
 
-CONF = PROJECT_ROOT / "conf"
-METRICS = sorted(p.stem for p in (CONF / "metric").glob("*.yaml"))
 ENV = os.environ | {"RERUN_ANALYTICS": "0", "HYDRA_FULL_ERROR": "0"}
 
 
@@ -39,31 +37,13 @@ def job_dir(outputs: Path, regime: str, metric: str, seed: int = 42, variant: st
     return layout.job_dir(outputs, "smoke", regime, metric, seed, variant)
 
 
-@pytest.fixture(scope="module")
-def compose_cfg():
-    register()
-
-    def _compose(*overrides: str):
-        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-            return compose("config", overrides=list(overrides))
-
-    return _compose
-
-
-def test_the_nine_conditions_and_the_policy_aware_metrics_exist() -> None:
-    paper = ["smoothness", "entropy", "length", "iforest", "ensemble", "knn", "alignment", "oracle", "none"]
-    assert METRICS == sorted([*paper, "bc_loss", "policy_disagreement", "deminf", "demo_score"])
-
-
-@pytest.mark.parametrize("metric", METRICS)
+@pytest.mark.parametrize("metric", CONDITIONS)
 @pytest.mark.parametrize("regime", ["subtle", "structural"])
-def test_every_metric_and_regime_composes_into_a_typed_job(
-    compose_cfg, tmp_path: Path, regime: str, metric: str
-):
-    cfg = compose_cfg(f"regime={regime}", f"metric={metric}", "scale=smoke")
+def test_every_metric_and_regime_composes_into_a_typed_job(compose, tmp_path: Path, regime: str, metric: str):
+    cfg = compose(f"regime={regime}", f"metric={metric}", "scale=smoke")
     spec = build_spec(cfg, tmp_path)
     assert spec.regime.name == regime and spec.metric_name == metric
-    assert (spec.metric is None) == (metric in ("oracle", "none"))
+    assert (spec.metric is None) == (metric in (ORACLE, NO_CURATION))
     assert spec.scale.name == "smoke" and spec.policy.steps == 60
 
 
@@ -78,32 +58,32 @@ def test_every_metric_and_regime_composes_into_a_typed_job(
         "+experiment=policy_aware",
     ],
 )
-def test_other_groups_compose(compose_cfg, tmp_path: Path, group: str) -> None:
-    spec = build_spec(compose_cfg(group), tmp_path)
+def test_other_groups_compose(compose, tmp_path: Path, group: str) -> None:
+    spec = build_spec(compose(group), tmp_path)
     assert spec.seed == 42
     if group == "scale=paper":
         assert (spec.scale.pool_size, spec.scale.n_train, spec.scale.n_rollouts) == (400, 150, 50)
 
 
-def test_config_hash_ignores_paths_but_not_numbers(compose_cfg, tmp_path: Path) -> None:
-    a = build_spec(compose_cfg("paths.outputs=/a", "rerun=off"), tmp_path).config_hash
-    b = build_spec(compose_cfg("paths.outputs=/b"), tmp_path).config_hash
-    c = build_spec(compose_cfg("sim.obs_noise=0.02"), tmp_path).config_hash
+def test_config_hash_ignores_paths_but_not_numbers(compose, tmp_path: Path) -> None:
+    a = build_spec(compose("paths.outputs=/a", "rerun=off"), tmp_path).config_hash
+    b = build_spec(compose("paths.outputs=/b"), tmp_path).config_hash
+    c = build_spec(compose("sim.obs_noise=0.02"), tmp_path).config_hash
     assert a == b != c
 
 
-def test_typos_and_wrong_types_fail_at_compose_time(compose_cfg) -> None:
+def test_typos_and_wrong_types_fail_at_compose_time(compose) -> None:
     with pytest.raises(Exception, match="horizn"):
-        compose_cfg("sim.horizn=5")
+        compose("sim.horizn=5")
     with pytest.raises(Exception, match="seed"):
-        compose_cfg("seed=abc")
+        compose("seed=abc")
 
 
-def test_out_of_range_values_fail_before_any_work(compose_cfg, tmp_path: Path) -> None:
+def test_out_of_range_values_fail_before_any_work(compose, tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="regime.contamination"):
-        build_spec(compose_cfg("regime.contamination=1.5"), tmp_path)
+        build_spec(compose("regime.contamination=1.5"), tmp_path)
     with pytest.raises(ValueError, match="sim.horizon"):
-        build_spec(compose_cfg("sim.horizon=0"), tmp_path)
+        build_spec(compose("sim.horizon=0"), tmp_path)
 
 
 @pytest.fixture(scope="module")

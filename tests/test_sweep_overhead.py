@@ -6,25 +6,24 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
-from hydra import compose, initialize_config_dir
 
 from hydra_plugins.study_batched_launcher import sweeper as sweeper_module
 from hydra_plugins.study_batched_launcher.launcher import BatchedLauncher, job_groups
 from study.pipeline import job, variant
-from study.pipeline.config import StudyConfig, register
+from study.pipeline.config import StudyConfig
 from study.pipeline.run import build_spec
 
-from .test_run import CONF
+
+@pytest.fixture
+def composed(compose):
+    """A smoke-scale job's config (`hydra=True`: with the `hydra` node)."""
+    return lambda *overrides, hydra=False: compose("scale=smoke", *overrides, hydra=hydra)
 
 
-def composed(*overrides: str, hydra: bool = False):
-    return composed_all([list(overrides)], hydra=hydra)[0]
-
-
-def composed_all(jobs: list[list[str]], hydra: bool = False) -> list:
-    register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return [compose("config", ["scale=smoke", *o], return_hydra_config=hydra) for o in jobs]
+@pytest.fixture
+def composed_all(composed):
+    """The configs of several smoke-scale jobs."""
+    return lambda jobs: [composed(*overrides) for overrides in jobs]
 
 
 class CountingLoader:
@@ -35,26 +34,26 @@ class CountingLoader:
         self.calls += 1
 
 
-def _sweeper(launcher: object):
-    config = composed()  # Hydra's plugin scan re-runs the plugin modules: take the class after it
+def _sweeper(launcher: object, config):
+    # `config` is composed first: Hydra's plugin scan re-runs the plugin modules, so take the class after it
     sweeper, loader = sweeper_module.StudySweeper(max_batch_size=None), CountingLoader()
     sweeper.hydra_context = SimpleNamespace(config_loader=loader)
     sweeper.config, sweeper.launcher = config, launcher
     return sweeper, loader
 
 
-def test_the_sweeper_leaves_composing_to_the_batched_launcher() -> None:
+def test_the_sweeper_leaves_composing_to_the_batched_launcher(composed) -> None:
     assert composed(hydra=True).hydra.sweeper._target_.endswith("StudySweeper")
     batch = [["metric=knn"], ["metric=none"]]
-    batched, composes = _sweeper(BatchedLauncher())
+    batched, composes = _sweeper(BatchedLauncher(), composed())
     batched.validate_batch_is_legal(batch)
     assert composes.calls == 0  # the launcher composes every job of the batch before it runs any
-    other, validates = _sweeper(SimpleNamespace())  # joblib, submitit: they compose in their jobs
+    other, validates = _sweeper(SimpleNamespace(), composed())  # joblib, submitit: they compose in their jobs
     other.validate_batch_is_legal(batch)
     assert validates.calls == 2
 
 
-def test_the_variant_baseline_is_composed_once_per_choices(monkeypatch) -> None:
+def test_the_variant_baseline_is_composed_once_per_choices(monkeypatch, composed, composed_all) -> None:
     variant._composed.cache_clear()
     variant._baseline.cache_clear()
     calls = []
@@ -70,7 +69,7 @@ def test_the_variant_baseline_is_composed_once_per_choices(monkeypatch) -> None:
     }
 
 
-def test_detect_jobs_are_grouped_by_pool_and_trained_jobs_by_learner() -> None:
+def test_detect_jobs_are_grouped_by_pool_and_trained_jobs_by_learner(composed_all) -> None:
     detect_jobs = [
         [f"+severity=tremor_{level}", "stage=detect", f"metric={metric}", f"seed={seed}"]
         for seed in (0, 1)
@@ -92,7 +91,9 @@ def test_detect_jobs_are_grouped_by_pool_and_trained_jobs_by_learner() -> None:
     )  # seed by seed
 
 
-def test_a_process_builds_or_loads_a_pool_once_for_its_jobs(tmp_path: Path, monkeypatch) -> None:
+def test_a_process_builds_or_loads_a_pool_once_for_its_jobs(
+    tmp_path: Path, monkeypatch, composed_all
+) -> None:
     calls = []
     cached = job.cached_dataset
     monkeypatch.setattr(job, "cached_dataset", lambda *a: calls.append(a[1]) or cached(*a))

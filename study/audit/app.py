@@ -24,7 +24,8 @@ from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.audit.sweep import OK
 from study.data.formats import dataset_error
 from study.metrics import METRICS, Metric
-from study.pipeline.config import PROJECT_ROOT, outputs_dir
+from study.pipeline.config import outputs_dir
+from study.pipeline.searchpath import CONF
 
 log = logging.getLogger("study.audit")
 
@@ -112,7 +113,7 @@ def audit(cfg: DictConfig, out_dir: Path) -> dict:
 
 
 # An absolute config path: the audit runs from wherever the user's data is, not only the project root.
-@hydra.main(version_base="1.3", config_path=str(PROJECT_ROOT / "conf"), config_name="audit")
+@hydra.main(version_base="1.3", config_path=str(CONF), config_name="audit")
 def main(cfg: DictConfig) -> str:
     """One audit. In a sweep a failed audit is reported and the sweep goes on (exit 1 at its end)."""
     out_dir = Path(HydraConfig.get().runtime.output_dir)

@@ -1,0 +1,101 @@
+"""The metric registry owns the metric names: the YAMLs, the sweeps and the folders agree with it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from hydra.errors import InstantiationException
+from hydra.utils import get_class
+
+from study.metrics import (
+    CONDITIONS,
+    DETECTORS,
+    FAMILIES,
+    METRICS,
+    NO_CURATION,
+    ORACLE,
+    PAPER_CONDITIONS,
+    PAPER_DETECTORS,
+    POLICY_AWARE_METRICS,
+    register_metric,
+)
+from study.metrics.registry import registered
+from study.pipeline import layout
+from study.pipeline.config import PROJECT_ROOT
+from study.pipeline.run import build_spec
+from study.pipeline.searchpath import CONF
+
+# What each sweep runs, as sets of the registry (never names typed here): a new sweep says which.
+SWEPT = {
+    "paper": PAPER_CONDITIONS,
+    "readings": PAPER_CONDITIONS,
+    "robustness": PAPER_CONDITIONS,
+    "severity": PAPER_DETECTORS,  # detection only: nothing to compare with oracle or none
+    "policy_aware": (*POLICY_AWARE_METRICS, ORACLE, NO_CURATION),
+    "dose": (NO_CURATION,),  # the oracle's curve is its own run (`make dose`)
+}
+
+
+def test_the_metric_yamls_are_the_registrys_conditions(compose) -> None:
+    """conf/metric/<name>.yaml says `name: <name>` and builds the class registered as <name>."""
+    assert sorted(p.stem for p in (CONF / "metric").glob("*.yaml")) == sorted(CONDITIONS)
+    for name in CONDITIONS:
+        metric = compose(f"metric={name}").metric
+        assert metric.name == name
+        if name in (ORACLE, NO_CURATION):
+            assert metric._target_ is None
+        else:
+            assert get_class(metric._target_) is METRICS[name]
+
+
+def test_the_registry_lists_the_papers_seven_in_its_order_then_the_policy_aware_ones() -> None:
+    assert DETECTORS[: len(PAPER_DETECTORS)] == PAPER_DETECTORS and len(PAPER_DETECTORS) == 7
+    assert DETECTORS[len(PAPER_DETECTORS) :] == tuple(POLICY_AWARE_METRICS)
+    assert [e.order for e in registered()] == sorted(e.order for e in registered())
+    assert {cls.family for cls in METRICS.values()} == set(FAMILIES)
+    assert all(cls.family != "policy-aware" for cls in map(METRICS.get, PAPER_DETECTORS))
+
+
+@pytest.mark.parametrize("experiment", sorted(p.stem for p in (CONF / "experiment").glob("*.yaml")))
+def test_every_sweep_runs_a_set_of_the_registry(compose, experiment: str) -> None:
+    """The sweeps keep their metric lists in YAML (the report reads them as plain files); each must be
+    one of the registry's sets, in its order, so a renamed or added metric cannot leave one behind."""
+    assert experiment in SWEPT, f"conf/experiment/{experiment}.yaml: say which metrics it sweeps in SWEPT"
+    params = compose(f"+experiment={experiment}", hydra=True).hydra.sweeper.params
+    assert tuple(str(params.metric).split(",")) == SWEPT[experiment]
+
+
+def test_a_study_metric_under_another_name_is_refused_when_built(compose, tmp_path: Path) -> None:
+    with pytest.raises(InstantiationException, match=r"metric\.name='knn2'.*KNN.*conf/metric/knn\.yaml"):
+        build_spec(compose("metric=knn", "metric.name=knn2", "scale=smoke"), tmp_path)
+
+
+def test_the_decorator_refuses_a_taken_name_or_place_and_an_unknown_family() -> None:
+    with pytest.raises(ValueError, match="'knn' is taken by KNN"):
+        _register("knn", 99, "state-aware")
+    with pytest.raises(ValueError, match="order=6 is taken by metric 'knn'"):
+        _register("probe", 6, "state-aware")
+    with pytest.raises(ValueError, match="family must be one of action-only"):
+        _register("probe", 99, "policy aware")
+    with pytest.raises(TypeError, match="declares its name"):
+        register_metric(order=99)(type("Nameless", (), {"family": "state-aware", "label": "x"}))
+    assert "probe" not in METRICS and len(registered()) == len(DETECTORS)  # nothing half-registered
+
+
+def _register(name: str, order: int, family: str) -> None:
+    cls = dataclass(type("Probe", (), {"__annotations__": {"name": "str"}, "name": name}))
+    cls.family, cls.label = family, "probe"
+    register_metric(order=order)(cls)
+
+
+def test_the_audit_folders_are_the_layouts(compose) -> None:
+    """(The export's folder is layout.export_dir: test_audit's `exported` finds the CLI's files there.)"""
+    audit = compose("metric=knn", "dataset.path=/data/my_pusht", config_name="audit", hydra=True)
+    outputs = PROJECT_ROOT / "outputs"
+    assert Path(audit.hydra.run.dir) == layout.audit_dir(outputs, "my_pusht", "knn")
+    assert Path(audit.hydra.sweep.dir) / audit.hydra.sweep.subdir == layout.audit_dir(
+        outputs, "my_pusht", "knn"
+    )
+    assert Path(audit.export.copy_to) == layout.curated_copy(outputs, "my_pusht")
