@@ -19,6 +19,9 @@ threads: 1   # torch and BLAS threads per job: two joblib jobs then fill two cor
 paths:
   outputs: outputs
 
+evaluation:
+  seed_offset: 1000003   # episode i draws from stream (seed, 1000003, i): apart from the demos', so none replays a demo
+
 hydra:
   # A job's folder is derived from every choice that changes its result (study/pipeline/variant.py):
   #   runs/<scale>/<regime>/<metric>/[<variant>/]seed=<seed>, so different jobs never share one.

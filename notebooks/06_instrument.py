@@ -23,7 +23,7 @@
 # * **sd (seeds)**: the sample sd of success over training seeds, in points;
 # * **sd (binomial)**: the evaluation's own noise for one seed, sqrt(p (1 - p) / episodes);
 # * **failure modes**: the share of evaluation episodes that never grasp the block, drop it during
-#   the carry, still hold it at the end, or set it down off the goal (`study.learn.outcomes`);
+#   the carry, still hold it at the end, or set it down off the goal (`study.evaluate.outcomes`);
 # * **effect**: a contaminated pool's success minus the clean success of the same seed, averaged.
 
 # %% tags=["parameters"]

@@ -44,6 +44,7 @@ def test_a_default_job_folder_is_readable() -> None:
         ("curation.keep_fraction=0.5", "curation.keep_fraction=0.5"),
         ("metric.k=3", "metric.k=3"),
         ("scale.pool_size=500", "scale.pool_size=500"),
+        ("evaluation.seed_offset=7", "evaluation.seed_offset=7"),
     ],
 )
 def test_every_result_changing_value_names_its_own_folder(override: str, variant: str) -> None:
@@ -54,6 +55,7 @@ def test_values_that_do_not_change_results_share_the_folder() -> None:
     base = job_folder("paths.outputs=/o")
     assert job_folder("paths.outputs=/o", "rerun=off", "threads=2", "+experiment=paper") == base
     assert job_folder("paths.outputs=/o", "policy.lr=3e-4") == base  # the default, typed out
+    assert job_folder("paths.outputs=/o", "evaluation.seed_offset=1000003") == base  # = EvalConfig's
 
 
 def test_smoke_and_paper_scale_never_share_a_folder() -> None:

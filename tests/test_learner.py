@@ -9,10 +9,9 @@ import torch
 
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Demo
+from study.evaluate import ChunkExecutor, EvalConfig, controller, eval_episodes, evaluate
 from study.learn.batched import train_policy
-from study.learn.control import ChunkExecutor, controller
 from study.learn.policy import PolicyConfig
-from study.learn.rollouts import eval_episodes, evaluate
 from study.learn.train import split_holdout
 from study.learn.windows import demo_windows, make_windows
 from study.sim.env import PickPlaceEnv, SimConfig
@@ -73,7 +72,7 @@ def test_temporal_ensembling_weighs_overlapping_chunks_as_act() -> None:
 def test_a_one_step_policy_executes_as_its_plain_action(demos: list[Demo]) -> None:
     trained = train_policy(demos, FAST, seed=0)
     env = PickPlaceEnv(SimConfig(gripper="rigid"))
-    episodes = eval_episodes(env, seed=1, n_episodes=6)
+    episodes = eval_episodes(env, seed=1, n_episodes=6, config=EvalConfig())
     plain = evaluate(env, trained.policy.act, *episodes)
     executed = evaluate(env, controller(trained.policy), *episodes)
     np.testing.assert_array_equal(plain.actions, executed.actions)
@@ -84,7 +83,7 @@ def test_a_chunking_history_policy_runs_batched_like_one_at_a_time(demos: list[D
     policy = train_policy(demos, config, seed=0).policy
     assert policy.predict(np.zeros((2, 3, 11))).shape == (2, 5, 7)
     env = PickPlaceEnv(SimConfig(gripper="rigid"))
-    xy, noise = eval_episodes(env, seed=2, n_episodes=4)
+    xy, noise = eval_episodes(env, seed=2, n_episodes=4, config=EvalConfig())
     batched = evaluate(env, controller(policy), xy, noise)
     for i in range(4):
         single = evaluate(env, controller(policy), xy[i : i + 1], noise[i : i + 1])

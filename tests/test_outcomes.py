@@ -8,10 +8,17 @@ import numpy as np
 import pytest
 
 from study.data.defects import DefectParams
+from study.evaluate import (
+    FAILURE_MODES,
+    SUCCESS,
+    EvalConfig,
+    eval_episodes,
+    evaluate,
+    failure_shares,
+    outcomes,
+)
 from study.learn.curation import CurationConfig
-from study.learn.outcomes import FAILURE_MODES, SUCCESS, failure_shares, outcomes
 from study.learn.policy import PolicyConfig
-from study.learn.rollouts import eval_episodes, evaluate
 from study.pipeline.config import ScaleConfig
 from study.pipeline.job import JobSpec, run_job
 from study.pipeline.result import JobResult
@@ -59,7 +66,7 @@ class ObservingExpert:
 )
 def test_each_scripted_failure_is_named(policy: ObservingExpert, expected: str) -> None:
     env = PickPlaceEnv(SIM)
-    rollouts = evaluate(env, policy, *eval_episodes(env, seed=0, n_episodes=20))
+    rollouts = evaluate(env, policy, *eval_episodes(env, seed=0, n_episodes=20, config=EvalConfig()))
     names = rollouts.outcomes()
     assert np.mean(names == expected) >= 0.95, dict(zip(*np.unique(names, return_counts=True), strict=True))
     shares = rollouts.failure_shares()
@@ -115,7 +122,8 @@ def test_a_job_writes_the_large_evaluation_under_its_own_keys(tmp_path: Path) ->
     # the protocol's episodes are the first n_rollouts of the large set, run in the same batch
     env = PickPlaceEnv(spec.sim)
     assert 12 * saved.success_rate_large >= sum(saved.rollout_success)
-    assert eval_episodes(env, 1, 4)[0] == pytest.approx(eval_episodes(env, 1, 12)[0][:4])
+    first, large = eval_episodes(env, 1, 4, EvalConfig()), eval_episodes(env, 1, 12, EvalConfig())
+    assert first[0] == pytest.approx(large[0][:4])
     row = result.row()
     assert {f"failure_{m}" for m in FAILURE_MODES} <= set(row) and "success_rate_large" in row
 

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 import torch
 
+from study.checks import ConfigError
 from study.data.defects import DefectParams, make_dataset
 from study.data.demos import Dataset
+from study.evaluate import EvalConfig, eval_episodes, evaluate
 from study.learn.batched import train_policy
 from study.learn.policy import PolicyConfig
-from study.learn.rollouts import eval_episodes, evaluate
 from study.sim.env import PickPlaceEnv, SimConfig
 
 from .conftest import STRUCTURAL
@@ -36,7 +37,7 @@ def clean_policy(pool: Dataset):
 
 def test_clean_demos_clearly_beat_early_release_demos(pool: Dataset, clean_policy) -> None:
     env = PickPlaceEnv(SimConfig())
-    episodes = eval_episodes(env, seed=1, n_episodes=50)
+    episodes = eval_episodes(env, seed=1, n_episodes=50, config=EvalConfig())
     released = train_policy(_demos(pool, False, 100), PAPER, seed=0)
     clean_rate = evaluate(env, clean_policy.policy.act, *episodes).success_rate
     release_rate = evaluate(env, released.policy.act, *episodes).success_rate
@@ -45,7 +46,7 @@ def test_clean_demos_clearly_beat_early_release_demos(pool: Dataset, clean_polic
 
 def test_same_seed_same_weights_and_success(pool: Dataset) -> None:
     env = PickPlaceEnv(SimConfig())
-    episodes = eval_episodes(env, seed=2, n_episodes=10)
+    episodes = eval_episodes(env, seed=2, n_episodes=10, config=EvalConfig())
     first, again = (train_policy(_demos(pool, True, 30), FAST, seed=0) for _ in range(2))
     for a, b in zip(first.policy.state_dict().values(), again.policy.state_dict().values(), strict=True):
         assert torch.equal(a, b)
@@ -58,7 +59,7 @@ def test_same_seed_same_weights_and_success(pool: Dataset) -> None:
 
 def test_batched_and_one_at_a_time_rollouts_agree(clean_policy) -> None:
     env = PickPlaceEnv(SimConfig())
-    xy, noise = eval_episodes(env, seed=3, n_episodes=12)
+    xy, noise = eval_episodes(env, seed=3, n_episodes=12, config=EvalConfig())
     batched = evaluate(env, clean_policy.policy.act, xy, noise)
     for i in range(12):
         single = evaluate(env, clean_policy.policy.act, xy[i : i + 1], noise[i : i + 1])
@@ -68,11 +69,20 @@ def test_batched_and_one_at_a_time_rollouts_agree(clean_policy) -> None:
 
 def test_evaluation_episodes_do_not_depend_on_batch_size() -> None:
     env = PickPlaceEnv(SimConfig())
-    xy5, noise5 = eval_episodes(env, seed=9, n_episodes=5)
-    xy50, noise50 = eval_episodes(env, seed=9, n_episodes=50)
+    xy5, noise5 = eval_episodes(env, seed=9, n_episodes=5, config=EvalConfig())
+    xy50, noise50 = eval_episodes(env, seed=9, n_episodes=50, config=EvalConfig())
     np.testing.assert_array_equal(xy5, xy50[:5])
     np.testing.assert_array_equal(noise5, noise50[:5])
-    assert not np.allclose(eval_episodes(env, seed=10, n_episodes=5)[0], xy5)
+    assert not np.allclose(eval_episodes(env, seed=10, n_episodes=5, config=EvalConfig())[0], xy5)
+
+
+def test_evaluation_episodes_come_from_the_configured_seed_range() -> None:
+    env = PickPlaceEnv(SimConfig())
+    default = eval_episodes(env, seed=9, n_episodes=5, config=EvalConfig())
+    moved = eval_episodes(env, seed=9, n_episodes=5, config=EvalConfig(seed_offset=7))
+    assert not np.allclose(moved[0], default[0]) and not np.allclose(moved[1], default[1])
+    with pytest.raises(ConfigError, match=r"evaluation\.seed_offset=-1"):
+        EvalConfig(seed_offset=-1)
 
 
 def test_normalisation_comes_from_the_training_set(pool: Dataset, clean_policy) -> None:

@@ -18,7 +18,7 @@ import study.recording.stream as recording
 import study.recording.viewer as viewer
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
-from study.learn.rollouts import Rollouts, eval_episodes, evaluate
+from study.evaluate import EvalConfig, Rollouts, eval_episodes, evaluate
 from study.recording import RerunConfig
 from study.sim.env import ACTION_DIM, PickPlaceEnv, SimConfig
 
@@ -43,7 +43,7 @@ def fake_table(dataset: Dataset, seed: int = 0) -> pd.DataFrame:
 
 def make_rollouts(sim: SimConfig, n: int) -> Rollouts:
     env = PickPlaceEnv(sim)
-    out = evaluate(env, lambda obs: np.zeros((len(obs), ACTION_DIM)), *eval_episodes(env, 1, n))
+    out = evaluate(env, lambda obs: np.zeros((len(obs), ACTION_DIM)), *eval_episodes(env, 1, n, EvalConfig()))
     # A do-nothing policy never succeeds; give the flags a pattern the recording has to reproduce.
     return dataclasses.replace(out, success=np.array([i % 3 == 0 for i in range(n)]))
 

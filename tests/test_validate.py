@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from study.learn.outcomes import FAILURE_MODES
+from study.evaluate import FAILURE_MODES
 from study.report import instrument
 from study.validate import __main__ as cli
 from study.validate.grid import CONDITIONS, cells, regime_of

@@ -3,7 +3,7 @@
 `history` frames in, `chunk` actions out (both 1 is the paper's single-step MLP); with
 `tanh` the outputs are bounded to the training actions' range, as in robomimic's BC.
 The training loop is `study.learn.train`; the stateful executor of a policy (history
-buffer, temporal ensembling of its chunks) is `study.learn.control`.
+buffer, temporal ensembling of its chunks) is `study.evaluate.control`.
 """
 
 from __future__ import annotations
@@ -114,7 +114,7 @@ class MLPPolicy(nn.Module):
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """(B, d_o) -> (B, d_a): one step with no past (the history padded with this frame), the
-        chunk's first action. Closed-loop evaluation uses `study.learn.control.controller`."""
+        chunk's first action. Closed-loop evaluation uses `study.evaluate.control.controller`."""
         return self.predict(np.repeat(obs[:, None], self.history, axis=1))[:, 0]
 
     def flops_per_sample(self) -> int:

@@ -2,7 +2,7 @@
 
 Sample t of a demo sees frames t - history + 1 .. t and is trained on actions t .. t + chunk - 1.
 Frames before the demo's start repeat its first frame (what the executor does at an episode's
-start, `study.learn.control`); actions past its end are masked out of the loss, so a truncated
+start, `study.evaluate.control`); actions past its end are masked out of the loss, so a truncated
 demo teaches nothing about what it never shows.
 """
 

@@ -18,6 +18,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 
 from study.checks import require, require_all, require_int
 from study.data.defects import DefectParams, RegimeConfig
+from study.evaluate.rollouts import EvalConfig
 from study.learn.curation import CurationConfig
 from study.learn.policy import PolicyConfig
 from study.pipeline import layout
@@ -70,6 +71,7 @@ class StudyConfig:
     scale: ScaleConfig = field(default_factory=ScaleConfig)
     curation: CurationConfig = field(default_factory=CurationConfig)
     rerun: RerunConfig = field(default_factory=RerunConfig)
+    evaluation: EvalConfig = field(default_factory=EvalConfig)
 
     def __post_init__(self) -> None:
         require_int("seed", self.seed, 0, MAX_SEED)

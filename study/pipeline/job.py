@@ -33,8 +33,8 @@ from study.atomic import atomic_path, write_text
 from study.data.cache import cached_dataset
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
+from study.evaluate import EvalConfig, controller, eval_episodes, evaluate
 from study.learn.batched import Outcome, train_policies
-from study.learn.control import controller
 from study.learn.curation import (
     CurationConfig,
     keep_top,
@@ -46,7 +46,6 @@ from study.learn.curation import (
 )
 from study.learn.policy import PolicyConfig
 from study.learn.precision import resolve_precision
-from study.learn.rollouts import eval_episodes, evaluate
 from study.learn.train import TrainResult
 from study.metrics import NO_CURATION, ORACLE
 from study.metrics.base import EnvHandle, Metric, checked_scores, with_env
@@ -86,6 +85,7 @@ class JobSpec:
     variant: str = ""  # the job folder's variant segment; "" for the defaults
     variant_values: dict[str, str] = field(default_factory=dict)
     reading: str = "ours"  # the conf/reading option: whose reading of the paper's open choices
+    evaluation: EvalConfig = field(default_factory=EvalConfig)  # where the evaluation episodes come from
 
     def __post_init__(self) -> None:
         """Reject a pool too small for N before any work is done."""
@@ -306,7 +306,8 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
     env = PickPlaceEnv(spec.sim)
     t0 = time.perf_counter()
     # One batch: the large evaluation, whose first n_rollouts episodes are the paper's protocol.
-    large = evaluate(env, controller(trained.policy), *eval_episodes(env, spec.seed, spec.scale.n_eval))
+    episodes = eval_episodes(env, spec.seed, spec.scale.n_eval, spec.evaluation)
+    large = evaluate(env, controller(trained.policy), *episodes)
     rollouts = large.head(spec.scale.n_rollouts)
     eval_seconds = time.perf_counter() - t0
 

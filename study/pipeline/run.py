@@ -130,6 +130,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         variant=variant_name(variant),
         variant_values=variant,
         reading=typed.reading.name,
+        evaluation=typed.evaluation,
     )
 
 

@@ -23,7 +23,8 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from study.pipeline.searchpath import CONF, option_file
 
-SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale", "reading")  # shape numbers
+# The sections whose values shape a job's numbers.
+SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale", "reading", "evaluation")
 TOP_LEVEL = ("stage",)  # top-level values that shape them too
 IN_PATH = {"regime.name", "metric.name", "scale.name", "reading.name"}  # folder names, or named
 NAMED = ("sim", "defects", "policy", "reading")  # groups whose non-default choice is named in the variant

@@ -38,7 +38,7 @@ import rerun.blueprint as rrb
 from study.atomic import atomic_path
 from study.checks import require, require_all
 from study.data.demos import CLEAN, Dataset, DefectLabel
-from study.learn.rollouts import Rollouts
+from study.evaluate.rollouts import Rollouts
 from study.recording.blueprint import blueprint
 from study.recording.style import (
     ACTION_COLORS,

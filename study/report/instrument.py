@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from study.learn.outcomes import FAILURE_MODES
+from study.evaluate.outcomes import FAILURE_MODES
 from study.pipeline import layout
 from study.pipeline.variant import default_choices
 from study.validate.summary import EXPERT_BAR, MEAN_RANGE, SD_BAR

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 
 from study.data.defects import Plan, run_expert
-from study.learn.outcomes import FAILURE_MODES
+from study.evaluate.outcomes import FAILURE_MODES
 from study.sim.env import PickPlaceEnv, SimConfig
 
 GROUP = ["sim", "policy", "condition"]

@@ -1,4 +1,9 @@
-"""Closed-loop evaluation of a policy on fresh episodes, all stepped as one batch."""
+"""Closed-loop evaluation of a policy on fresh episodes, all stepped as one batch.
+
+The episodes come from a seed range of their own (`EvalConfig.seed_offset`, the `evaluation`
+config section), apart from the stream the job's demos are drawn from, as diffusion_policy's env
+runners keep their test seeds apart from the training seeds.
+"""
 
 from __future__ import annotations
 
@@ -7,16 +12,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from study.learn.outcomes import failure_shares, outcomes
+from study.checks import require_int
+from study.evaluate.outcomes import failure_shares, outcomes
 from study.sim.env import ACTION_DIM, STATE_DIM, PickPlaceEnv
 
-# Evaluation episodes draw their initial states from seeds offset by this much
-# from the job seed's demo stream, so no evaluation episode replays a demo.
-EVAL_SEED_OFFSET = 1_000_003
-
-# (B, OBS_DIM) -> (B, ACTION_DIM); a stateful one (`study.learn.control.ChunkExecutor`) also has
+# (B, OBS_DIM) -> (B, ACTION_DIM); a stateful one (`study.evaluate.control.ChunkExecutor`) also has
 # `reset(batch)`, which `evaluate` calls before the first step.
 Policy = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass
+class EvalConfig:
+    """Where the evaluation episodes come from (conf/config.yaml's `evaluation`)."""
+
+    seed_offset: int = 1_000_003  # episode i of job seed s: stream (s, seed_offset, i)
+
+    def __post_init__(self) -> None:
+        require_int("evaluation.seed_offset", self.seed_offset, 0)
 
 
 @dataclass
@@ -33,7 +45,7 @@ class Rollouts:
         return float(self.success.mean())
 
     def outcomes(self) -> np.ndarray:
-        """(B,) "success" or the failure mode of each episode (`study.learn.outcomes`)."""
+        """(B,) "success" or the failure mode of each episode (`study.evaluate.outcomes`)."""
         return outcomes(self.success, self.grasped, self.object_height, self.rest_height)
 
     def failure_shares(self) -> dict[str, float]:
@@ -52,7 +64,9 @@ class Rollouts:
         )
 
 
-def eval_episodes(env: PickPlaceEnv, seed: int, n_episodes: int) -> tuple[np.ndarray, np.ndarray]:
+def eval_episodes(
+    env: PickPlaceEnv, seed: int, n_episodes: int, config: EvalConfig
+) -> tuple[np.ndarray, np.ndarray]:
     """Initial block positions (B, 2) and perception noise (B, T, 3) of evaluation
     episode i, each from its own stream: disjoint from the demos' and the same
     whichever batch the episode is run in."""
@@ -60,7 +74,7 @@ def eval_episodes(env: PickPlaceEnv, seed: int, n_episodes: int) -> tuple[np.nda
         raise ValueError(f"n_rollouts={n_episodes} is invalid: must be >= 1")
     xy, noise = [], []
     for i in range(n_episodes):
-        rng = np.random.default_rng(np.random.SeedSequence([seed, EVAL_SEED_OFFSET, i]))
+        rng = np.random.default_rng(np.random.SeedSequence([seed, config.seed_offset, i]))
         xy.append(env.sample_objects(rng, 1)[0])
         noise.append(env.sample_noise(rng, 1)[0])
     return np.array(xy), np.array(noise)
