@@ -25,7 +25,7 @@
 # * **change**: success at contamination c minus success on the all-clean pool (the anchor,
 #   contamination 0, one pool shared by every curve), paired by seed, in points;
 # * **hurts from c**: the lowest contamination whose paired change has its whole 95% bootstrap CI
-#   below 0 (`study.report.robustness.onset_of_harm`).
+#   below 0 (`study.report.dose.onset_of_harm`).
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -36,14 +36,14 @@ import seaborn as sns
 from IPython.display import Markdown, display
 
 from study import report
-from study.report import robustness as rb
+from study.report import dose as dose_study
 
 sns.set_theme(style="whitegrid", context="notebook")
 OUTPUTS = report.resolve_outputs(OUTPUTS)
-jobs = rb.dose_results(report.load_results(OUTPUTS, variant=None))
-dose = rb.dose_table(jobs)
-missing = rb.dose_missing(jobs)
-display(Markdown(rb.dose_note(jobs, missing)))
+jobs = dose_study.dose_results(report.load_results(OUTPUTS, variant=None))
+dose = dose_study.dose_table(jobs)
+missing = dose_study.dose_missing(jobs)
+display(Markdown(dose_study.dose_note(jobs, missing)))
 
 # %% [markdown]
 # ## Success against contamination
@@ -51,8 +51,8 @@ display(Markdown(rb.dose_note(jobs, missing)))
 # ({numref}`fig-dose`).
 
 # %%
-regimes = [r for r in dict.fromkeys(dose["regime"]) if r != rb.ORACLE_POOL]
-oracle = dose[dose["regime"] == rb.ORACLE_POOL]  # the regime-free curve, beside every injector's
+regimes = [r for r in dict.fromkeys(dose["regime"]) if r != dose_study.ORACLE_POOL]
+oracle = dose[dose["regime"] == dose_study.ORACLE_POOL]  # the regime-free curve, beside every injector's
 fig, panels = report.panel_grid(regimes, "no dose jobs in this sweep", panel_size=(4, 3.3))
 for ax, regime in panels:
     for metric, part in pd.concat([dose[dose["regime"] == regime], oracle]).groupby("metric"):
@@ -78,11 +78,11 @@ report.figure(fig, OUTPUTS, "dose_response")
 # Computed from the paired changes below ({numref}`tab-dose-onset`); never typed.
 
 # %%
-onset = rb.onset_of_harm(dose)
+onset = dose_study.onset_of_harm(dose)
 report.table(onset.set_index("regime"), "tab-dose-onset", "The onset of harm without curation, per defect")
 
 # %%
-for sentence in rb.dose_sentences(dose):
+for sentence in dose_study.dose_sentences(dose):
     display(Markdown(f"- {sentence}"))
 
 # %% [markdown]

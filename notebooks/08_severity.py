@@ -21,7 +21,7 @@
 # scoring (`stage=detect`).
 #
 # A metric **holds up** over a sweep if the 95% bootstrap CI of its AUROC stays above
-# `SOLID` at every level (`study.report.robustness.severity_verdicts`); the page names where it
+# `SOLID` at every level (`study.report.severity.severity_verdicts`); the page names where it
 # does not.
 
 # %% tags=["parameters"]
@@ -32,14 +32,14 @@ import seaborn as sns
 from IPython.display import Markdown, display
 
 from study import report
-from study.report import robustness as rb
+from study.report import severity as severity_study
 
 sns.set_theme(style="whitegrid", context="notebook")
 OUTPUTS = report.resolve_outputs(OUTPUTS)
-jobs = rb.severity_results(report.load_results(OUTPUTS, variant=None))
-severity = rb.severity_table(jobs)
-display(Markdown(rb.severity_note(jobs)))
-display(Markdown(f"`SOLID` = {rb.SOLID:g}."))
+jobs = severity_study.severity_results(report.load_results(OUTPUTS, variant=None))
+severity = severity_study.severity_table(jobs)
+display(Markdown(severity_study.severity_note(jobs)))
+display(Markdown(f"`SOLID` = {severity_study.SOLID:g}."))
 
 # %% [markdown]
 # ## AUROC against severity
@@ -51,10 +51,10 @@ injectors = list(dict.fromkeys(severity["regime"]))
 fig, panels = report.panel_grid(injectors, "no severity jobs in this sweep", panel_size=(13 / 3, 3.4))
 for ax, regime in panels:
     part = severity[severity["regime"] == regime]
-    levels = sorted(set(part["level"]), key=rb.level_order)
+    levels = sorted(set(part["level"]), key=severity_study.level_order)
     x = {level: k for k, level in enumerate(levels)}
     for metric, cells in part.groupby("metric", sort=False):
-        cells = cells.sort_values("level", key=lambda c: c.map(rb.level_order))
+        cells = cells.sort_values("level", key=lambda c: c.map(severity_study.level_order))
         xs = cells["level"].map(x)
         ax.errorbar(
             xs,
@@ -65,8 +65,8 @@ for ax, regime in panels:
             label=report.LABELS[metric],
         )
     key = str(part["parameter"].iloc[0])
-    if rb.default_level(key) in x:
-        ax.axvline(x[rb.default_level(key)], color="0.4", ls="--", lw=1)
+    if severity_study.default_level(key) in x:
+        ax.axvline(x[severity_study.default_level(key)], color="0.4", ls="--", lw=1)
     ax.axhline(0.5, color="0.6", lw=0.8)
     ax.set_xticks(range(len(levels)), levels, fontsize=8)
     ax.set(
@@ -90,7 +90,7 @@ report.figure(fig, OUTPUTS, "severity_auroc")
 # Computed from {numref}`tab-severity`; never typed.
 
 # %%
-sentences = rb.severity_verdicts(severity)
+sentences = severity_study.severity_verdicts(severity)
 display(Markdown("\n".join(f"- {s}" for s in sentences) if sentences else "_No severity jobs to judge._"))
 
 # %% [markdown]

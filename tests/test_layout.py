@@ -58,6 +58,17 @@ def test_values_that_do_not_change_results_share_the_folder() -> None:
     assert job_folder("paths.outputs=/o", "evaluation.seed_offset=1000003") == base  # = EvalConfig's
 
 
+def test_a_metric_from_a_users_search_path_has_its_own_baseline() -> None:
+    """The baseline a variant is measured against is composed by Hydra with the job's search path,
+    so a user's metric (examples/own_metric) is its own default, and its options name the folder."""
+    searchpath = f"hydra.searchpath=[file://{PROJECT_ROOT / 'examples/own_metric/own_metric/conf'}]"
+    assert job_folder("paths.outputs=/o", "metric=jerk", searchpath) == "runs/paper/subtle/jerk/seed=42"
+    assert (
+        job_folder("paths.outputs=/o", "metric=jerk", "metric.ee_columns=[0,1]", searchpath)
+        == "runs/paper/subtle/jerk/metric.ee_columns=[0,1]/seed=42"
+    )
+
+
 def test_smoke_and_paper_scale_never_share_a_folder() -> None:
     assert job_folder("paths.outputs=/o", "scale=smoke") != job_folder("paths.outputs=/o")
 

@@ -281,17 +281,18 @@ def test_a_failing_notebook_is_named_and_exits_non_zero(
 
 def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_resume(sweep: Path) -> None:
     from study import report
-    from study.report import robustness
+    from study.report import dose as dose_study
+    from study.report import severity as severity_study
 
     table = report.load_results(sweep, variant=None)
     assert table["path"].is_unique  # no two jobs of the experiments share a folder
-    dose = robustness.dose_results(table)
+    dose = dose_study.dose_results(table)
     ours = dose[dose["regime"] != "subtle"]  # subtle at 0.4 under none: the paper grid's own jobs
     assert len(ours) == 2 * 2 * 2 + 2 * 2 + 2 * 2  # none: 2 injectors x 2 rates x 2 seeds; oracle; anchor
-    assert set(robustness.contamination_of(ours).round(2)) == {0.0, 0.2, 0.6}
+    assert set(dose_study.contamination_of(ours).round(2)) == {0.0, 0.2, 0.6}
     literal = table[table["variant"] == "sim=default,policy=mlp"]
     assert len(literal) == 2 * 9 * 2 and set(literal["policy"]) == {"mlp"}
-    severity = robustness.severity_results(table)
+    severity = severity_study.severity_results(table)
     assert len(severity) == 3 * 7 * 2 and severity["success_rate"].isna().all()  # detect only: no policy
     assert severity["variant"].str.contains("defects.release_x").any()
 

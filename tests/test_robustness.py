@@ -6,7 +6,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from study.data.defects import INJECTORS
+from study.pipeline.config import PROJECT_ROOT, experiment_grid
+from study.pipeline.variant import variant_keys
+from study.report import dose as dose_study
 from study.report import robustness
+from study.report import severity as severity_study
 from tests.test_report import synthetic
 
 SEEDS = range(10)
@@ -22,14 +27,14 @@ def dose_sweep(drop_from: float) -> pd.DataFrame:
             for metric, loss in (("none", hurt), ("oracle", 0.0)):
                 success = 70.0 - loss + rng.normal(0, 2)
                 row = {"regime": "tremor", "metric": metric, "seed": seed, "success": success, "variant": ""}
-                if level != robustness.DEFAULT_CONTAMINATION:
+                if level != dose_study.DEFAULT_CONTAMINATION:
                     row["regime.contamination"] = f"{level:g}"
                 rows.append(row)
     return pd.DataFrame(rows)
 
 
 def test_dose_table_pairs_each_seed_with_its_clean_pool() -> None:
-    dose = robustness.dose_table(dose_sweep(0.2), n_boot=300)
+    dose = dose_study.dose_table(dose_sweep(0.2), n_boot=300)
     none = dose[dose["metric"] == "none"].set_index("contamination")
     assert none.loc[0.0, "change"] == 0.0
     assert none.loc[0.6, "change"] < -25 and none.loc[0.6, "change_high"] < 0
@@ -38,9 +43,9 @@ def test_dose_table_pairs_each_seed_with_its_clean_pool() -> None:
 
 
 def test_onset_of_harm_is_the_first_clearly_harmful_rate() -> None:
-    onset = robustness.onset_of_harm(robustness.dose_table(dose_sweep(0.2), n_boot=300))
+    onset = dose_study.onset_of_harm(dose_study.dose_table(dose_sweep(0.2), n_boot=300))
     assert onset.set_index("regime").loc["tremor", "onset"] == 0.2
-    harmless = robustness.onset_of_harm(robustness.dose_table(dose_sweep(9.0), n_boot=300))
+    harmless = dose_study.onset_of_harm(dose_study.dose_table(dose_sweep(9.0), n_boot=300))
     assert (
         np.isnan(harmless["onset"].iloc[0])
         and "no clear harm up to contamination 0.6" in harmless["verdict"].iloc[0]
@@ -61,7 +66,7 @@ def test_severity_table_reads_the_varied_parameter_and_the_default_level() -> No
             if level is not None:
                 row["defects.release_x"] = level
             rows.append(row)
-    table = robustness.severity_table(pd.DataFrame(rows), n_boot=200).set_index("level")
+    table = severity_study.severity_table(pd.DataFrame(rows), n_boot=200).set_index("level")
     assert set(table.index) == {"-0.02", "0.05", "0.11"}  # 0.05: the default of defects.release_x
     assert table.loc["0.05", "auroc"] == 0.8 and table.loc["0.11", "ci_low"] == pytest.approx(0.95)
     assert (table["parameter"] == "defects.release_x").all()
@@ -93,11 +98,19 @@ def test_a_detect_stage_job_scores_and_stops(tmp_path) -> None:
 
 
 def test_the_severity_sweep_composes_five_levels_of_each_injector() -> None:
-    from study.pipeline.config import PROJECT_ROOT
-
     levels = sorted(p.stem for p in (PROJECT_ROOT / "conf" / "severity").glob("*.yaml"))
     assert len(levels) == 25
-    assert {name.rsplit("_", 1)[0] for name in levels} == set(robustness.INJECTORS)
+    assert {name.rsplit("_", 1)[0] for name in levels} == set(INJECTORS)
+    grid = experiment_grid("severity")  # `+severity: glob(*)` expanded over the group's options
+    assert grid["severity"] == levels and grid["seed"] == [str(s) for s in range(10)]
+
+
+def test_an_experiment_grid_is_hydras_expansion_of_its_sweep() -> None:
+    grid = experiment_grid("dose")
+    assert grid["seed"] == [str(s) for s in range(10)]  # range(0,10)
+    assert grid["regime.contamination"] == ["0.05", "0.1", "0.2", "0.3", "0.4", "0.6"]
+    assert grid["metric"] == ["none"]  # a single value, no sweep
+    assert experiment_grid("robustness")["instrument"] == ["default", "paper_literal"]  # `+` dropped
 
 
 def _row(regime: str, metric: str, seed: int, success: float, variant: str = "", **values: str) -> dict:
@@ -111,14 +124,14 @@ def test_the_clean_anchor_is_contamination_0_of_every_curve() -> None:
         for s in SEEDS
     ]
     rows += [_row("early_release", "none", s, 10.0) for s in SEEDS]  # 0.4: the regime file's rate, no variant
-    dose = robustness.dose_table(pd.DataFrame(rows), n_boot=200).set_index(
+    dose = dose_study.dose_table(pd.DataFrame(rows), n_boot=200).set_index(
         ["regime", "metric", "contamination"]
     )
     assert "clean" not in dose.index.get_level_values("regime")
     assert dose.loc[("tremor", "none", 0.0), "success"] == pytest.approx(80.5)
     assert dose.loc[("tremor", "none", 0.2), "change"] == pytest.approx(-20.5)
     assert dose.loc[("early_release", "none", 0.4), "change"] == pytest.approx(-70.5)
-    sentences = robustness.dose_sentences(dose.reset_index())
+    sentences = dose_study.dose_sentences(dose.reset_index())
     assert any(s.startswith("**early_release**") and "structural" in s for s in sentences)
 
 
@@ -130,10 +143,10 @@ def test_dose_results_keep_only_the_dose_grid_and_count_what_is_missing() -> Non
         _row("tremor", "none", 0, 50.0, "stage=detect", stage="detect"),  # a severity job
         _row("tremor", "none", 0, 50.0, "regime.contamination=0.1", **{"regime.contamination": "0.1"}),
     ]
-    jobs = robustness.dose_results(pd.DataFrame(rows))
+    jobs = dose_study.dose_results(pd.DataFrame(rows))
     assert len(jobs) == 21 and set(jobs["metric"]) == {"none", "oracle"}
-    missing = robustness.dose_missing(jobs)
-    grid = robustness.experiment_params("dose")
+    missing = dose_study.dose_missing(jobs)
+    grid = experiment_grid("dose")
     rates, seeds = len(grid["regime.contamination"]), len(grid["seed"])
     # no curation on every regime and rate, the oracle once per rate, both on the clean anchor
     expected = seeds * (len(grid["regime"]) * rates + rates + 2)
@@ -145,7 +158,7 @@ def test_dose_results_keep_only_the_dose_grid_and_count_what_is_missing() -> Non
         & (missing["seed"] == 0)
         & (missing["metric"] == "none")
     ).any()
-    assert f"{expected - 21} job(s) of `conf/experiment/dose.yaml` missing" in robustness.dose_note(
+    assert f"{expected - 21} job(s) of `conf/experiment/dose.yaml` missing" in dose_study.dose_note(
         jobs, missing
     )
 
@@ -163,30 +176,28 @@ def test_severity_verdicts_say_which_solid_detector_holds_up_and_where_one_break
     rows = _severity("entropy", {"0.0": 0.97, None: 0.99, "0.1": 0.98})
     rows += _severity("knn", {"0.0": 0.6, None: 0.95, "0.1": 0.96})
     rows += _severity("length", {"0.0": 0.5, None: 0.55, "0.1": 0.5})
-    table = robustness.severity_table(pd.DataFrame(rows).assign(variant=""), n_boot=200)
-    (sentence,) = robustness.severity_verdicts(table)
+    table = severity_study.severity_table(pd.DataFrame(rows).assign(variant=""), n_boot=200)
+    (sentence,) = severity_study.severity_verdicts(table)
     assert "Entropy holds up" in sentence or "entropy holds up" in sentence.lower()
     assert "does not (AUROC 0.60" in sentence and "defects.release_x=0.0" in sentence
     assert "ength" not in sentence.split("solid at the default")[1]  # length was never solid
 
 
 def test_variant_keys_and_instrument_names() -> None:
-    assert robustness.variant_keys(
-        "regime.contamination=0.1,defects.truncation_keep=[0.3,0.4],stage=detect"
-    ) == {
+    assert variant_keys("regime.contamination=0.1,defects.truncation_keep=[0.3,0.4],stage=detect") == {
         "regime.contamination",
         "defects.truncation_keep",
         "stage",
     }
-    assert robustness.variant_keys("") == set()
+    assert variant_keys("") == set()
     names = robustness.instrument_names()
     assert names[""] == "default" and names["sim=default,policy=mlp"] == "paper_literal"
 
 
 def test_severity_verdicts_fall_back_to_the_level_nearest_an_unswept_default() -> None:
     rows = _severity("entropy", {"-0.02": 0.97, "0.04": 0.99, "0.11": 0.5})  # the default 0.05 is not swept
-    table = robustness.severity_table(pd.DataFrame(rows).assign(variant=""), n_boot=200)
-    (sentence,) = robustness.severity_verdicts(table)
+    table = severity_study.severity_table(pd.DataFrame(rows).assign(variant=""), n_boot=200)
+    (sentence,) = severity_study.severity_verdicts(table)
     assert "defects.release_x=0.04, the level nearest the default 0.05" in sentence
     assert "does not (AUROC 0.50" in sentence and "defects.release_x=0.11" in sentence
 
@@ -199,7 +210,7 @@ def test_one_clearly_lower_rate_among_harmless_ones_is_no_onset() -> None:
             _row("tremor", "none", s, 80.0 + s % 3 - loss, f"regime.contamination={level:g}", **extra)
             for s in SEEDS
         ]
-    onset = robustness.onset_of_harm(robustness.dose_table(pd.DataFrame(rows), n_boot=200)).set_index(
+    onset = dose_study.onset_of_harm(dose_study.dose_table(pd.DataFrame(rows), n_boot=200)).set_index(
         "regime"
     )
     assert np.isnan(onset.loc["tremor", "onset"]) and "no clear harm" in onset.loc["tremor", "verdict"]
@@ -210,24 +221,24 @@ def test_the_oracle_is_one_curve_per_rate_read_beside_every_injector() -> None:
     for level, success in ((0.2, 78.0), (0.6, 74.0)):
         extra = {"regime.contamination": f"{level:g}"}
         variant = f"regime.contamination={level:g}"
-        rows += [_row(robustness.ORACLE_POOL, "oracle", s, success, variant, **extra) for s in SEEDS]
+        rows += [_row(dose_study.ORACLE_POOL, "oracle", s, success, variant, **extra) for s in SEEDS]
         for regime in ("tremor", "detour"):
             rows += [_row(regime, "none", s, success - 30 * level, variant, **extra) for s in SEEDS]
     stale = [_row("tremor", "oracle", s, 10.0, "regime.contamination=0.2") for s in SEEDS]  # per regime
-    jobs = robustness.dose_results(pd.DataFrame(rows + stale))
+    jobs = dose_study.dose_results(pd.DataFrame(rows + stale))
     assert not ((jobs["regime"] == "tremor") & (jobs["metric"] == "oracle")).any()
-    dose = robustness.dose_table(jobs, n_boot=200)
+    dose = dose_study.dose_table(jobs, n_boot=200)
     assert set(dose.loc[dose["regime"] == "tremor", "metric"]) == {"none"}
-    oracle = dose[dose["regime"] == robustness.ORACLE_POOL].set_index("contamination")
+    oracle = dose[dose["regime"] == dose_study.ORACLE_POOL].set_index("contamination")
     assert set(oracle["metric"]) == {"oracle"} and list(oracle.index) == [0.0, 0.2, 0.6]
     assert oracle.loc[0.6, "change"] == pytest.approx(-6.0)  # paired with the anchor's oracle jobs
-    assert robustness.onset_of_harm(dose)["regime"].tolist() == ["tremor", "detour"]
-    sentences = robustness.dose_sentences(dose)
+    assert dose_study.onset_of_harm(dose)["regime"].tolist() == ["tremor", "detour"]
+    sentences = dose_study.dose_sentences(dose)
     assert len(sentences) == 2 and all("the oracle, on the clean demos" in s for s in sentences)
     assert all("-6.0 points" in s for s in sentences)
-    missing = robustness.dose_missing(jobs)
-    assert not ((missing["regime"] == robustness.ORACLE_POOL) & (missing["contamination"] == 0.2)).any()
-    assert ((missing["regime"] == robustness.ORACLE_POOL) & (missing["contamination"] == 0.1)).sum() == 10
+    missing = dose_study.dose_missing(jobs)
+    assert not ((missing["regime"] == dose_study.ORACLE_POOL) & (missing["contamination"] == 0.2)).any()
+    assert ((missing["regime"] == dose_study.ORACLE_POOL) & (missing["contamination"] == 0.1)).sum() == 10
 
 
 def test_the_clean_demos_of_a_pool_are_the_same_whichever_injector_spoils_it(tmp_path) -> None:
@@ -240,7 +251,7 @@ def test_the_clean_demos_of_a_pool_are_the_same_whichever_injector_spoils_it(tmp
     from tests.test_run import CONF
 
     register()
-    regimes = [*robustness.DOSE_REGIMES, robustness.ORACLE_POOL]
+    regimes = [*dose_study.DOSE_REGIMES, dose_study.ORACLE_POOL]
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         configs = [
             compose(

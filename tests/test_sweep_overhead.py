@@ -10,8 +10,8 @@ from hydra import compose, initialize_config_dir
 
 from hydra_plugins.study_batched_launcher import sweeper as sweeper_module
 from hydra_plugins.study_batched_launcher.launcher import BatchedLauncher, job_groups
-from study.pipeline import job, variant
-from study.pipeline.config import StudyConfig, register
+from study.pipeline import config, job
+from study.pipeline.config import register
 from study.pipeline.run import build_spec
 
 from .test_run import CONF
@@ -55,19 +55,17 @@ def test_the_sweeper_leaves_composing_to_the_batched_launcher() -> None:
 
 
 def test_the_variant_baseline_is_composed_once_per_choices(monkeypatch) -> None:
-    variant._composed.cache_clear()
-    variant._baseline.cache_clear()
+    config._composed.cache_clear()
+    config._baseline.cache_clear()
     calls = []
-    group_file = variant._group_file
-    monkeypatch.setattr(variant, "_group_file", lambda g, c: calls.append(g) or group_file(g, c))
+    compose_once = config.composed
+    monkeypatch.setattr(config, "composed", lambda *a, **k: calls.append(a) or compose_once(*a, **k))
     configs = composed_all([["+severity=tremor_3", "stage=detect", f"seed={s}"] for s in (1, 2, 1)])
-    names = [variant.differences(c, variant.choices_of(c), StudyConfig) for c in configs]
-    assert len(calls) == len(variant.choices_of(configs[0]))  # each group file read once, for 3 jobs
+    names = [config.job_variant(c) for c in configs]
+    assert len(calls) == 1  # the baseline of the three jobs' choices, composed once
     assert names[0] == names[1] == names[2] == {"stage": "detect", "defects.tremor_amplitude": "0.01"}
     interpolated = composed("metric=knn", "seed=5", "metric.seed=7")  # a seed unlike its baseline's
-    assert variant.differences(interpolated, variant.choices_of(interpolated), StudyConfig) == {
-        "metric.seed": "7"
-    }
+    assert config.job_variant(interpolated) == {"metric.seed": "7"}
 
 
 def test_detect_jobs_are_grouped_by_pool_and_trained_jobs_by_learner() -> None:

@@ -24,10 +24,9 @@ from study.learn.curation import CurationConfig
 from study.learn.policy import MLPPolicy, PolicyConfig
 from study.learn.precision import has_amx_bf16
 from study.metrics import DETECTORS, PAPER_CONDITIONS, build_metric
-from study.pipeline.config import ScaleConfig
+from study.pipeline.config import ScaleConfig, default_choices
 from study.pipeline.job import JobSpec, finish_job, prepare_job, train_jobs
 from study.pipeline.layout import RECORDING
-from study.pipeline.variant import default_choices
 from study.recording import RerunConfig
 from study.sim.env import SimConfig
 

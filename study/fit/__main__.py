@@ -25,8 +25,7 @@ from study.fit.heldout import reading_aurocs, residuals
 from study.fit.search import TOLERANCE, Fit, option_effects, search
 from study.fit.tables import auroc_tables
 from study.pipeline import layout
-from study.pipeline.config import project_path
-from study.pipeline.variant import CONF
+from study.pipeline.config import CONF, project_path
 
 FIT_SEEDS = (1000, 1001, 1002, 1003, 1004)  # kept apart from the study's seeds 0..9 and the paper's 42, 0, 7
 HELDOUT_SEEDS = tuple(range(10))

@@ -20,10 +20,9 @@ from omegaconf import DictConfig, OmegaConf
 from study.data.demos import Dataset
 from study.metrics import DETECTORS
 from study.metrics.base import Metric
-from study.pipeline.config import register
+from study.pipeline.config import CONF, register
 from study.pipeline.job import cached_pool
 from study.pipeline.reading import metric_config
-from study.pipeline.variant import CONF
 
 
 @contextmanager

@@ -1,19 +1,31 @@
-"""Structured-config schema of a study job, registered in Hydra's ConfigStore.
+"""Structured-config schema of a study job, registered in Hydra's ConfigStore, and the study's
+configs composed as `python -m study.run` composes them.
 
 The schema reuses the plain dataclasses of each stage, so a typo or a wrong
 type in any YAML or override fails when Hydra composes the config; range
-checks run in each dataclass's `__post_init__` when `to_job` builds the
-typed objects, before any work starts.
+checks run in each dataclass's `__post_init__` when `OmegaConf.to_object`
+builds the typed objects (`study.pipeline.run.build_spec`), before any work starts.
+
+Code outside `@hydra.main` (a job folder's variant, a report's grid of expected
+jobs) composes through Hydra's compose API (`composed`) and reads a sweep through
+Hydra's override parser (`experiment_grid`), never by reading YAML itself.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import json
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import cache, lru_cache
 from pathlib import Path
 from typing import Any
 
+from hydra import compose, initialize_config_dir
 from hydra.core.config_store import ConfigStore
+from hydra.core.global_hydra import GlobalHydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import MISSING, DictConfig, OmegaConf
 
 from study.checks import require, require_all, require_int
@@ -28,6 +40,7 @@ from study.recording.stream import RerunConfig
 from study.sim.env import SimConfig
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
+CONF = PROJECT_ROOT / "conf"
 
 
 FULL, DETECT = "full", "detect"  # a job's stages: all of it, or stop after scoring
@@ -101,9 +114,85 @@ def outputs_dir(cfg: DictConfig) -> Path:
     return Path(project_path(cfg.paths.outputs))
 
 
+@contextmanager
+def hydra_session() -> Iterator[None]:
+    """Hydra's compose API on `conf/`: the running app's (inside `@hydra.main`, or a caller's
+    `initialize_config_dir`), else one initialised for the block."""
+    if GlobalHydra.instance().is_initialized():
+        yield
+        return
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        yield
+
+
+def composed(overrides: Sequence[str] = (), hydra: bool = False) -> DictConfig:
+    """`conf/config.yaml` with `overrides`, composed by Hydra (with its `hydra` node if asked)."""
+    register()
+    with hydra_session():
+        return compose("config", overrides=list(overrides), return_hydra_config=hydra)
+
+
+@cache
+def default_choices() -> dict[str, str]:
+    """The option each of the study's groups takes in `conf/config.yaml`'s defaults list (Hydra's
+    own groups, `hydra/...`, shape no number)."""
+    choices = composed(hydra=True).hydra.runtime.choices
+    return {str(g): str(c) for g, c in choices.items() if c is not None and not str(g).startswith("hydra/")}
+
+
+def experiment_grid(name: str) -> dict[str, list[str]]:
+    """The values `+experiment=<name>` sweeps, per key (a `+` dropped), expanded by Hydra's override
+    parser as its sweeper expands them: `a,b`, `range(0,10)`, `glob(*)` over the group's options."""
+    with hydra_session():
+        params = composed([f"+experiment={name}"], hydra=True).hydra.sweeper.params
+        parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
+        overrides = parser.parse_overrides([f"{key}={value}" for key, value in params.items()])
+    return {
+        o.key_or_group: list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.get_value_string()]
+        for o in overrides
+    }
+
+
 def job_variant(cfg: DictConfig, runtime_choices: Mapping[str, Any] | None = None) -> dict[str, str]:
     """What sets this job apart from the defaults (see `study.pipeline.variant`)."""
-    return differences(cfg, choices_of(cfg, runtime_choices), StudyConfig)
+    defaults = default_choices()
+    choices = choices_of(cfg, runtime_choices, defaults)
+    return differences(cfg, baseline(cfg, choices), choices, defaults)
+
+
+def baseline(cfg: DictConfig, choices: Mapping[str, str]) -> DictConfig:
+    """What the defaults list composes for these group choices (and this seed, paths and config
+    search path), read-only: each distinct one is composed once per process, as a sweep asks per job."""
+    paths = json.dumps(OmegaConf.to_container(cfg.paths, resolve=True), sort_keys=True)
+    return _baseline(tuple(choices.items()), search_path(cfg), int(cfg.seed), paths)
+
+
+def search_path(cfg: DictConfig) -> tuple[str, ...]:
+    """The `hydra.searchpath` the job was composed with (a user's `pkg://` or `file://` configs)."""
+    if "hydra" in cfg:
+        return tuple(str(p) for p in cfg.hydra.searchpath)
+    return tuple(str(p) for p in HydraConfig.get().searchpath) if HydraConfig.initialized() else ()
+
+
+@lru_cache(maxsize=256)
+def _baseline(
+    choices: tuple[tuple[str, str], ...], searchpath: tuple[str, ...], seed: int, paths: str
+) -> DictConfig:
+    base = OmegaConf.merge(_composed(choices, searchpath), {"seed": seed, "paths": json.loads(paths)})
+    OmegaConf.set_readonly(base, True)
+    return base
+
+
+@cache
+def _composed(choices: tuple[tuple[str, str], ...], searchpath: tuple[str, ...]) -> DictConfig:
+    """The defaults list with these choices (the costly part, shared by every seed)."""
+    overrides = [f"{group}={choice}" for group, choice in choices]
+    if searchpath:
+        quoted = ",".join("'" + p.replace("'", "\\'") + "'" for p in searchpath)
+        overrides.append(f"hydra.searchpath=[{quoted}]")
+    base = composed(overrides)
+    OmegaConf.set_readonly(base, True)
+    return base
 
 
 def job_subdir(*, _root_: DictConfig) -> str:

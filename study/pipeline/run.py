@@ -35,7 +35,7 @@ from study.metrics import CONDITIONS, DETECTORS, METRICS
 from study.metrics.base import EnvHandle, with_env
 from study.metrics.interface import PROBE_SIZE, check_behaviour, check_declaration
 from study.pipeline import layout
-from study.pipeline.config import StudyConfig, job_variant, outputs_dir, register
+from study.pipeline.config import CONF, StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.job import (
     JobSpec,
     PreparedJob,
@@ -47,7 +47,7 @@ from study.pipeline.job import (
 )
 from study.pipeline.reading import metric_config
 from study.pipeline.result import JobResult
-from study.pipeline.variant import CONF, variant_name
+from study.pipeline.variant import variant_name
 from study.progress import progress
 from study.provenance import code_digest, config_hash, target_modules
 

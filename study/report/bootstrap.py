@@ -91,6 +91,14 @@ def ci(samples: np.ndarray, level: float = 0.95) -> tuple[float, float]:
     return float(np.quantile(finite, alpha)), float(np.quantile(finite, 1 - alpha))
 
 
+def mean_ci(values: np.ndarray, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> tuple[float, float, float]:
+    """Mean of one value per seed and its percentile CI over resampled seeds; NaN-free input."""
+    if len(values) == 0:
+        return np.nan, np.nan, np.nan
+    idx = np.random.default_rng(seed).integers(0, len(values), size=(n_boot, len(values)))
+    return float(values.mean()), *ci(values[idx].mean(axis=1))
+
+
 def gap_recovered(m: Means, regime: str, metric: str) -> np.ndarray:
     """(metric − none) / (oracle − none) in success; NaN where there is no positive gap to recover."""
     none, oracle = m("success", regime, "none"), m("success", regime, "oracle")

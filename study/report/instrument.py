@@ -10,7 +10,7 @@ import pandas as pd
 
 from study.evaluate.outcomes import FAILURE_MODES
 from study.pipeline import layout
-from study.pipeline.variant import default_choices
+from study.pipeline.config import default_choices
 from study.validate.summary import EXPERT_BAR, MEAN_RANGE, SD_BAR
 
 TABLES = ("instrument", "jobs", "expert")

@@ -23,8 +23,7 @@ import torch
 
 from study.atomic import atomic_path
 from study.pipeline import layout
-from study.pipeline.config import project_path
-from study.pipeline.variant import default_choices
+from study.pipeline.config import default_choices, project_path
 from study.validate.grid import CONDITIONS, Cell, cells, collect, composed, options, run_cells
 from study.validate.summary import expert_table, instrument_table, meets_bar
 

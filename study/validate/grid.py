@@ -25,10 +25,10 @@ from study.learn.curation import CurationConfig
 from study.learn.policy import PolicyConfig
 from study.metrics import NO_CURATION
 from study.pipeline import layout
-from study.pipeline.config import ScaleConfig, register
+from study.pipeline.config import CONF, ScaleConfig, register
 from study.pipeline.job import JobSpec, finished, run_job
 from study.pipeline.result import CorruptResult, JobResult
-from study.pipeline.variant import CONF, variant_name
+from study.pipeline.variant import variant_name
 from study.provenance import code_digest, config_hash
 from study.recording import RerunConfig
 from study.sim.env import SimConfig
