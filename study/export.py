@@ -25,9 +25,8 @@ from study.data.defects import make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
-from study.pipeline.config import StudyConfig, outputs_dir, register
+from study.pipeline.config import CONF, StudyConfig, outputs_dir, register
 from study.pipeline.layout import pool_name
-from study.pipeline.searchpath import CONF
 
 log = logging.getLogger("study.export")
 

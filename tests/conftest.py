@@ -22,8 +22,8 @@ torch.set_num_threads(1)
 from study.audit.config import register as register_audit  # noqa: E402
 from study.data.defects import DefectParams, RegimeConfig, make_dataset  # noqa: E402
 from study.data.demos import Dataset  # noqa: E402
+from study.pipeline.config import CONF  # noqa: E402
 from study.pipeline.config import register as register_study  # noqa: E402
-from study.pipeline.searchpath import CONF  # noqa: E402
 from study.sim.env import SimConfig  # noqa: E402
 
 SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)

@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from study.pipeline import layout
+from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.result import JobResult
 from study.pipeline.run import build_spec
 from tests.conftest import compose_config
@@ -39,6 +40,7 @@ def test_a_default_job_folder_is_readable() -> None:
         ("curation.keep_fraction=0.5", "curation.keep_fraction=0.5"),
         ("metric.k=3", "metric.k=3"),
         ("scale.pool_size=500", "scale.pool_size=500"),
+        ("evaluation.seed_offset=7", "evaluation.seed_offset=7"),
     ],
 )
 def test_every_result_changing_value_names_its_own_folder(override: str, variant: str) -> None:
@@ -49,6 +51,18 @@ def test_values_that_do_not_change_results_share_the_folder() -> None:
     base = job_folder("paths.outputs=/o")
     assert job_folder("paths.outputs=/o", "rerun=off", "threads=2", "+experiment=paper") == base
     assert job_folder("paths.outputs=/o", "policy.lr=3e-4") == base  # the default, typed out
+    assert job_folder("paths.outputs=/o", "evaluation.seed_offset=1000003") == base  # = EvalConfig's
+
+
+def test_a_metric_from_a_users_search_path_has_its_own_baseline() -> None:
+    """The baseline a variant is measured against is composed by Hydra with the job's search path,
+    so a user's metric (examples/own_metric) is its own default, and its options name the folder."""
+    searchpath = f"hydra.searchpath=[file://{PROJECT_ROOT / 'examples/own_metric/own_metric/conf'}]"
+    assert job_folder("paths.outputs=/o", "metric=jerk", searchpath) == "runs/paper/subtle/jerk/seed=42"
+    assert (
+        job_folder("paths.outputs=/o", "metric=jerk", "metric.ee_columns=[0,1]", searchpath)
+        == "runs/paper/subtle/jerk/metric.ee_columns=[0,1]/seed=42"
+    )
 
 
 def test_smoke_and_paper_scale_never_share_a_folder() -> None:

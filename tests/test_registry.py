@@ -23,9 +23,8 @@ from study.metrics import (
 )
 from study.metrics.registry import registered
 from study.pipeline import layout
-from study.pipeline.config import PROJECT_ROOT
+from study.pipeline.config import CONF, PROJECT_ROOT
 from study.pipeline.run import build_spec
-from study.pipeline.searchpath import CONF
 
 # What each sweep runs, as sets of the registry (never names typed here): a new sweep says which.
 SWEPT = {

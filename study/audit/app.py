@@ -24,8 +24,7 @@ from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.audit.sweep import OK
 from study.data.formats import dataset_error
 from study.metrics import METRICS, Metric
-from study.pipeline.config import outputs_dir
-from study.pipeline.searchpath import CONF
+from study.pipeline.config import CONF, outputs_dir
 
 log = logging.getLogger("study.audit")
 
