@@ -1,6 +1,7 @@
 """Hydra entry point: `python -m study.run [-m] key=value ...`.
 
-The only module that knows about Hydra: it turns the composed config into a
+The Hydra edge of a job (with `config.py`, which composes configs for code outside
+`@hydra.main`, and the batched launcher): it turns the composed config into a
 typed `JobSpec` (rejecting a bad value before any work and before touching the
 job folder), skips a job that already finished under the same config, and
 records a failure (traceback in the job folder) instead of losing it.
