@@ -172,14 +172,16 @@ def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
         stderr=subprocess.DEVNULL,
     )
     folder = job_dir(tmp_path, "subtle", "length", variant="policy.steps=4000")
-    deadline = time.time() + 60
+    deadline = time.time() + 300  # a loaded machine may take a minute to start it
     while not any((tmp_path / "cache").glob("datasets/*.npz")) and time.time() < deadline:
         time.sleep(0.1)
+    assert any((tmp_path / "cache").glob("datasets/*.npz")), "the job never built its pool"
     time.sleep(0.5)  # now inside training
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not (folder / "result.json").exists()
     assert not list(folder.glob(".*.part")) and not (folder / "scores.csv").exists()
+    assert (folder / layout.LOCK).exists()  # the killed process held it: its lock died with it
     redo = cli(*args)
     assert redo.returncode == 0, redo.stderr
     assert json.loads((folder / "result.json").read_text())["status"] == "ok"
@@ -234,7 +236,7 @@ def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
     assert done.returncode != 0
     assert message in done.stderr
     assert "Traceback" not in done.stderr  # a config error is a message, not a crash
-    assert not (tmp_path / "runs").exists() or not list((tmp_path / "runs").rglob("*")), "no folder left"
+    assert not (tmp_path / "runs").exists(), "nothing made, not even an empty runs/"
 
 
 def test_help_and_cfg_job_work() -> None:

@@ -173,7 +173,7 @@ class RejectBeforeRun(Callback):
             del task["hydra"]
         try:
             check_metric(build_spec(task, Path(config.hydra.run.dir), config.hydra.runtime.choices))
-        except Exception as err:  # SystemExit, not an exception: Hydra would only warn of one and run on
+        except Exception as err:  # as SystemExit: Hydra warns of a callback's exception and runs on
             raise SystemExit(f"config rejected: {err}") from err
 
 
@@ -313,20 +313,24 @@ def train_group(jobs: list[PreparedJob]) -> list[Outcome | Exception | None]:
 def end_job(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception | None) -> str:
     """Evaluate and write the job's outputs (result.json last), or record its training failure;
     then release the job folder's lock."""
-    out_dir = job.spec.out_dir
     try:
-        if isinstance(trained, Exception):
-            return _failed(out_dir, cfg, trained)
-        try:
-            with job_threads(job.spec.threads):
-                result = finish_job(job, trained)
-        except Exception as err:
-            return _failed(out_dir, cfg, err)
-        (out_dir / layout.FAILURE).unlink(missing_ok=True)
-        log.info(_summary(result))
-        return "ok"
+        return _end_locked(cfg, job, trained)
     finally:
-        lock.unlock(out_dir)
+        lock.unlock(job.spec.out_dir)
+
+
+def _end_locked(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception | None) -> str:
+    out_dir = job.spec.out_dir
+    if isinstance(trained, Exception):
+        return _failed(out_dir, cfg, trained)
+    try:
+        with job_threads(job.spec.threads):
+            result = finish_job(job, trained)
+    except Exception as err:
+        return _failed(out_dir, cfg, err)
+    (out_dir / layout.FAILURE).unlink(missing_ok=True)
+    log.info(_summary(result))
+    return "ok"
 
 
 def _failed(out_dir: Path, cfg: DictConfig, err: Exception) -> str:
