@@ -81,7 +81,7 @@ def test_the_decorator_refuses_a_taken_name_or_place_and_an_unknown_family() -> 
         _register("probe", 99, "policy aware")
     with pytest.raises(TypeError, match="declares its name"):
         register_metric(order=99)(type("Nameless", (), {"family": "state-aware", "label": "x"}))
-    assert "probe" not in METRICS and len(registered()) == len(DETECTORS)  # nothing half-registered
+    assert [e.name for e in registered()] == list(DETECTORS)  # a refused class leaves nothing behind
 
 
 def _register(name: str, order: int, family: str) -> None:
