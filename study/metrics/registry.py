@@ -84,7 +84,7 @@ def _hold_to_name(cls: type, name: str) -> None:
     @functools.wraps(init)
     def checked_init(self: Any, *args: Any, **kwargs: Any) -> None:
         init(self, *args, **kwargs)
-        if self.name != name:
+        if type(self) is cls and self.name != name:  # a subclass is a metric of its own
             raise ValueError(
                 f"metric.name={self.name!r} is out of range: {cls.__name__} is the study's metric {name!r}; "
                 f"its YAML (conf/metric/{name}.yaml) says name: {name}, and a metric of your own takes "
