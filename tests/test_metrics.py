@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from study.data.demos import DemoView
-from study.metrics import METRICS, metric_named, features
+from study.metrics import METRICS, features, metric_named
 from study.metrics.base import MetricError, checked_scores
 from study.metrics.ensemble import Ensemble, rank_normalise
 from study.metrics.entropy import Entropy

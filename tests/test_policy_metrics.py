@@ -27,10 +27,10 @@ from study.metrics import (
     EnvHandle,
     MetricError,
     auroc,
-    metric_named,
     family,
     family_of,
     learned,
+    metric_named,
     with_env,
 )
 from study.metrics.deminf import ksg_per_sample, pca_embedding
