@@ -1,5 +1,5 @@
 """The run command's bad inputs, tried as a new user would: each fails clearly, early, and leaves
-nothing half-done (issue 26)."""
+nothing half-done."""
 
 from __future__ import annotations
 

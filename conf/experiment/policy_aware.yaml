@@ -1,5 +1,5 @@
 # @package _global_
-# The policy-aware metrics (issue 14) under the paper's protocol: 2 regimes x (4 metrics + oracle + none)
+# The policy-aware metrics (docs/decisions.md) under the paper's protocol: 2 regimes x (4 metrics + oracle + none)
 # x seeds 42,0,7 = 36 jobs. Run into the paper grid's outputs and their rows join its results table
 # (oracle and none are then found finished and skipped); conf/experiment/paper.yaml is unchanged.
 #   python -m study.run -m +experiment=policy_aware [seed='range(0,20)']

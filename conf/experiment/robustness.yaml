@@ -1,5 +1,5 @@
 # @package _global_
-# The claims map: the paper grid at 10 seeds under each instrument variant kept by issue 11,
+# The claims map: the paper grid at 10 seeds under each instrument variant kept by the screen (docs/decisions.md),
 # 2 instruments x 2 regimes x 9 conditions x 10 seeds = 360 jobs. Seeds vary slowest, so an
 # interrupted sweep holds whole seeds; `make robustness` resumes it.
 #   python -m study.run -m +experiment=robustness [seed='range(0,20)']
