@@ -51,11 +51,6 @@ def cpu_seconds(fn: Callable[[], object]) -> float:
     return time.process_time() - start
 
 
-def _products(a: torch.Tensor, b: torch.Tensor, count: int) -> None:
-    for _ in range(count):
-        a @ b
-
-
 def matmul_peaks(sizes: tuple[int, ...] = (1024, 2048), repeats: int = 5) -> dict[str, float]:
     """Best GFLOP/s of an n x n matmul per dtype and size; bf16 only where the CPU has AMX-BF16."""
     dtypes = {"fp32": torch.float32} | ({"bf16": torch.bfloat16} if has_amx_bf16() else {})
