@@ -173,6 +173,7 @@ class RejectBeforeRun(Callback):
         task = copy.deepcopy(config)
         with read_write(task), open_dict(task):
             del task["hydra"]
+        HydraConfig.instance().set_config(config)  # as run_job will: the baseline reads its search path
         try:
             check_metric(build_spec(task, Path(config.hydra.run.dir), config.hydra.runtime.choices))
         except Exception as err:  # as SystemExit: Hydra warns of a callback's exception and runs on
