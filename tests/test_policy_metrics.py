@@ -240,16 +240,15 @@ def _spec(tmp_path: Path, metric, pool_size: int = 12, n_train: int = 4) -> JobS
     )
 
 
-@pytest.mark.parametrize(
-    ("metric", "match"),
-    [
-        (metric_named("bc_loss", folds=20), r"metric\.folds=20"),
-        (metric_named("bc_loss", lr=1e30, epochs=5.0), r"metric\.lr"),
-    ],
-)
-def test_a_failing_metric_leaves_the_job_folder_unwritten(tmp_path: Path, metric, match: str) -> None:
-    with pytest.raises(MetricError, match=match):
-        run_job(_spec(tmp_path, metric))
+def test_a_failing_metric_leaves_the_job_folder_unwritten(tmp_path: Path) -> None:
+    with pytest.raises(MetricError, match=r"metric\.lr"):
+        run_job(_spec(tmp_path, metric_named("bc_loss", lr=1e30, epochs=5.0)))
+    assert not (tmp_path / "job").exists()
+
+
+def test_a_pool_smaller_than_the_folds_is_refused_with_the_config(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match=r"metric\.folds=20"):  # before any pool is built
+        _spec(tmp_path, metric_named("bc_loss", folds=20))
     assert not (tmp_path / "job").exists()
 
 
