@@ -23,9 +23,9 @@ simpler: z-score each column over the pool, then project onto the top
 `latent_dim` principal components, whitened (each unit variance, so each
 latent axis weighs alike under the max-norm). `embedding: vae` trains the
 VAE of `study.metrics.vae` instead (posterior means as the embedding); the
-two are compared in the issue-14 notes. Neighbours are searched over the
-whole pool with a KD-tree (DemInf searches within random batches of 1024,
-a cost saving a 4*10^4-step pool does not need).
+two were compared when the metric was built. Neighbours are searched over the
+whole pool with a KD-tree (DemInf searches within random batches of 1024, a
+cost saving a 4*10^4-step pool does not need).
 """
 
 from __future__ import annotations

@@ -14,8 +14,8 @@ Our version, one round of it:
   Imitation"): at every step it looks up the `n_neighbours` pool steps nearest
   to its [state, t / horizon] (z-scored) and plays the action of one of them,
   drawn at random. Demo-SCORE's policies are stochastic and multimodal
-  (diffusion); so is this one, where a regression is not. Measured (issue-14
-  notes): a deterministic MLP regression of the structural pool averages
+  (diffusion); so is this one, where a regression is not. Measured when the
+  metric was built: a deterministic MLP regression of the structural pool averages
   "hold" and "let go" into a grip too weak to hold, and fails every rollout,
   which leaves the classifier nothing to contrast; Gaussian and mixture-density
   MLPs, sampled, fail almost every rollout in both regimes.
