@@ -147,7 +147,7 @@ def test_metric_all_scores_every_offline_metric_into_one_table(
 ) -> None:
     path = _copy(robosuite, "lift", tmp_path)
     register()
-    cheap = ["metric.members.bc_loss.folds=3", "metric.members.bc_loss.epochs=2"]
+    cheap = ["metric.members.bc_loss.folds=3", "metric.members.bc_loss.training.epochs=2"]
     with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
         cfg = compose("audit", overrides=["metric=all", f"dataset.path={path}", "dataset.fps=20", *cheap])
     dataset = DatasetConfig(format="robomimic", path=str(path), state="states", fps=20.0, keep_fraction=0.6)

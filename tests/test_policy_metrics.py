@@ -46,13 +46,13 @@ from .conftest import STRUCTURAL
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 POLICY_AWARE = sorted(POLICY_AWARE_METRICS)
 VIEW_ONLY = [m for m in POLICY_AWARE if m != "demo_score"]
-FAST = {"epochs": 5.0}  # the learned metrics' tests need the behaviour, not the paper-scale fit
+FAST = {"epochs": 5.0}  # metric.training: these tests need the behaviour, not the paper-scale fit
 HANDLE = EnvHandle.for_job(SimConfig(), 3)
 
 
-def fast(name: str, **params: object):
+def fast(name: str, training: dict | None = None, **params: object):
     """The metric with a short training budget (deminf has none), handed the simulator if it needs it."""
-    extra = {} if name == "deminf" else FAST
+    extra = {} if name == "deminf" else {"training": FAST | (training or {})}
     return with_env(build_metric(name, **(extra | params)), HANDLE)
 
 
@@ -201,8 +201,8 @@ def test_a_pool_smaller_than_the_folds_or_the_ensemble_names_the_key() -> None:
 def test_diverging_models_name_the_learning_rate(name: str, structural_pool: Dataset) -> None:
     views = sim_views(structural_pool, 30)
     extra = {"n_rollouts": 20} if name == "demo_score" else {}
-    with pytest.raises(MetricError, match=rf"{name}.*diverge.*metric\.lr"):
-        fast(name, lr=1e30, **extra).score(views)
+    with pytest.raises(MetricError, match=rf"{name}.*diverge.*metric\.training\.lr"):
+        fast(name, training={"lr": 1e30}, **extra).score(views)
 
 
 @pytest.mark.parametrize(
@@ -213,13 +213,36 @@ def test_diverging_models_name_the_learning_rate(name: str, structural_pool: Dat
         ("policy_disagreement", "members", 1),
         ("policy_disagreement", "novelty_quantile", 0.0),
         ("deminf", "embedding", "autoencoder"),
-        ("bc_loss", "lr", -1.0),
-        ("bc_loss", "epochs", 0.0),
+        ("bc_loss", "training.lr", -1.0),
+        ("bc_loss", "training.epochs", 0.0),
+        ("demo_score", "training.hidden", 0),
     ],
 )
 def test_bad_parameters_are_rejected_naming_the_key(name: str, key: str, value: object) -> None:
+    group, _, field = key.rpartition(".")
     with pytest.raises(ConfigError, match=rf"metric\.{key}="):
-        build_metric(name, **{key: value})
+        build_metric(name, **({group: {field: value}} if group else {key: value}))
+
+
+def test_the_learned_metrics_share_one_training_config() -> None:
+    """One `metric.training` block (conf/metric/training/default.yaml) in each learned metric's YAML,
+    at the values of each class's own defaults; demo_score's classifier sets three of them."""
+    from study.pipeline.config import composed
+
+    training = {m: composed([f"metric={m}"]).metric.training for m in ("bc_loss", "policy_disagreement")}
+    assert training["bc_loss"] == training["policy_disagreement"]
+    assert learned.Training(**training["bc_loss"]) == learned.Training()
+    assert build_metric("bc_loss").training == build_metric("policy_disagreement").training
+    classifier = composed(["metric=demo_score"]).metric.training
+    assert learned.Training(**classifier) == build_metric("demo_score").training
+    differ = {k for k in training["bc_loss"] if training["bc_loss"][k] != classifier[k]}
+    assert differ == {"hidden", "epochs", "weight_decay"}
+    # Some fields from Python set those fields of the metric's own defaults.
+    assert build_metric("demo_score", training={"lr": 0.01}).training == learned.Training(
+        hidden=64, epochs=5.0, lr=0.01, weight_decay=0.01
+    )
+    with pytest.raises(ConfigError, match=r"metric\.training\.lrr is not a training option"):
+        build_metric("bc_loss", training={"lrr": 0.01})
 
 
 def _spec(tmp_path: Path, metric, pool_size: int = 12, n_train: int = 4) -> JobSpec:
@@ -244,7 +267,7 @@ def _spec(tmp_path: Path, metric, pool_size: int = 12, n_train: int = 4) -> JobS
     ("metric", "match"),
     [
         (build_metric("bc_loss", folds=20), r"metric\.folds=20"),
-        (build_metric("bc_loss", lr=1e30, epochs=5.0), r"metric\.lr"),
+        (build_metric("bc_loss", training={"lr": 1e30, "epochs": 5.0}), r"metric\.training\.lr"),
     ],
 )
 def test_a_failing_metric_leaves_the_job_folder_unwritten(tmp_path: Path, metric, match: str) -> None:

@@ -18,7 +18,7 @@ Loves with Influence Functions"), made held-out.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
@@ -42,17 +42,13 @@ class BCLoss:
     label: ClassVar[str] = "BC loss (held-out)"
     family: ClassVar[str] = "policy-aware"
     folds: int = 5
-    hidden: int = 128
-    epochs: float = 20.0
-    max_steps: int = 3000
-    batch_size: int = 512
-    lr: float = 1e-3
+    training: learned.Training = field(default_factory=learned.Training)  # or a mapping of its fields
     seed: int = 0
 
     def __post_init__(self) -> None:
         self.folds = require_int("folds", self.folds, 2)
         self.seed = require_int("seed", self.seed, 0)
-        self.training = learned.Training(self.hidden, self.epochs, self.max_steps, self.batch_size, self.lr)
+        self.training = learned.Training.of(self.training, learned.Training())
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         order, group = learned.content_order(views)

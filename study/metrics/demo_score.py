@@ -53,6 +53,8 @@ from study.metrics.base import EnvHandle, MetricError, require_int
 
 log = logging.getLogger(__name__)
 INITIAL_STATES, NEIGHBOUR_CHOICE = 1, 2  # the handle's streams used by the rollouts
+# A small classifier, few epochs, some weight decay: it must not memorise a hundred rollouts.
+CLASSIFIER = learned.Training(hidden=64, epochs=5.0, weight_decay=0.01)
 
 
 def weighted_bce(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
@@ -93,12 +95,7 @@ class DemoScore:
     needs_env: ClassVar[bool] = True
     n_rollouts: int = 100
     n_neighbours: int = 5
-    hidden: int = 64
-    epochs: float = 5.0
-    max_steps: int = 3000
-    batch_size: int = 512
-    lr: float = 1e-3
-    weight_decay: float = 0.01
+    training: learned.Training = CLASSIFIER  # or a mapping of its fields
     seed: int = 0
     env: EnvHandle | None = None
 
@@ -106,9 +103,7 @@ class DemoScore:
         self.n_rollouts = require_int("n_rollouts", self.n_rollouts, 1)
         self.n_neighbours = require_int("n_neighbours", self.n_neighbours, 1)
         self.seed = require_int("seed", self.seed, 0)
-        self.training = learned.Training(
-            self.hidden, self.epochs, self.max_steps, self.batch_size, self.lr, self.weight_decay
-        )
+        self.training = learned.Training.of(self.training, CLASSIFIER)
 
     def with_env(self, env: EnvHandle) -> DemoScore:
         return dataclasses.replace(self, env=env)

@@ -16,22 +16,28 @@ runs them with batched matmuls: k cross-fitting folds or an ensemble of M cost
 one training loop on one core, not M. Training is by AdamW on random minibatches
 drawn from each member's own rows; its length is `epochs` passes over the
 member's rows, capped at `max_steps` so a huge pool cannot blow the budget.
+`Training` holds these settings once for every learned metric: its config is the
+nested `metric.training` (conf/metric/training/default.yaml, which each learned
+metric's YAML composes into its defaults list).
 All torch randomness runs inside `seeded`, so the metric's `seed` fixes it
 without touching the process's global generator.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
+from study.checks import ConfigError
 from study.data.demos import DemoView
 from study.metrics.base import MetricError, require, require_int
 
@@ -111,7 +117,7 @@ def seeded(seed: int) -> Iterator[None]:
 
 @dataclass(frozen=True)
 class Training:
-    """How the small models of a learned metric are fitted; keys are the metric's own config keys."""
+    """How the small models of a learned metric are fitted: its config section `metric.training`."""
 
     hidden: int = 128
     epochs: float = 20.0
@@ -121,16 +127,30 @@ class Training:
     weight_decay: float = 0.0
 
     def __post_init__(self) -> None:
-        require_int("hidden", self.hidden, 1)
-        require(math.isfinite(self.epochs) and self.epochs > 0, "epochs", self.epochs, "> 0")
-        require_int("max_steps", self.max_steps, 1)
-        require_int("batch_size", self.batch_size, 1)
-        require(math.isfinite(self.lr) and self.lr > 0, "lr", self.lr, "> 0")
-        require(self.weight_decay >= 0, "weight_decay", self.weight_decay, ">= 0")
+        require_int("training.hidden", self.hidden, 1)
+        require(math.isfinite(self.epochs) and self.epochs > 0, "training.epochs", self.epochs, "> 0")
+        require_int("training.max_steps", self.max_steps, 1)
+        require_int("training.batch_size", self.batch_size, 1)
+        require(math.isfinite(self.lr) and self.lr > 0, "training.lr", self.lr, "> 0")
+        require(self.weight_decay >= 0, "training.weight_decay", self.weight_decay, ">= 0")
 
     def steps(self, rows: int) -> int:
         """Optimiser steps for `rows` training rows: `epochs` passes, at least 1, at most max_steps."""
         return max(1, min(self.max_steps, math.ceil(self.epochs * rows / self.batch_size)))
+
+    @classmethod
+    def of(cls, value: Training | Mapping[str, Any], default: Training) -> Training:
+        """`value` as a `Training`: a mapping (the YAML's `metric.training`, or some of its keys from
+        Python) sets those fields of the metric's `default`."""
+        if isinstance(value, Training):
+            return value
+        fields = [f.name for f in dataclasses.fields(cls)]
+        unknown = sorted(set(value) - set(fields))
+        if unknown:
+            raise ConfigError(
+                f"metric.training.{unknown[0]} is not a training option; the options are {', '.join(fields)}"
+            )
+        return dataclasses.replace(default, **value)
 
 
 class MLPEnsemble(nn.Module):
@@ -196,7 +216,7 @@ def fit(
         if not torch.isfinite(value):
             raise MetricError(
                 f"metric {metric!r}: training loss became {value.item()} at step {step}; "
-                f"its models diverge: lower metric.lr (now {training.lr:g})"
+                f"its models diverge: lower metric.training.lr (now {training.lr:g})"
             )
         optimiser.zero_grad(set_to_none=True)
         value.backward()
@@ -214,7 +234,8 @@ def predict(model: MLPEnsemble, x: np.ndarray, metric: str) -> np.ndarray:
     out = np.concatenate(parts, axis=1).astype(np.float64)
     if not np.isfinite(out).all():
         raise MetricError(
-            f"metric {metric!r}: its models predict non-finite values; they diverged: lower metric.lr"
+            f"metric {metric!r}: its models predict non-finite values; they diverged: "
+            "lower metric.training.lr"
         )
     return out
 

@@ -25,7 +25,7 @@ its 4, in the same z-scored units as its normalised actions.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
@@ -58,11 +58,7 @@ class PolicyDisagreement:
     members: int = 5
     novelty_quantile: float = 0.9
     loss_tolerance: float = 4.0
-    hidden: int = 128
-    epochs: float = 20.0
-    max_steps: int = 3000
-    batch_size: int = 512
-    lr: float = 1e-3
+    training: learned.Training = field(default_factory=learned.Training)  # or a mapping of its fields
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -70,7 +66,7 @@ class PolicyDisagreement:
         require(0 < self.novelty_quantile <= 1, "novelty_quantile", self.novelty_quantile, "(0, 1]")
         require(self.loss_tolerance > 0, "loss_tolerance", self.loss_tolerance, "> 0")
         self.seed = require_int("seed", self.seed, 0)
-        self.training = learned.Training(self.hidden, self.epochs, self.max_steps, self.batch_size, self.lr)
+        self.training = learned.Training.of(self.training, learned.Training())
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         order, group = learned.content_order(views)
