@@ -144,7 +144,7 @@ def test_metric_all_scores_every_offline_metric_into_one_table(
     compose, robosuite: dict[str, Path], tmp_path: Path
 ) -> None:
     path = _copy(robosuite, "lift", tmp_path)
-    cheap = ["metric.members.bc_loss.folds=3", "metric.members.bc_loss.epochs=2"]
+    cheap = ["metric.members.bc_loss.folds=3", "metric.members.bc_loss.training.epochs=2"]
     cfg = compose("metric=all", f"dataset.path={path}", "dataset.fps=20", *cheap, config_name="audit")
     dataset = DatasetConfig(format="robomimic", path=str(path), state="states", fps=20.0, keep_fraction=0.6)
     episodes = load_dataset(dataset)
