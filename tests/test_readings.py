@@ -16,7 +16,6 @@ from study.data.defects import DefectParams, make_dataset
 from study.fit import search as fit_search
 from study.fit import shared as fit_shared
 from study.fit import tables as fit_tables
-from study.fit.compose import hydra_conf, job_config
 from study.fit.space import ENSEMBLE_OPTIONS, METRIC_OPTIONS, POOL_OPTIONS
 from study.fit.tables import MEMBERS, REGIMES, Tables, fast_auroc
 from study.metrics import KNN, Alignment, Ensemble, Entropy, IForest, Length, Smoothness
@@ -134,17 +133,8 @@ def test_a_release_pulse_opens_the_gripper_for_that_many_steps() -> None:
 # --- the reading config group ----------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def compose_job():
-    def _compose(*overrides: str):
-        with hydra_conf():
-            return job_config(list(overrides))
-
-    return _compose
-
-
-def test_reading_ours_is_the_default_job(compose_job, tmp_path: Path) -> None:
-    plain, ours = compose_job("metric=ensemble"), compose_job("metric=ensemble", "reading=ours")
+def test_reading_ours_is_the_default_job(compose, tmp_path: Path) -> None:
+    plain, ours = compose("metric=ensemble"), compose("metric=ensemble", "reading=ours")
     assert plain == ours and plain.reading.name == "ours" and not plain.reading.metrics
     spec = build_spec(plain, tmp_path)
     assert spec.variant == "" and spec.reading == "ours"
@@ -152,16 +142,16 @@ def test_reading_ours_is_the_default_job(compose_job, tmp_path: Path) -> None:
     assert asdict(spec.defects) == asdict(DefectParams()) | {"truncation_keep": [0.45, 0.55]}
 
 
-def test_a_reading_sets_its_metrics_options_and_names_the_folder(compose_job, tmp_path: Path) -> None:
-    spec = build_spec(compose_job("metric=entropy", "reading=author_code"), tmp_path)
+def test_a_reading_sets_its_metrics_options_and_names_the_folder(compose, tmp_path: Path) -> None:
+    spec = build_spec(compose("metric=entropy", "reading=author_code"), tmp_path)
     assert spec.metric == Entropy(sign=-1) and spec.reading == "author_code"
     assert spec.variant == "reading=author_code"
-    ens = build_spec(compose_job("metric=ensemble", "reading=author_code"), tmp_path).metric
+    ens = build_spec(compose("metric=ensemble", "reading=author_code"), tmp_path).metric
     assert ens.combine == "weighted_raw" and ens.member_params["entropy"] == {"sign": -1}
 
 
-def test_a_reading_naming_an_unknown_metric_is_rejected(compose_job, tmp_path: Path) -> None:
-    cfg = compose_job("metric=knn", "+reading.metrics.bogus.k=3")
+def test_a_reading_naming_an_unknown_metric_is_rejected(compose, tmp_path: Path) -> None:
+    cfg = compose("metric=knn", "+reading.metrics.bogus.k=3")
     with pytest.raises(ConfigError, match="bogus"):
         build_spec(cfg, tmp_path)
 
@@ -225,7 +215,9 @@ def test_fast_auroc_is_the_detection_auroc() -> None:
     assert fast_auroc(scores, clean) == pytest.approx(auroc(scores, clean), abs=1e-12)
 
 
-def test_the_fit_cli_writes_a_reading_that_jobs_run_and_trains_nothing(tmp_path: Path, monkeypatch) -> None:
+def test_the_fit_cli_writes_a_reading_that_jobs_run_and_trains_nothing(
+    compose, tmp_path: Path, monkeypatch
+) -> None:
     """`python -m study.fit` at smoke scale: the fitted reading is a conf/reading file that composes,
     its held-out residuals are written for every reading, and no policy is ever trained."""
     import study.learn.batched as batched
@@ -250,8 +242,7 @@ def test_the_fit_cli_writes_a_reading_that_jobs_run_and_trains_nothing(tmp_path:
     assert set(residuals["reading"]) == {"ours", "author_code", "smoke_fit"}
     assert (residuals.groupby("reading").size() == 14).all() and (residuals["n_seeds"] == 2).all()
     assert "success" not in " ".join(pd.read_csv(out / "fit" / "heldout_aurocs.csv").columns)
-    with hydra_conf():
-        cfg = job_config(["reading=smoke_fit", f"hydra.searchpath=[file://{conf}]", "scale=smoke"])
+    cfg = compose("reading=smoke_fit", f"hydra.searchpath=[file://{conf}]", "scale=smoke")
     assert cfg.reading.name == "smoke_fit" and cfg.reading.fitted
 
 

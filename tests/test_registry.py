@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+import yaml
 from hydra.errors import InstantiationException
 from hydra.utils import get_class
 
@@ -59,11 +60,20 @@ def test_the_registry_lists_the_papers_seven_in_its_order_then_the_policy_aware_
 
 @pytest.mark.parametrize("experiment", sorted(p.stem for p in (CONF / "experiment").glob("*.yaml")))
 def test_every_sweep_runs_a_set_of_the_registry(compose, experiment: str) -> None:
-    """The sweeps keep their metric lists in YAML (the report reads them as plain files); each must be
-    one of the registry's sets, in its order, so a renamed or added metric cannot leave one behind."""
+    """A sweep of several metrics reads its list from the registry (`${metrics:<list>}`), so a renamed
+    or added metric cannot leave one behind; composed, it is the registry's set in its order."""
     assert experiment in SWEPT, f"conf/experiment/{experiment}.yaml: say which metrics it sweeps in SWEPT"
     params = compose(f"+experiment={experiment}", hydra=True).hydra.sweeper.params
     assert tuple(str(params.metric).split(",")) == SWEPT[experiment]
+    typed = yaml.safe_load((CONF / "experiment" / f"{experiment}.yaml").read_text())["hydra"]["sweeper"]["params"]
+    if len(SWEPT[experiment]) > 1:
+        assert typed["metric"].startswith("${metrics:"), f"{experiment}.yaml types its metric list"
+
+
+def test_a_sweep_naming_an_unknown_metric_list_fails_naming_the_lists(compose) -> None:
+    cfg = compose("+experiment=paper", "hydra.sweeper.params.metric=${metrics:paper_metrix}", hydra=True)
+    with pytest.raises(Exception, match=r"paper_metrix.*paper_conditions"):
+        str(cfg.hydra.sweeper.params.metric)
 
 
 def test_a_study_metric_under_another_name_is_refused_when_built(compose, tmp_path: Path) -> None:

@@ -11,5 +11,5 @@ hydra:
   sweeper:
     params:
       regime: subtle,structural
-      metric: smoothness,entropy,length,iforest,ensemble,knn,alignment,oracle,none
+      metric: ${metrics:paper_conditions}   # the registry's list (study/metrics/__init__.py: SWEEP_LISTS)
       seed: 42,0,7

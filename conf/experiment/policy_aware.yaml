@@ -10,5 +10,5 @@ hydra:
   sweeper:
     params:
       regime: subtle,structural
-      metric: bc_loss,policy_disagreement,deminf,demo_score,oracle,none
+      metric: ${metrics:policy_aware_conditions}   # the registry's list (study/metrics/__init__.py: SWEEP_LISTS)
       seed: 42,0,7

@@ -15,4 +15,4 @@ hydra:
       seed: range(0,10)
       reading: ours,author_code,paper_fit
       regime: subtle,structural
-      metric: smoothness,entropy,length,iforest,ensemble,knn,alignment,oracle,none
+      metric: ${metrics:paper_conditions}   # the registry's list (study/metrics/__init__.py: SWEEP_LISTS)

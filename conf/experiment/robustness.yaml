@@ -12,4 +12,4 @@ hydra:
       seed: range(0,10)
       +instrument: default,paper_literal
       regime: subtle,structural
-      metric: smoothness,entropy,length,iforest,ensemble,knn,alignment,oracle,none
+      metric: ${metrics:paper_conditions}   # the registry's list (study/metrics/__init__.py: SWEEP_LISTS)

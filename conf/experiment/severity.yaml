@@ -11,5 +11,5 @@ hydra:
   sweeper:
     params:
       +severity: glob(*)
-      metric: smoothness,entropy,length,iforest,ensemble,knn,alignment
+      metric: ${metrics:paper_detectors}   # the registry's list (study/metrics/__init__.py: SWEEP_LISTS)
       seed: range(0,10)

@@ -1,41 +1,25 @@
 """Job configs composed as `python -m study.run` composes them, for in-process scoring.
 
 The fit and its held-out check build each metric and pool from the same `conf/` files
-and the same `metric_config` a job uses, so a reading's numbers here are its jobs' numbers.
+(`study.pipeline.config.composed`, inside one `hydra_session`) and the same `metric_config` a job
+uses, so a reading's numbers here are its jobs' numbers.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from study.data.demos import Dataset
 from study.metrics import DETECTORS
 from study.metrics.base import Metric
-from study.pipeline.config import CONF, register
 from study.pipeline.job import cached_pool
 from study.pipeline.reading import metric_config
-
-
-@contextmanager
-def hydra_conf() -> Iterator[None]:
-    """Hydra initialised on the study's `conf/` (a no-op inside an initialised Hydra)."""
-    register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        yield
-
-
-def job_config(overrides: Sequence[str]) -> DictConfig:
-    """The composed config of a job with these overrides (inside `hydra_conf`)."""
-    return compose(config_name="config", overrides=list(overrides))
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,7 @@ from study.fit import compose
 from study.fit.search import TOLERANCE, entries
 from study.fit.tables import REGIMES
 from study.metrics.detection import auroc
+from study.pipeline.config import composed, hydra_session
 from study.progress import progress
 from study.report.reference import AUROC
 
@@ -30,14 +31,12 @@ def reading_aurocs(
     metrics = sorted({m for _, m in entries()})
     rows = []
     bar = progress(total=len(readings) * len(REGIMES) * len(seeds), desc="held-out seeds")
-    with compose.hydra_conf():
+    with hydra_session():
         for reading in readings:
-            configs = {
-                m: compose.job_config([f"metric={m}", f"reading={reading}", *overrides]) for m in metrics
-            }
+            configs = {m: composed([f"metric={m}", f"reading={reading}", *overrides]) for m in metrics}
             for regime in REGIMES:
                 source = compose.PoolSource(
-                    compose.job_config([f"regime={regime}", f"reading={reading}", *overrides]), cache_dir
+                    composed([f"regime={regime}", f"reading={reading}", *overrides]), cache_dir
                 )
                 for seed in seeds:
                     pool = source.pool(seed)

@@ -23,8 +23,8 @@ from omegaconf import OmegaConf
 
 from study import atomic
 from study.data.defects import PAPER_REGIMES
-from study.fit.compose import hydra_conf, job_config
 from study.metrics import DETECTORS, PAPER_CONDITIONS
+from study.pipeline.config import composed, hydra_session
 from study.pipeline.reading import metric_config
 
 READINGS: tuple[str, ...] = ("ours", "author_code", "paper_fit")  # sources come first: the default first
@@ -32,8 +32,8 @@ READINGS: tuple[str, ...] = ("ours", "author_code", "paper_fit")  # sources come
 
 def computation(reading: str, condition: str, regime: str) -> dict[str, Any]:
     """What a job computes: its resolved config less the reading's name, its metric with the
-    reading's options applied (inside `hydra_conf`)."""
-    cfg = job_config([f"reading={reading}", f"metric={condition}", f"regime={regime}", "seed=0"])
+    reading's options applied (inside `hydra_session`)."""
+    cfg = composed([f"reading={reading}", f"metric={condition}", f"regime={regime}", "seed=0"])
     cfg.metric = metric_config(cfg.metric, cfg.reading, DETECTORS)
     plain = OmegaConf.to_container(cfg, resolve=True)
     plain.pop("reading")
@@ -45,7 +45,7 @@ def job_sources(
     readings: Sequence[str] = READINGS, conditions: Sequence[str] = PAPER_CONDITIONS
 ) -> dict[tuple[str, str], str]:
     """(reading, condition) -> the first reading whose job computes the same, in every paper regime."""
-    with hydra_conf():
+    with hydra_session():
         done = {(r, c, g): computation(r, c, g) for r in readings for c in conditions for g in PAPER_REGIMES}
     return {
         (r, c): next(s for s in readings if all(done[s, c, g] == done[r, c, g] for g in PAPER_REGIMES))

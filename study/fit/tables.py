@@ -19,6 +19,7 @@ from scipy.stats import rankdata
 from study.fit import compose
 from study.fit.space import ENSEMBLE_OPTIONS, METRIC_OPTIONS, POOL_OPTIONS, members_of
 from study.metrics.ensemble import Ensemble
+from study.pipeline.config import composed, hydra_session
 from study.progress import progress
 
 REGIMES = ("subtle", "structural")
@@ -45,11 +46,9 @@ def auroc_tables(seeds: Sequence[int], cache_dir: Path, overrides: Sequence[str]
     member = {m: np.empty((shape[0], len(o), *shape[1:])) for m, o in METRIC_OPTIONS.items()}
     ens_axes = [len(METRIC_OPTIONS[m]) for m in MEMBERS]
     ensemble = np.empty((shape[0], *ens_axes, len(ENSEMBLE_OPTIONS), *shape[1:]))
-    with compose.hydra_conf():
-        sources = {
-            r: compose.PoolSource(compose.job_config([f"regime={r}", *overrides]), cache_dir) for r in REGIMES
-        }
-        configs = {m: compose.job_config([f"metric={m}", *overrides]) for m in [*METRIC_OPTIONS, "ensemble"]}
+    with hydra_session():
+        sources = {r: compose.PoolSource(composed([f"regime={r}", *overrides]), cache_dir) for r in REGIMES}
+        configs = {m: composed([f"metric={m}", *overrides]) for m in [*METRIC_OPTIONS, "ensemble"]}
     bar = progress(total=int(np.prod(shape)), desc="fit: score every option")
     for (p, pool_option), (r, regime), (s, seed) in product(
         enumerate(POOL_OPTIONS), enumerate(REGIMES), enumerate(seeds)

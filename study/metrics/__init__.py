@@ -36,10 +36,23 @@ DETECTORS: tuple[str, ...] = tuple(METRICS)
 PAPER_DETECTORS: tuple[str, ...] = tuple(PAPER_METRICS)
 CONDITIONS: tuple[str, ...] = (*DETECTORS, ORACLE, NO_CURATION)
 PAPER_CONDITIONS: tuple[str, ...] = (*PAPER_DETECTORS, ORACLE, NO_CURATION)
+# The sweeps' metric lists: conf/experiment/*.yaml reads them as `metric: ${metrics:<list>}`.
+SWEEP_LISTS: dict[str, tuple[str, ...]] = {
+    "paper_conditions": PAPER_CONDITIONS,
+    "paper_detectors": PAPER_DETECTORS,
+    "policy_aware_conditions": (*POLICY_AWARE_METRICS, ORACLE, NO_CURATION),
+}
 LABELS: dict[str, str] = {name: cls.label for name, cls in METRICS.items()} | {
     ORACLE: "oracle (clean only)",
     NO_CURATION: "no curation",
 }
+
+
+def sweep_list(name: str) -> str:
+    """One of `SWEEP_LISTS` as a sweep's comma-separated value (the `${metrics:...}` resolver)."""
+    if name not in SWEEP_LISTS:
+        raise ValueError(f"${{metrics:{name}}}: no such metric list; valid lists: {', '.join(SWEEP_LISTS)}")
+    return ",".join(SWEEP_LISTS[name])
 
 
 def family_of(metric: str) -> str:
@@ -76,6 +89,7 @@ __all__ = [
     "PAPER_DETECTORS",
     "PAPER_METRICS",
     "POLICY_AWARE_METRICS",
+    "SWEEP_LISTS",
     "Alignment",
     "BCLoss",
     "DemInf",
