@@ -46,6 +46,8 @@ from .conftest import STRUCTURAL
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 POLICY_AWARE = sorted(POLICY_AWARE_METRICS)
 VIEW_ONLY = [m for m in POLICY_AWARE if m != "demo_score"]
+# The metrics that fit models of their own (a `training` block): read off their classes.
+LEARNED = [m for m in POLICY_AWARE if "training" in {f.name for f in dataclasses.fields(METRICS[m])}]
 FAST = {"epochs": 5.0}  # metric.training: these tests need the behaviour, not the paper-scale fit
 HANDLE = EnvHandle.for_job(SimConfig(), 3)
 
@@ -79,7 +81,7 @@ def sim_views(pool: Dataset, n: int) -> list[DemoView]:
 
 def test_the_policy_aware_family_is_registered_beside_the_papers_seven() -> None:
     assert FAMILIES == ("action-only", "state-aware", "policy-aware")
-    assert family("policy-aware") == ("bc_loss", "policy_disagreement", "deminf", "demo_score")
+    assert family("policy-aware") == tuple(POLICY_AWARE_METRICS) and len(POLICY_AWARE_METRICS) == 4
     assert len(PAPER_DETECTORS) == 7 and DETECTORS == (*PAPER_DETECTORS, *family("policy-aware"))
     assert {family_of(m) for m in PAPER_DETECTORS} == {"action-only", "state-aware"}
     assert family_of("oracle") == family_of("none") == "reference"
@@ -197,7 +199,7 @@ def test_a_pool_smaller_than_the_folds_or_the_ensemble_names_the_key() -> None:
         metric_named("deminf").score([DemoView(np.zeros((3, 2)), np.zeros((3, 1)))])
 
 
-@pytest.mark.parametrize("name", ["bc_loss", "policy_disagreement", "demo_score"])
+@pytest.mark.parametrize("name", LEARNED)
 def test_diverging_models_name_the_learning_rate(name: str, structural_pool: Dataset) -> None:
     views = sim_views(structural_pool, 30)
     extra = {"n_rollouts": 20} if name == "demo_score" else {}

@@ -65,9 +65,9 @@ def test_every_sweep_runs_a_set_of_the_registry(compose, experiment: str) -> Non
     assert experiment in SWEPT, f"conf/experiment/{experiment}.yaml: say which metrics it sweeps in SWEPT"
     params = compose(f"+experiment={experiment}", hydra=True).hydra.sweeper.params
     assert tuple(str(params.metric).split(",")) == SWEPT[experiment]
-    typed = yaml.safe_load((CONF / "experiment" / f"{experiment}.yaml").read_text())["hydra"]["sweeper"]["params"]
+    typed = yaml.safe_load((CONF / "experiment" / f"{experiment}.yaml").read_text())["hydra"]["sweeper"]
     if len(SWEPT[experiment]) > 1:
-        assert typed["metric"].startswith("${metrics:"), f"{experiment}.yaml types its metric list"
+        assert typed["params"]["metric"].startswith("${metrics:"), f"{experiment}.yaml types its metric list"
 
 
 def test_a_sweep_naming_an_unknown_metric_list_fails_naming_the_lists(compose) -> None:

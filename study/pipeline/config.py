@@ -100,8 +100,8 @@ def register() -> None:
     resolvers = {
         "project_path": project_path,
         "job_subdir": job_subdir,
-        "reciprocal": lambda x: 1.0 / float(x),
-        "metrics": sweep_list,  # a sweep's metric list from the registry: metric: ${metrics:paper_conditions}  # a sample rate from a period: rate_hz = 1 / sim.dt
+        "reciprocal": lambda x: 1.0 / float(x),  # a sample rate from a period: rate_hz = 1 / sim.dt
+        "metrics": sweep_list,  # a sweep's metric list from the registry (conf/experiment/*.yaml)
         # The folders of `python -m study.audit` and `python -m study.export`: the layout's.
         "audit_dataset_dir": _under_outputs(layout.audit_dataset_dir),
         "audit_dir": _under_outputs(layout.audit_dir),
