@@ -35,13 +35,13 @@ import seaborn as sns
 from IPython.display import Markdown, display
 
 from study import report
-from study.report import instrument as ins
+from study.report import validation as val
 
 sns.set_theme(style="whitegrid", context="notebook")
 OUTPUTS = report.resolve_outputs(OUTPUTS)
-check = ins.load_instrument(OUTPUTS)
-SIM, POLICY = ins.default_option()
-display(Markdown(ins.instrument_note(check)))
+check = val.load_validation(OUTPUTS)
+SIM, POLICY = val.default_option()
+display(Markdown(val.validation_note(check)))
 display(Markdown(f"The default instrument (conf/config.yaml): `sim={SIM}`, `policy={POLICY}`."))
 
 # %% [markdown]
@@ -51,9 +51,9 @@ display(Markdown(f"The default instrument (conf/config.yaml): `sim={SIM}`, `poli
 # %%
 display(
     Markdown(
-        f"- clean success: between-seed sd <= **{ins.SD_BAR:g}** points, mean in "
-        f"**[{ins.MEAN_RANGE[0]:g}, {ins.MEAN_RANGE[1]:g}]%**\n"
-        f"- the scripted expert: >= **{ins.EXPERT_BAR:.0%}** under every gripper model"
+        f"- clean success: between-seed sd <= **{val.SD_BAR:g}** points, mean in "
+        f"**[{val.MEAN_RANGE[0]:g}, {val.MEAN_RANGE[1]:g}]%**\n"
+        f"- the scripted expert: >= **{val.EXPERT_BAR:.0%}** under every gripper model"
     )
 )
 
@@ -67,7 +67,7 @@ check.expert if not check.expert.empty else display(Markdown("_No expert table s
 # ## Clean demos: success over training seeds, and how the failures end (all in %)
 
 # %%
-clean = ins.clean_rows(check.table) if not check.empty else None
+clean = val.clean_rows(check.table) if not check.empty else None
 clean.round(1) if clean is not None else display(Markdown("_No clean jobs to show._"))
 
 # %% [markdown]
@@ -75,7 +75,7 @@ clean.round(1) if clean is not None else display(Markdown("_No clean jobs to sho
 # Success without curation, and its difference to the clean success of the same seeds (points).
 
 # %%
-effects = ins.effect_rows(check.table) if not check.empty else None
+effects = val.effect_rows(check.table) if not check.empty else None
 effects.round(1) if effects is not None else display(Markdown("_No contaminated jobs to show._"))
 
 # %%
@@ -93,7 +93,7 @@ else:
     sns.pointplot(
         data=clean_jobs, x="success", y="option", ax=axes[0], errorbar="sd", color="k", linestyle="none"
     )
-    axes[0].axvspan(*ins.MEAN_RANGE, color="tab:green", alpha=0.08)
+    axes[0].axvspan(*val.MEAN_RANGE, color="tab:green", alpha=0.08)
     axes[0].set(
         xlabel="clean success (%), each dot a training seed; bar: mean ± sd", ylabel="", xlim=(0, 100)
     )
@@ -128,7 +128,7 @@ report.figure(fig, OUTPUTS, "instrument")
 # Computed from the tables above for the default instrument; never typed.
 
 # %%
-sentences = ins.instrument_sentences(check, SIM, POLICY)
+sentences = val.validation_sentences(check, SIM, POLICY)
 display(
     Markdown("\n".join(f"- {s}" for s in sentences) if sentences else "_Nothing to say: no check saved._")
 )
@@ -140,5 +140,5 @@ display(
 
 # %%
 results = report.load_results(OUTPUTS)
-large = ins.large_eval_table(results)
+large = val.large_eval_table(results)
 large.round(1) if not large.empty else display(Markdown("_This sweep's jobs carry no large evaluation._"))

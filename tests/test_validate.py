@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from study.evaluate import FAILURE_MODES
-from study.report import instrument
+from study.report import validation
 from study.validate import __main__ as cli
 from study.validate.grid import CONDITIONS, cells, regime_of
 from study.validate.summary import instrument_table, meets_bar
@@ -68,7 +68,7 @@ def test_the_command_runs_a_tiny_check_and_reuses_finished_jobs(
     assert pd.read_csv(folder / "expert.csv")["expert_success"].min() >= 0.99
     assert cli.main(args) == 0  # again: every job is read back, none retrained
     assert capsys.readouterr().out.count("(done before)") == 4
-    sentences = instrument.instrument_sentences(instrument.load_instrument(tmp_path), "rigid", "mlp")
+    sentences = validation.validation_sentences(validation.load_validation(tmp_path), "rigid", "mlp")
     clean = table.set_index("condition").loc["clean"]
     assert any(f"clean success is {clean['success']:.1f}% over 2 seeds" in line for line in sentences)
     assert any(line.startswith("40% `early_release` changes success by") for line in sentences)
@@ -82,7 +82,7 @@ def test_the_command_rejects_an_unknown_option(tmp_path: Path, capsys: pytest.Ca
     assert cli.main(["--outputs", str(tmp_path), "--sims", "soft", "--scale", "smoke"]) == 2
     assert "unknown sim option(s) soft" in capsys.readouterr().err
     assert not (tmp_path / "validate").exists()
-    note = instrument.instrument_note(instrument.load_instrument(tmp_path))
+    note = validation.validation_note(validation.load_validation(tmp_path))
     assert note.startswith("**No instrument check found**") and "make validate" in note
 
 

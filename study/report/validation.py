@@ -1,5 +1,9 @@
-"""The instrument page's logic (notebooks/06_instrument.py): the saved instrument check, the
-sentences it supports, and the large evaluation of a sweep's own jobs. Reads outputs only."""
+"""The instrument page's logic (notebooks/06_instrument.py): the saved validation, the sentences
+it supports, and the large evaluation of a sweep's own jobs. Reads outputs only.
+
+Words: an *instrument* is the simulator and learner that measure the claims (`conf/instrument/`,
+`sim` x `policy`); its *validation* is the check that it measures well (`python -m study.validate`,
+written to <outputs>/validate/). This module reads a validation."""
 
 from __future__ import annotations
 
@@ -17,7 +21,7 @@ TABLES = ("instrument", "jobs", "expert")
 
 
 @dataclass
-class Instrument:
+class Validation:
     folder: Path
     table: pd.DataFrame  # one row per (sim, policy, condition)
     jobs: pd.DataFrame  # one row per job
@@ -28,14 +32,14 @@ class Instrument:
         return self.table.empty
 
 
-def load_instrument(outputs: Path) -> Instrument:
+def load_validation(outputs: Path) -> Validation:
     """The check saved under <outputs>/validate (empty frames where a table is missing)."""
     folder = layout.validate_dir(outputs)
     frames = {}
     for name in TABLES:
         path = folder / f"{name}.parquet"
         frames[name] = pd.read_parquet(path) if path.exists() else pd.DataFrame()
-    return Instrument(folder, frames["instrument"], frames["jobs"], frames["expert"])
+    return Validation(folder, frames["instrument"], frames["jobs"], frames["expert"])
 
 
 def default_option() -> tuple[str, str]:
@@ -44,7 +48,7 @@ def default_option() -> tuple[str, str]:
     return choices["sim"], choices["policy"]
 
 
-def instrument_note(inst: Instrument) -> str:
+def validation_note(inst: Validation) -> str:
     if inst.empty:
         return (
             f"**No instrument check found** in `{inst.folder}`: this page has nothing to show. "
@@ -53,11 +57,11 @@ def instrument_note(inst: Instrument) -> str:
     options = inst.table[["sim", "policy"]].drop_duplicates()
     seeds = sorted(inst.jobs["seed"].unique()) if "seed" in inst.jobs else []
     return (
-        f"Instrument check in `{inst.folder}`: {len(inst.jobs)} jobs, {len(options)} gripper x learner "
+        f"Validation check in `{inst.folder}`: {len(inst.jobs)} jobs, {len(options)} gripper x learner "
         f"option(s), seeds {seeds[0]}..{seeds[-1]} ({len(seeds)}), "
         f"{int(inst.table['n_eval'].max())} evaluation episodes each."
         if seeds
-        else f"Instrument check in `{inst.folder}`."
+        else f"Validation check in `{inst.folder}`."
     )
 
 
@@ -72,7 +76,7 @@ def effect_rows(table: pd.DataFrame) -> pd.DataFrame:
     return table.loc[table["condition"] != "clean", [c for c in columns if c in table]]
 
 
-def instrument_sentences(inst: Instrument, sim: str, policy: str) -> list[str]:
+def validation_sentences(inst: Validation, sim: str, policy: str) -> list[str]:
     """Sentences computed from the check for one option (the default, usually)."""
     if inst.empty:
         return []
