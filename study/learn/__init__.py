@@ -2,29 +2,6 @@
 policy, its training loop and schedules). Running the trained policy is the next stage,
 `study.evaluate`."""
 
-from study.learn.batched import train_policy
-from study.learn.curation import (
-    CurationConfig,
-    keep_top,
-    n_kept,
-    oracle_scores,
-    rank_demos,
-    resolve_keep_fraction,
-    sample_training,
-)
-from study.learn.policy import MLPPolicy, PolicyConfig
-from study.learn.train import TrainResult
+from study.learn.policy import PolicyConfig
 
-__all__ = [
-    "CurationConfig",
-    "MLPPolicy",
-    "PolicyConfig",
-    "TrainResult",
-    "keep_top",
-    "n_kept",
-    "oracle_scores",
-    "rank_demos",
-    "resolve_keep_fraction",
-    "sample_training",
-    "train_policy",
-]
+__all__ = ["PolicyConfig"]

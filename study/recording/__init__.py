@@ -1,6 +1,5 @@
 """Side channel: one Rerun recording per job (entities, default blueprint, viewer)."""
 
-from study.recording.stream import RerunConfig, application_id, write_recording
-from study.recording.viewer import open_viewer
+from study.recording.stream import RerunConfig, write_recording
 
-__all__ = ["RerunConfig", "application_id", "open_viewer", "write_recording"]
+__all__ = ["RerunConfig", "write_recording"]

@@ -17,15 +17,7 @@ from study.metrics import (
     family_of,
 )
 from study.report import reference as ref
-from study.report.bootstrap import (
-    BOOT_SEED,
-    N_BOOT,
-    Means,
-    ci,
-    gap_recovered,
-    resampled_means,
-    seed_matrix,
-)
+from study.report.bootstrap import BOOT_SEED, N_BOOT, Means, ci, gap_recovered, resampled_means
 from study.report.claims import (
     ACTION_ONLY,
     AT_TOLERANCE,
@@ -38,28 +30,15 @@ from study.report.claims import (
     MIN_EFFECT,
     MIN_SEEDS,
     MOST_OF_GAP,
-    Claim,
-    Part,
     claims,
 )
-from study.report.figures import (
-    FAMILY_MARKERS,
-    figures_dir,
-    mark_families,
-    note_figure,
-    panel_grid,
-    roc_table,
-    save_figure,
-)
-from study.report.myst import figure, markdown_table, table
+from study.report.figures import FAMILY_MARKERS, mark_families, note_figure, panel_grid, roc_table
+from study.report.myst import figure, table
 from study.report.results import (
-    KEYS,
-    OUTPUTS_ENV,
     REGIMES,
     expected_grid,
     job_pool,
     load_results,
-    load_scores,
     missing_jobs,
     missing_note,
     open_sweep,
@@ -80,16 +59,12 @@ from study.report.tables import (
     shown,
     summary,
 )
-from study.report.target import TARGET_AUROC, TARGET_RECOVERY, oracle_gaps, target_note, target_table
+from study.report.target import oracle_gaps, target_note, target_table
 from study.report.verdicts import (
     check_claim_parts,
     check_claims,
-    claim_anchor,
     claim_sentence,
     conjunction_margin,
-    evidence_refs,
-    judge,
-    verdict,
     verdict_note,
 )
 
@@ -101,7 +76,6 @@ __all__ = [
     "CLEAR_DETECTOR",
     "COMPARABLE_AUROC",
     "CONDITIONS",
-    "Claim",
     "PAPER_REGIMES",
     "DETECTORS",
     "DIFFERENT_SHARE",
@@ -109,43 +83,32 @@ __all__ = [
     "FAMILIES",
     "FAMILY_MARKERS",
     "INVERTED",
-    "KEYS",
     "LABELS",
     "MIN_EFFECT",
     "MIN_SEEDS",
     "MOST_OF_GAP",
     "Means",
     "N_BOOT",
-    "OUTPUTS_ENV",
     "PAPER_CONDITIONS",
     "PAPER_DETECTORS",
-    "Part",
     "REGIMES",
-    "TARGET_AUROC",
-    "TARGET_RECOVERY",
     "check_claim_parts",
     "check_claims",
     "ci",
-    "claim_anchor",
     "claim_sentence",
     "claims",
     "comparison_table",
     "conjunction_margin",
-    "evidence_refs",
     "expected_grid",
     "family",
     "figure",
     "family_of",
-    "figures_dir",
     "job_pool",
     "fmt_mean_sd",
     "gap_recovered",
     "gap_table",
-    "judge",
     "lift_table",
     "load_results",
-    "load_scores",
-    "markdown_table",
     "mark_families",
     "missing_jobs",
     "missing_note",
@@ -162,15 +125,12 @@ __all__ = [
     "resolve_outputs",
     "roc_table",
     "run_info",
-    "save_figure",
-    "seed_matrix",
     "seeds_of",
     "shown",
     "summary",
     "table",
     "target_note",
     "target_table",
-    "verdict",
     "verdict_note",
     "with_success",
 ]

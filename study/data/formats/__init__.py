@@ -12,8 +12,7 @@ from pathlib import Path
 
 from study.data.formats.episodes import DatasetError, Episodes, dataset_error
 from study.data.formats.lerobot import read_lerobot
-from study.data.formats.lerobot_write import write_lerobot
-from study.data.formats.robomimic import filter_keys, read_robomimic, write_masks, write_robomimic
+from study.data.formats.robomimic import filter_keys, read_robomimic, write_masks
 
 READERS = {"lerobot": read_lerobot, "robomimic": read_robomimic}
 FORMATS: tuple[str, ...] = tuple(READERS)
@@ -44,7 +43,5 @@ __all__ = [
     "read_episodes",
     "read_lerobot",
     "read_robomimic",
-    "write_lerobot",
     "write_masks",
-    "write_robomimic",
 ]
