@@ -4,7 +4,10 @@ compose a config (the study's `conf/` through Hydra's compose API, as the CLIs d
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+import subprocess
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
 
 import pytest
 import torch
@@ -22,12 +25,24 @@ torch.set_num_threads(1)
 from study.audit.config import register as register_audit  # noqa: E402
 from study.data.defects import DefectParams, RegimeConfig, make_dataset  # noqa: E402
 from study.data.demos import Dataset  # noqa: E402
-from study.pipeline.config import CONF  # noqa: E402
+from study.pipeline.config import CONF, PROJECT_ROOT  # noqa: E402
 from study.pipeline.config import register as register_study  # noqa: E402
 from study.sim.env import SimConfig  # noqa: E402
 
 SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
 STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)
+
+
+# A CLI's environment: no analytics, Hydra's short errors (as a user sees them), the project importable.
+ENV = os.environ | {"RERUN_ANALYTICS": "0", "HYDRA_FULL_ERROR": "0", "PYTHONPATH": str(PROJECT_ROOT)}
+
+
+def cli(
+    module: str, *args: str, cwd: Path = PROJECT_ROOT, env: Mapping[str, str] = ENV, timeout: float = 600
+) -> subprocess.CompletedProcess[str]:
+    """`python -m <module> <args>` as a user types it, in a fresh process, its output captured."""
+    command = [sys.executable, "-m", module, *args]
+    return subprocess.run(command, cwd=cwd, env=dict(env), capture_output=True, text=True, timeout=timeout)
 
 
 # What each top config needs in Hydra's ConfigStore (its schema, group options) and OmegaConf's resolvers.

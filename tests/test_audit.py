@@ -8,7 +8,6 @@ writing into tmp_path.
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -47,19 +46,12 @@ from study.pipeline.run import build_spec
 from study.recording import RerunConfig
 from study.recording.audit import shown_episodes, write_audit_recording
 from study.recording.style import SCORE_HIGH, SCORE_LOW
+from tests.conftest import ENV, cli
 from tests.test_formats import _robomimic_like, corrupted
 from tests.test_formats import small as small  # noqa: F401  (the fixture, for the bad-input runs)
 from tests.test_recording import column, read
 
-ENV = os.environ | {"RERUN_ANALYTICS": "0", "PYTHONPATH": str(PROJECT_ROOT), "HYDRA_FULL_ERROR": "0"}
 SEED, POOL = 5, pool_name("subtle", 5, 40)  # the smoke scale's 40-demo pool
-
-
-def cli(module: str, *args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    done = subprocess.run(
-        [sys.executable, "-m", module, *args], cwd=cwd, env=ENV, capture_output=True, text=True, timeout=600
-    )
-    return done
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ import pytest
 from study.pipeline import layout, lock
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.result import CorruptResult, JobResult
-from tests.test_run import ENV, cli
+from tests.conftest import ENV, cli
 
 SMOKE = ("scale=smoke", "rerun=off")
 
@@ -73,26 +73,20 @@ def test_a_result_missing_a_required_key_is_not_a_result(tmp_path: Path) -> None
 
 def test_a_result_of_the_wrong_types_is_redone_and_never_leaves_the_table_stale(tmp_path: Path) -> None:
     sweep = ["-m", "metric=none,oracle", *SMOKE, f"paths.outputs={tmp_path}"]
-    assert cli(*sweep).returncode == 0
+    assert cli("study.run", *sweep).returncode == 0
     tampered = layout.job_dir(tmp_path, "smoke", "subtle", "oracle", 42) / layout.RESULT
     tampered.write_text(json.dumps(json.loads(tampered.read_text()) | {"success_rate": "x"}))
     table = layout.results_path(tmp_path)
     before = table.stat().st_mtime_ns
 
-    aggregated = subprocess.run(
-        [sys.executable, "-m", "study.aggregate", "--outputs", str(tmp_path)],
-        cwd=PROJECT_ROOT,
-        env=ENV,
-        capture_output=True,
-        text=True,
-    )
+    aggregated = cli("study.aggregate", "--outputs", str(tmp_path))
     log = aggregated.stdout + aggregated.stderr
     assert aggregated.returncode == 0, log
     assert "corrupt" in log and str(tampered) in log and "success_rate='x'" in log
     assert table.stat().st_mtime_ns != before, "a fresh table, not the stale one"
     assert list(pd.read_parquet(table)["metric"]) == ["none"]
 
-    redo = cli(*sweep)  # the resume check takes it for unfinished and computes it again
+    redo = cli("study.run", *sweep)  # the resume check takes it for unfinished and computes it again
     log = redo.stdout + redo.stderr
     assert redo.returncode == 0, log
     assert "subtle/oracle/seed=42: AUROC 1.000" in log and "ArrowInvalid" not in log
@@ -106,7 +100,7 @@ def test_a_result_of_the_wrong_types_is_redone_and_never_leaves_the_table_stale(
 @pytest.mark.parametrize("bad", ["policy.lr=-1", "threads=0", "+foo=1", "rerun.mode=bogus"])
 def test_a_rejected_config_creates_nothing_under_a_fresh_outputs_folder(tmp_path: Path, bad: str) -> None:
     fresh = tmp_path / "fresh"
-    done = cli(bad, *SMOKE, f"paths.outputs={fresh}")
+    done = cli("study.run", bad, *SMOKE, f"paths.outputs={fresh}")
     assert done.returncode != 0 and "config rejected" in done.stderr
     assert "Traceback" not in done.stderr
     assert not fresh.exists(), sorted(str(p) for p in fresh.rglob("*"))
@@ -136,7 +130,7 @@ def test_a_rejected_config_creates_nothing_under_a_fresh_outputs_folder(tmp_path
 def test_a_pool_too_small_for_the_metric_is_refused_before_any_work(
     tmp_path: Path, overrides: list[str], message: str
 ) -> None:
-    done = cli(*overrides, *SMOKE, f"paths.outputs={tmp_path / 'out'}")
+    done = cli("study.run", *overrides, *SMOKE, f"paths.outputs={tmp_path / 'out'}")
     assert done.returncode != 0
     assert f"config rejected: {message}" in done.stderr
     assert "Traceback" not in done.stderr
@@ -148,7 +142,7 @@ def test_a_pool_too_small_for_the_metric_is_refused_before_any_work(
 
 @pytest.mark.parametrize("degenerate", ["metric.n_rollouts=1", "metric.n_neighbours=100000"])
 def test_a_demo_score_whose_rollouts_all_fail_is_a_failed_job(tmp_path: Path, degenerate: str) -> None:
-    done = cli("metric=demo_score", degenerate, *SMOKE, f"paths.outputs={tmp_path}")
+    done = cli("study.run", "metric=demo_score", degenerate, *SMOKE, f"paths.outputs={tmp_path}")
     assert done.returncode != 0
     (folder,) = {p.parent for p in tmp_path.rglob(layout.CONFIG)}
     assert not (folder / layout.RESULT).exists(), "no result that curates by demo id"

@@ -13,7 +13,8 @@ import yaml
 
 from hydra_plugins.study_batched_launcher.launcher import balanced_groups
 
-from .test_run import ONE_FAILING_JOB, cli, job_dir
+from .conftest import cli
+from .test_run import ONE_FAILING_JOB, job_dir
 
 TIMINGS = {"score_seconds", "train_seconds", "eval_seconds", "record_seconds", "total_seconds"}
 EXECUTION = TIMINGS | {"train_samples_per_second", "train_group_size", "path"}
@@ -61,9 +62,11 @@ def test_the_paper_experiment_selects_the_batched_launcher(compose) -> None:
 @pytest.fixture(scope="module")
 def sweeps(tmp_path_factory) -> tuple[Path, Path, subprocess.CompletedProcess[str]]:
     batched, default = tmp_path_factory.mktemp("batched"), tmp_path_factory.mktemp("default")
-    done = cli(*ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}")
+    done = cli(
+        "study.run", *ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}"
+    )
     assert done.returncode == 0, done.stderr
-    reference = cli(*ARGS, f"paths.outputs={default}")
+    reference = cli("study.run", *ARGS, f"paths.outputs={default}")
     assert reference.returncode == 0, reference.stderr
     return batched, default, done
 
@@ -98,7 +101,9 @@ def test_a_batched_rerun_skips_finished_jobs(sweeps) -> None:
     batched, _, _ = sweeps
     result = job_dir(batched, "structural", "knn") / "result.json"
     before = result.stat().st_mtime_ns
-    again = cli(*ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}")
+    again = cli(
+        "study.run", *ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}"
+    )
     assert again.returncode == 0, again.stderr
     assert (again.stdout + again.stderr).count("already finished with this config, skipped") == 6
     assert result.stat().st_mtime_ns == before
@@ -107,7 +112,11 @@ def test_a_batched_rerun_skips_finished_jobs(sweeps) -> None:
 def test_a_failing_job_in_a_group_is_recorded_and_the_others_finish(tmp_path: Path) -> None:
     # One learner and one worker, so one group.
     done = cli(
-        *ONE_FAILING_JOB, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={tmp_path}"
+        "study.run",
+        *ONE_FAILING_JOB,
+        "hydra/launcher=batched",
+        "hydra.launcher.n_jobs=1",
+        f"paths.outputs={tmp_path}",
     )
     assert done.returncode != 0
     assert "2 jobs in 1 group(s)" in done.stdout + done.stderr
@@ -136,6 +145,6 @@ def test_detect_jobs_of_one_pool_share_a_group_beside_the_stacks(sweeps) -> None
 
 def test_a_sweep_config_that_does_not_compose_fails_before_any_job(tmp_path: Path) -> None:
     """The sweeper leaves composing to the batched launcher, which composes every job first."""
-    done = cli(*ARGS, "hydra/launcher=batched", "sim.horizn=5", f"paths.outputs={tmp_path}")
+    done = cli("study.run", *ARGS, "hydra/launcher=batched", "sim.horizn=5", f"paths.outputs={tmp_path}")
     assert done.returncode != 0 and "horizn" in done.stderr
     assert not (tmp_path / "runs").exists()

@@ -12,8 +12,7 @@ from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.result import JobResult
 from study.pipeline.run import build_spec
-from tests.conftest import compose_config
-from tests.test_run import cli
+from tests.conftest import cli, compose_config
 
 
 def job_folder(*overrides: str) -> str:
@@ -79,7 +78,7 @@ def test_each_scale_sets_its_recording_caps(
 
 def test_the_results_table_carries_the_distinguishing_columns(tmp_path: Path) -> None:
     args = ["metric=none", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}"]
-    assert cli("-m", *args, "policy.lr=1e-4,3e-4").returncode == 0
+    assert cli("study.run", "-m", *args, "policy.lr=1e-4,3e-4").returncode == 0
     table = pd.read_parquet(layout.results_path(tmp_path)).set_index("variant")
     assert sorted(table.index) == ["", "policy.lr=0.0001"]
     assert table.loc["policy.lr=0.0001", "policy.lr"] == "0.0001"
@@ -89,7 +88,7 @@ def test_the_results_table_carries_the_distinguishing_columns(tmp_path: Path) ->
 @pytest.fixture(scope="module")
 def finished(tmp_path_factory) -> Path:
     outputs = tmp_path_factory.mktemp("done")
-    done = cli("metric=none", "scale=smoke", "rerun=off", f"paths.outputs={outputs}")
+    done = cli("study.run", "metric=none", "scale=smoke", "rerun=off", f"paths.outputs={outputs}")
     assert done.returncode == 0, done.stderr
     return outputs
 
@@ -104,7 +103,7 @@ def test_a_rejected_config_never_touches_a_finished_result(finished: Path, mode:
     folder = layout.job_dir(finished, "smoke", "subtle", "none", 42)
     before = _snapshot(folder)
     args = ["metric=none", "scale=smoke", "rerun=off", f"paths.outputs={finished}", bad]
-    done = cli(*(["-m"] if mode == "multirun" else []), *args)
+    done = cli("study.run", *(["-m"] if mode == "multirun" else []), *args)
     assert done.returncode != 0
     after = _snapshot(folder)
     assert after.pop(layout.FAILURE, None) is None or mode == "multirun"
@@ -119,22 +118,28 @@ def test_a_rejected_config_never_touches_a_finished_result(finished: Path, mode:
 
 def test_a_corrupt_result_is_an_unfinished_job_and_the_rest_aggregate(tmp_path: Path) -> None:
     args = ["-m", "metric=none,oracle", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}"]
-    assert cli(*args).returncode == 0
+    assert cli("study.run", *args).returncode == 0
     corrupt = layout.job_dir(tmp_path, "smoke", "subtle", "oracle", 42) / layout.RESULT
     corrupt.write_text('{"regime": "subtle", "metric": ')
-    done = cli("-m", "metric=none", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
+    done = cli("study.run", "-m", "metric=none", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
     assert done.returncode == 0, done.stderr
     log = done.stdout + done.stderr
     assert "corrupt" in log and str(corrupt) in log
     assert list(pd.read_parquet(layout.results_path(tmp_path))["metric"]) == ["none"]
-    redo = cli(*args)  # resume treats it as unfinished and computes it again
+    redo = cli("study.run", *args)  # resume treats it as unfinished and computes it again
     assert redo.returncode == 0, redo.stderr
     assert JobResult.load(corrupt).metric == "oracle"
 
 
 def test_a_config_error_in_a_sweep_is_recorded_and_the_sweep_exits_non_zero(tmp_path: Path) -> None:
     done = cli(
-        "-m", "metric=none", "seed=1,2", "rerun.max_demos=-1", "scale=smoke", f"paths.outputs={tmp_path}"
+        "study.run",
+        "-m",
+        "metric=none",
+        "seed=1,2",
+        "rerun.max_demos=-1",
+        "scale=smoke",
+        f"paths.outputs={tmp_path}",
     )
     assert done.returncode != 0
     failures = sorted(tmp_path.rglob(layout.FAILURE))
@@ -143,5 +148,7 @@ def test_a_config_error_in_a_sweep_is_recorded_and_the_sweep_exits_non_zero(tmp_
 
 
 def test_no_curation_rejects_a_keep_fraction_it_would_ignore(tmp_path: Path) -> None:
-    done = cli("metric=none", "curation.keep_fraction=5", "scale=smoke", f"paths.outputs={tmp_path}")
+    done = cli(
+        "study.run", "metric=none", "curation.keep_fraction=5", "scale=smoke", f"paths.outputs={tmp_path}"
+    )
     assert done.returncode != 0 and "curation.keep_fraction=5.0 is out of range" in done.stderr

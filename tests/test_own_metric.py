@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 from pathlib import Path
 
@@ -31,25 +30,16 @@ EXAMPLE = PROJECT_ROOT / "examples" / "own_metric"
 sys.path.insert(0, str(EXAMPLE))  # the test process reads the example's class as the CLI does
 from own_metric import Jerk  # noqa: E402
 
+from .conftest import cli  # noqa: E402
+
 SEARCHPATH = "hydra.searchpath=[pkg://own_metric.conf]"
-ENV = os.environ | {
+ENV = os.environ | {  # the example package importable, as a user installs it
     "RERUN_ANALYTICS": "0",
     "HYDRA_FULL_ERROR": "0",
     "PYTHONPATH": os.pathsep.join([str(EXAMPLE), str(PROJECT_ROOT)]),
 }
 SEEDS = (0, 1)
 CONDITIONS = ("jerk", "knn", "oracle", "none")
-
-
-def cli(module: str, *args: str, env: dict[str, str] = ENV) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", module, *args],
-        cwd=PROJECT_ROOT,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
 
 
 @pytest.fixture(scope="module")
@@ -69,6 +59,7 @@ def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
         "hydra.launcher.n_jobs=1",
         SEARCHPATH,
         f"paths.outputs={outputs}",
+        env=ENV,
     )
     assert done.returncode == 0, done.stderr[-3000:]
     return outputs
@@ -312,6 +303,7 @@ def test_scorecard_from_the_audit_of_a_users_dataset(subtle_pool, tmp_path: Path
         "export.robomimic=off",
         SEARCHPATH,
         f"paths.outputs={outputs}",
+        env=ENV,
     )
     assert done.returncode == 0, done.stderr[-3000:]
     built = scorecard.build(outputs, "jerk", n_boot=300)

@@ -87,9 +87,16 @@ def test_claims_map_judges_each_full_grid_variant_on_its_own() -> None:
 def test_a_detect_stage_job_scores_and_stops(tmp_path) -> None:
     from study.pipeline import layout
     from study.pipeline.result import JobResult
-    from tests.test_run import cli
+    from tests.conftest import cli
 
-    done = cli("metric=knn", "regime=structural", "stage=detect", "scale=smoke", f"paths.outputs={tmp_path}")
+    done = cli(
+        "study.run",
+        "metric=knn",
+        "regime=structural",
+        "stage=detect",
+        "scale=smoke",
+        f"paths.outputs={tmp_path}",
+    )
     assert done.returncode == 0, done.stderr
     folder = layout.job_dir(tmp_path, "smoke", "structural", "knn", 42, "stage=detect")
     result = JobResult.load(folder / layout.RESULT)

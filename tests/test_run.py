@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -19,18 +18,7 @@ from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.run import build_spec
 
-ENV = os.environ | {"RERUN_ANALYTICS": "0", "HYDRA_FULL_ERROR": "0"}
-
-
-def cli(*overrides: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "study.run", *overrides],
-        cwd=PROJECT_ROOT,
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+from .conftest import ENV, cli
 
 
 def job_dir(outputs: Path, regime: str, metric: str, seed: int = 42, variant: str = "") -> Path:
@@ -89,7 +77,14 @@ def test_out_of_range_values_fail_before_any_work(compose, tmp_path: Path) -> No
 @pytest.fixture(scope="module")
 def two_job_sweep(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess[str]]:
     outputs = tmp_path_factory.mktemp("sweep")
-    done = cli("-m", "metric=knn,iforest", "regime=structural", "scale=smoke", f"paths.outputs={outputs}")
+    done = cli(
+        "study.run",
+        "-m",
+        "metric=knn,iforest",
+        "regime=structural",
+        "scale=smoke",
+        f"paths.outputs={outputs}",
+    )
     return outputs, done
 
 
@@ -115,7 +110,14 @@ def test_rerun_skips_finished_jobs(two_job_sweep) -> None:
     outputs, _ = two_job_sweep
     result = job_dir(outputs, "structural", "knn") / "result.json"
     before = result.stat().st_mtime_ns
-    again = cli("-m", "metric=knn,iforest", "regime=structural", "scale=smoke", f"paths.outputs={outputs}")
+    again = cli(
+        "study.run",
+        "-m",
+        "metric=knn,iforest",
+        "regime=structural",
+        "scale=smoke",
+        f"paths.outputs={outputs}",
+    )
     assert again.returncode == 0, again.stderr
     assert (again.stdout + again.stderr).count("already finished with this config, skipped") == 2
     assert result.stat().st_mtime_ns == before
@@ -124,6 +126,7 @@ def test_rerun_skips_finished_jobs(two_job_sweep) -> None:
 def test_a_changed_config_is_not_skipped(two_job_sweep) -> None:
     outputs, _ = two_job_sweep
     done = cli(
+        "study.run",
         "metric=knn",
         "regime=structural",
         "scale=smoke",
@@ -162,7 +165,7 @@ def test_a_killed_job_leaves_no_result_and_is_redone(tmp_path: Path) -> None:
     assert not (folder / "result.json").exists()
     assert not list(folder.glob(".*.part")) and not (folder / "scores.csv").exists()
     assert (folder / layout.LOCK).exists()  # the killed process held it: its lock died with it
-    redo = cli(*args)
+    redo = cli("study.run", *args)
     assert redo.returncode == 0, redo.stderr
     assert json.loads((folder / "result.json").read_text())["status"] == "ok"
 
@@ -172,7 +175,7 @@ ONE_FAILING_JOB = ("-m", "metric=oracle,none", "scale=smoke", "scale.n_train=30"
 
 
 def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None:
-    done = cli(*ONE_FAILING_JOB, f"paths.outputs={tmp_path}")
+    done = cli("study.run", *ONE_FAILING_JOB, f"paths.outputs={tmp_path}")
     assert done.returncode != 0
     failed = job_dir(tmp_path, "subtle", "oracle", variant="scale.n_train=30")
     assert not (failed / "result.json").exists()
@@ -212,7 +215,7 @@ def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None
 def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
     tmp_path: Path, override: str, message: str
 ) -> None:
-    done = cli(override, "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
+    done = cli("study.run", override, "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
     assert done.returncode != 0
     assert message in done.stderr
     assert "Traceback" not in done.stderr  # a config error is a message, not a crash
@@ -220,11 +223,11 @@ def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
 
 
 def test_help_and_cfg_job_work() -> None:
-    helped = cli("--help")
+    helped = cli("study.run", "--help")
     assert helped.returncode == 0
     regimes = next(line for line in helped.stdout.splitlines() if line.startswith("regime: "))
     assert {"structural", "subtle", "early_release"} <= set(regimes.removeprefix("regime: ").split(", "))
-    shown = cli("--cfg", "job", "metric=knn", "regime=structural")
+    shown = cli("study.run", "--cfg", "job", "metric=knn", "regime=structural")
     assert shown.returncode == 0
     cfg = OmegaConf.create(shown.stdout)
     assert cfg.metric.name == "knn" and cfg.regime.injectors == ["early_release"]
@@ -232,19 +235,14 @@ def test_help_and_cfg_job_work() -> None:
 
 def test_aggregate_on_demand_lists_results(two_job_sweep) -> None:
     outputs, _ = two_job_sweep
-    done = subprocess.run(
-        [sys.executable, "-m", "study.aggregate", "--outputs", str(outputs)],
-        cwd=PROJECT_ROOT,
-        env=ENV,
-        capture_output=True,
-        text=True,
-    )
+    done = cli("study.aggregate", "--outputs", str(outputs))
     assert done.returncode == 0, done.stderr
     assert len(pd.read_csv(outputs / "results.csv")) == len(list(outputs.glob("runs/**/result.json")))
 
 
 def test_submitit_local_launcher_runs_the_jobs(tmp_path: Path) -> None:
     done = cli(
+        "study.run",
         "-m",
         "metric=oracle,none",
         "hydra/launcher=local",
@@ -258,6 +256,7 @@ def test_submitit_local_launcher_runs_the_jobs(tmp_path: Path) -> None:
 
 def test_a_single_job_whose_loss_turns_nan_is_recorded_as_failed(tmp_path: Path) -> None:
     done = cli(
+        "study.run",
         "metric=none",
         "scale=smoke",
         "policy.lr=1e12",
