@@ -3,16 +3,21 @@ compose a config (the study's `conf/` through Hydra's compose API, as the CLIs d
 
 from __future__ import annotations
 
+import logging
 import os
 import subprocess
 import sys
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+from unittest.mock import patch
 
 import pytest
 import torch
 from hydra import compose as hydra_compose
 from hydra import initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig
 
 os.environ.setdefault("RERUN_ANALYTICS", "0")
@@ -43,6 +48,43 @@ def cli(
     """`python -m <module> <args>` as a user types it, in a fresh process, its output captured."""
     command = [sys.executable, "-m", module, *args]
     return subprocess.run(command, cwd=cwd, env=dict(env), capture_output=True, text=True, timeout=timeout)
+
+
+@dataclass(frozen=True)
+class Ran:
+    """What a CLI left: its exit status and output (the fields of `subprocess.CompletedProcess`)."""
+
+    returncode: int
+    stdout: str
+    stderr: str
+
+
+def run_main(main: Callable[[], Any], *args: str, capture: pytest.CaptureFixture[str]) -> Ran:
+    """A Hydra app's `main` (`study.pipeline.run.main`, ...) run in this process on the arguments
+    `python -m ... <args>` takes: a fresh Hydra, a `SystemExit` turned into the exit status and its
+    message into stderr, as the interpreter does. For configs rejected before any work, where a
+    fresh process would spend its time importing torch (several seconds a call), not checking."""
+    GlobalHydra.instance().clear()
+    handlers = logging.getLogger().handlers[:]  # Hydra configures logging on the captured streams
+    capture.readouterr()
+    code, message = 0, ""
+    with (
+        patch.object(sys, "argv", [main.__module__, *args]),
+        patch.dict(os.environ, {"HYDRA_FULL_ERROR": "0"}),
+    ):
+        try:
+            main()
+        except SystemExit as done:
+            code, message = (
+                (done.code, "")
+                if isinstance(done.code, int)
+                else (int(done.code is not None), str(done.code or ""))
+            )
+        finally:
+            GlobalHydra.instance().clear()
+            logging.getLogger().handlers[:] = handlers
+    out = capture.readouterr()
+    return Ran(code, out.out, out.err + (message + "\n" if message else ""))
 
 
 # What each top config needs in Hydra's ConfigStore (its schema, group options) and OmegaConf's resolvers.

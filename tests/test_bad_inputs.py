@@ -17,7 +17,8 @@ import pytest
 from study.pipeline import layout, lock
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.result import CorruptResult, JobResult
-from tests.conftest import ENV, cli
+from study.pipeline.run import main
+from tests.conftest import ENV, cli, run_main
 
 SMOKE = ("scale=smoke", "rerun=off")
 
@@ -98,12 +99,26 @@ def test_a_result_of_the_wrong_types_is_redone_and_never_leaves_the_table_stale(
 
 
 @pytest.mark.parametrize("bad", ["policy.lr=-1", "threads=0", "+foo=1", "rerun.mode=bogus"])
-def test_a_rejected_config_creates_nothing_under_a_fresh_outputs_folder(tmp_path: Path, bad: str) -> None:
+def test_a_rejected_config_creates_nothing_under_a_fresh_outputs_folder(
+    tmp_path: Path, bad: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     fresh = tmp_path / "fresh"
-    done = cli("study.run", bad, *SMOKE, f"paths.outputs={fresh}")
+    done = run_main(main, bad, *SMOKE, f"paths.outputs={fresh}", capture=capsys)
     assert done.returncode != 0 and "config rejected" in done.stderr
     assert "Traceback" not in done.stderr
     assert not fresh.exists(), sorted(str(p) for p in fresh.rglob("*"))
+
+
+@pytest.mark.parametrize("mode", [(), ("-m",)], ids=["run", "multirun"])
+def test_a_rejected_config_fails_in_a_fresh_process_with_a_message_and_makes_no_job(
+    tmp_path: Path, mode: tuple[str, ...]
+) -> None:
+    """What a user sees: the exit status, one line naming the value, no traceback, no job made."""
+    done = cli("study.run", *mode, "policy.lr=-1", *SMOKE, f"paths.outputs={tmp_path}")
+    log = done.stdout + done.stderr  # a sweep logs to stdout and records the traceback in the job folder
+    assert done.returncode == 1 and "policy.lr=-1.0 is out of range" in log
+    assert "Traceback" not in log
+    assert not list(tmp_path.rglob("result.json")) and not list(tmp_path.rglob("scores.csv"))
 
 
 # ------------------------------------------------------------ pools too small for the metric

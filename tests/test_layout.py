@@ -11,8 +11,8 @@ import pytest
 from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.result import JobResult
-from study.pipeline.run import build_spec
-from tests.conftest import cli, compose_config
+from study.pipeline.run import build_spec, main
+from tests.conftest import cli, compose_config, run_main
 
 
 def job_folder(*overrides: str) -> str:
@@ -99,11 +99,13 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
 
 @pytest.mark.parametrize("mode", ["run", "multirun"])
 @pytest.mark.parametrize("bad", ["rerun.mode=bogus", "threads=0", "policy.lr=-1"])
-def test_a_rejected_config_never_touches_a_finished_result(finished: Path, mode: str, bad: str) -> None:
+def test_a_rejected_config_never_touches_a_finished_result(
+    finished: Path, mode: str, bad: str, capsys: pytest.CaptureFixture[str]
+) -> None:
     folder = layout.job_dir(finished, "smoke", "subtle", "none", 42)
     before = _snapshot(folder)
     args = ["metric=none", "scale=smoke", "rerun=off", f"paths.outputs={finished}", bad]
-    done = cli("study.run", *(["-m"] if mode == "multirun" else []), *args)
+    done = run_main(main, *(["-m"] if mode == "multirun" else []), *args, capture=capsys)
     assert done.returncode != 0
     after = _snapshot(folder)
     assert after.pop(layout.FAILURE, None) is None or mode == "multirun"

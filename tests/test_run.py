@@ -16,9 +16,9 @@ from omegaconf import OmegaConf
 from study.metrics import CONDITIONS, NO_CURATION, ORACLE
 from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT
-from study.pipeline.run import build_spec
+from study.pipeline.run import build_spec, main
 
-from .conftest import ENV, cli
+from .conftest import ENV, cli, run_main
 
 
 def job_dir(outputs: Path, regime: str, metric: str, seed: int = 42, variant: str = "") -> Path:
@@ -213,9 +213,11 @@ def test_a_failing_job_is_recorded_and_the_sweep_goes_on(tmp_path: Path) -> None
     ],
 )
 def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
-    tmp_path: Path, override: str, message: str
+    tmp_path: Path, override: str, message: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    done = cli("study.run", override, "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
+    """The CLI's own `main`, in this process (a fresh one costs seconds of imports a case;
+    `test_bad_inputs` runs rejected configs in fresh processes)."""
+    done = run_main(main, override, "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}", capture=capsys)
     assert done.returncode != 0
     assert message in done.stderr
     assert "Traceback" not in done.stderr  # a config error is a message, not a crash
