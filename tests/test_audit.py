@@ -21,6 +21,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from study.audit.app import build_metric
+from study.audit.app import main as audit_main
 from study.audit.config import DatasetConfig, ExportConfig, LabelsConfig
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.audit.labels import read_labels
@@ -46,7 +47,7 @@ from study.pipeline.run import build_spec
 from study.recording import RerunConfig
 from study.recording.audit import shown_episodes, write_audit_recording
 from study.recording.style import SCORE_HIGH, SCORE_LOW
-from tests.conftest import ENV, cli
+from tests.conftest import ENV, cli, run_main
 from tests.test_formats import _robomimic_like, corrupted
 from tests.test_formats import small as small  # noqa: F401  (the fixture, for the bad-input runs)
 from tests.test_recording import column, read
@@ -344,7 +345,7 @@ def test_label_reading_and_frame_rate_free_metrics_need_no_fps(compose_audit) ->
     assert build_metric(compose_audit("metric=knn", "dataset.path=x"), Path("x")).name == "knn"
 
 
-CLI_BAD = [  # one run of the real CLI per kind of bad input, alternating the formats
+CLI_BAD = [  # one run of the CLI's main per kind of bad input, alternating the formats
     ("lerobot", "missing file"),
     ("lerobot", "missing column"),
     ("robomimic", "unknown feature"),
@@ -362,7 +363,11 @@ def test_bad_input_fails_clearly_and_writes_nothing(
     small: dict[str, Path],
     fmt: str,
     case: str,  # noqa: F811
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
+    """`study.audit`'s main in this process, run from outside the project (the fresh-process
+    round trips are the export and audit tests above)."""
     path, overrides, (file, episode, problem, fix) = corrupted(fmt, case, small, tmp_path)
     args = [
         f"dataset.format={fmt}",
@@ -372,12 +377,30 @@ def test_bad_input_fails_clearly_and_writes_nothing(
     ]
     for key, value in overrides.items():
         args.append(f"dataset.{key}=" + (f"[{','.join(value)}]" if isinstance(value, list) else value))
-    done = cli("study.audit", *args, cwd=tmp_path)
+    monkeypatch.chdir(tmp_path)
+    done = run_main(audit_main, *args, capture=capsys)
     assert done.returncode == 1, done.stdout + done.stderr
     for part in (file, episode, problem, fix):
         assert part in done.stderr, f"{part!r} missing from: {done.stderr}"
     assert "Traceback" not in done.stderr
     assert not (tmp_path / "out").exists(), "nothing written"
+
+
+@pytest.mark.slow
+def test_a_bad_dataset_fails_a_fresh_audit_process_with_one_message(
+    tmp_path: Path, small: dict[str, Path]
+) -> None:
+    path, overrides, (file, _, problem, _) = corrupted("robomimic", "unknown feature", small, tmp_path)
+    args = [
+        "dataset.format=robomimic",
+        f"dataset.path={path}",
+        "metric=knn",
+        f"paths.outputs={tmp_path / 'out'}",
+    ]
+    args += [f"dataset.{key}={value}" for key, value in overrides.items()]
+    done = cli("study.audit", *args, cwd=tmp_path)
+    assert done.returncode == 1 and file in done.stderr and problem in done.stderr, done.stderr
+    assert "Traceback" not in done.stderr and not (tmp_path / "out").exists()
 
 
 def test_bench_audits_both_formats_with_every_detector(tmp_path: Path) -> None:
