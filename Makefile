@@ -31,8 +31,9 @@ help:  ## list the targets
 setup: .venv/.installed  ## create .venv with the pinned dependencies and the system Chromium (the book's browser test)
 	@bash scripts/install-chromium.sh
 
-test: setup  ## run the test suite (what CI runs)
-	$(PY) -m pytest -q
+TEST_WORKERS ?= 2
+test: setup  ## run the test suite (what CI runs) on $(TEST_WORKERS) workers, each module on one
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope
 
 lint: setup  ## ruff check and ruff format --check
 	.venv/bin/ruff check .
