@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 from omegaconf import OmegaConf
 
-from study.audit.app import build_metric
+from study.audit.app import audit_metric
 from study.audit.app import main as audit_main
 from study.audit.config import DatasetConfig, ExportConfig, LabelsConfig
 from study.audit.job import AuditSpec, load_dataset, run_audit
@@ -329,7 +329,7 @@ def compose_audit(compose):
 @pytest.mark.parametrize("metric", PAPER_DETECTORS)
 def test_every_detector_composes_into_an_audit_metric(compose_audit, metric: str) -> None:
     cfg = compose_audit(f"metric={metric}", "dataset.path=/data/my_pusht", "dataset.fps=30")
-    built = build_metric(cfg, Path("/data/my_pusht"))
+    built = audit_metric(cfg, Path("/data/my_pusht"))
     assert built.name == metric
     if hasattr(built, "rate_hz"):
         assert built.rate_hz == pytest.approx(30.0), "the dataset's frame rate, not the simulator's"
@@ -339,10 +339,10 @@ def test_every_detector_composes_into_an_audit_metric(compose_audit, metric: str
 
 def test_label_reading_and_frame_rate_free_metrics_need_no_fps(compose_audit) -> None:
     with pytest.raises(ValueError, match="not an audit metric"):
-        build_metric(compose_audit("metric=oracle", "dataset.path=x"), Path("x"))
+        audit_metric(compose_audit("metric=oracle", "dataset.path=x"), Path("x"))
     with pytest.raises(DatasetError, match=r"needs the frame rate.*dataset\.fps="):
-        build_metric(compose_audit("metric=smoothness", "dataset.path=x"), Path("x"))
-    assert build_metric(compose_audit("metric=knn", "dataset.path=x"), Path("x")).name == "knn"
+        audit_metric(compose_audit("metric=smoothness", "dataset.path=x"), Path("x"))
+    assert audit_metric(compose_audit("metric=knn", "dataset.path=x"), Path("x")).name == "knn"
 
 
 CLI_BAD = [  # one run of the CLI's main per kind of bad input, alternating the formats

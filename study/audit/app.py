@@ -31,7 +31,7 @@ log = logging.getLogger("study.audit")
 register()
 
 
-def build_metric(cfg: DictConfig, source: Path) -> Metric:
+def audit_metric(cfg: DictConfig, source: Path) -> Metric:
     """The configured metric; a metric that needs a sample rate gets the dataset's."""
     name = str(cfg.metric.name)
     if cfg.metric.get("_target_") is None:
@@ -100,7 +100,7 @@ def audit(cfg: DictConfig, out_dir: Path) -> dict:
     spec = AuditSpec(
         dataset=dataset,
         metric_name=str(cfg.metric.name),
-        metric=None if every else build_metric(cfg, episodes.source),
+        metric=None if every else audit_metric(cfg, episodes.source),
         members=build_members(cfg, episodes.source) if every else {},
         export=OmegaConf.to_object(cfg.export),
         rerun=OmegaConf.to_object(cfg.rerun),
