@@ -56,7 +56,9 @@ SMOKE_FIT = ("--scale", "smoke", "--fit-seeds", "1000", "--heldout-seeds", "0", 
 def run_experiment(out: Path, experiment: str, *overrides: str) -> subprocess.CompletedProcess:
     """`python -m study.pipeline.run -m +experiment=...` at smoke scale into `out`."""
     cmd = [sys.executable, "-m", "study.pipeline.run", "-m", f"+experiment={experiment}", *overrides]
-    cmd += ["scale=smoke", "rerun=off", f"paths.outputs={out}", "hydra.launcher.n_jobs=2"]
+    # One worker: the suite's other worker has the other core, and at smoke scale a worker's start-up
+    # (torch, Hydra) costs more than its share of the jobs (the paper sweep: 97 CPU s on two, 69 on one).
+    cmd += ["scale=smoke", "rerun=off", f"paths.outputs={out}", "hydra.launcher.n_jobs=1"]
     return subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
 
 

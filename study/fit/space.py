@@ -63,11 +63,6 @@ ENSEMBLE_OPTIONS: list[Options] = [
 ENSEMBLE_DEFAULT_MEMBERS = ("smoothness", "entropy", "length", "iforest")
 
 
-def ensemble_options(option: Options) -> Options:
-    """An ensemble option as its YAML reads: `combine: rank_mean` is the default and left out."""
-    return {k: v for k, v in option.items() if not (k == "combine" and v == "rank_mean")}
-
-
 def members_of(option: Options) -> tuple[str, ...]:
     return tuple(option.get("members", ENSEMBLE_DEFAULT_MEMBERS))
 
