@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from scipy.special import digamma
 
 from study.checks import ConfigError
@@ -36,7 +35,7 @@ from study.metrics import (
 from study.metrics.deminf import ksg_per_sample, pca_embedding
 from study.metrics.demo_score import DemoScore
 from study.pipeline import job as job_module
-from study.pipeline.config import PROJECT_ROOT, ScaleConfig
+from study.pipeline.config import PROJECT_ROOT, ScaleConfig, experiment_grid
 from study.pipeline.job import JobSpec, run_job
 from study.recording import RerunConfig
 from study.sim.env import SimConfig
@@ -88,13 +87,9 @@ def test_the_policy_aware_family_is_registered_beside_the_papers_seven() -> None
 
 
 def test_the_paper_experiment_is_unchanged_and_the_new_one_runs_the_same_seeds() -> None:
-    def sweep(name: str) -> dict[str, str]:
-        text = (PROJECT_ROOT / "conf" / "experiment" / f"{name}.yaml").read_text()
-        return yaml.safe_load(text)["hydra"]["sweeper"]["params"]
-
-    paper, policy = sweep("paper"), sweep("policy_aware")
-    assert paper["metric"].split(",") == list(PAPER_CONDITIONS)
-    assert policy["metric"].split(",") == [*family("policy-aware"), "oracle", "none"]
+    paper, policy = experiment_grid("paper"), experiment_grid("policy_aware")
+    assert paper["metric"] == list(PAPER_CONDITIONS)
+    assert policy["metric"] == [*family("policy-aware"), "oracle", "none"]
     assert policy["regime"] == paper["regime"] and policy["seed"] == paper["seed"]
 
 

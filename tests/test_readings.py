@@ -258,9 +258,8 @@ def test_a_fresh_process_composes_a_job_through_the_compose_api() -> None:
     """The fit composes outside `@hydra.main`, where Hydra has not scanned its plugins: the study's
     sweeper and launcher configs must still be found (`register` stores them)."""
     code = (
-        "from study.fit.compose import hydra_conf, job_config\n"
-        "with hydra_conf():\n"
-        "    print(job_config(['reading=author_code', 'metric=entropy']).reading.name)\n"
+        "from study.pipeline.config import composed\n"
+        "print(composed(['reading=author_code', 'metric=entropy']).reading.name)\n"
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0 and run.stdout.strip() == "author_code", run.stderr[-1500:]
