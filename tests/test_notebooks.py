@@ -62,6 +62,21 @@ def run_experiment(out: Path, experiment: str, *overrides: str) -> subprocess.Co
     return subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
 
 
+def smoke_fit(out: Path) -> None:
+    """`python -m study.fit` at smoke scale, in this process and over a smaller space (two pool
+    options, the isolation forest as ours), as tests/test_readings.py runs it: the readings page needs
+    the fit's tables, not the whole search (about 90 CPU s in a fresh process, a third of that here)."""
+    from study.fit import search, tables
+    from study.fit.__main__ import main
+    from study.fit.space import METRIC_OPTIONS, POOL_OPTIONS
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(METRIC_OPTIONS, "iforest", METRIC_OPTIONS["iforest"][:1])
+        patch.setattr(tables, "POOL_OPTIONS", POOL_OPTIONS[:2])
+        patch.setattr(search, "POOL_OPTIONS", POOL_OPTIONS[:2])
+        assert main([*SMOKE_FIT, "--outputs", str(out), "--conf-dir", str(out / "conf")]) == 0
+
+
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """One real smoke sweep of the paper grid, then of the policy-aware metrics and of a few cells of
@@ -71,24 +86,7 @@ def sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
         run = run_experiment(out, experiment, *overrides)
         if run.returncode != 0:  # some job failed: the notebooks must still report on the rest
             warnings.warn(f"smoke sweep exited {run.returncode}: {run.stderr[-400:]}", stacklevel=1)
-    fit = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "study.fit",
-            *SMOKE_FIT,
-            "--outputs",
-            str(out),
-            "--conf-dir",
-            str(out / "conf"),
-        ],
-        cwd=PROJECT_ROOT,
-        env=_env(),
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert fit.returncode == 0, fit.stderr[-2000:]
+    smoke_fit(out)
     aggregate(out)  # the sweep's own callback does not run if hydra aborted early
     table = pd.read_parquet(out / "results.parquet")
     assert len(table) > 0, run.stderr[-2000:]
