@@ -20,12 +20,15 @@ from .conftest import SUBTLE
 # The paper's layer sizes and batch (the kernels must be the real ones); few steps, but two check blocks.
 CONFIG = {"steps": 105, "warmup_steps": 10}
 CHUNK = {"chunk": 10}  # the default learner (conf/policy/chunk.yaml): a 256 -> 70 output layer
+FLOW = {"objective": "flow", "action_steps": 5, **CHUNK}  # policy=diffusion: a 97-wide input, noise each step
 # Every other learner option, each through the stack: history frames with tanh, the EMA, the held-out
 # checkpoint (evaluated twice within the 105 steps and at the last one).
 OPTIONS = {
     "history_tanh": {"history": 4, "tanh": True, **CHUNK},
     "ema": {"ema_decay": 0.9, **CHUNK},
     "holdout": {"holdout": 0.2, "eval_every": 40, **CHUNK},
+    "flow_ema": {"ema_decay": 0.9, **FLOW},
+    "flow_holdout": {"holdout": 0.2, "eval_every": 40, **FLOW},
 }
 
 
@@ -46,7 +49,7 @@ def _same(a, b) -> bool:
     return weights and selection and np.array_equal(a.losses, b.losses)
 
 
-@pytest.mark.parametrize("learner", [{}, CHUNK], ids=["mlp", "chunk"])
+@pytest.mark.parametrize("learner", [{}, CHUNK, FLOW], ids=["mlp", "chunk", "flow"])
 @pytest.mark.parametrize("precision", ["fp32", "bf16"])
 def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str, learner: dict) -> None:
     config = PolicyConfig(precision=precision, **CONFIG, **learner)
@@ -69,7 +72,7 @@ def test_every_learner_option_trains_in_the_stack_as_alone(pool: Dataset, option
     stacked = train_policies(sets, config, seeds)
     alone = [train_policy(demos, config, seed) for demos, seed in zip(sets, seeds, strict=True)]
     assert all(_same(s, a) for s, a in zip(stacked, alone, strict=True))
-    if option == "holdout":  # each policy has its own split and checkpoints: 40, 80 and the last step
+    if option.endswith("holdout"):  # each policy has its own split and checkpoints: 40, 80 and the last step
         assert [len(s.val_losses) for s in stacked] == [3, 3]
         assert {s.selected_step for s in stacked} <= {40, 80, 105}
         assert not np.array_equal(stacked[0].val_losses, stacked[1].val_losses)

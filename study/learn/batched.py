@@ -14,6 +14,11 @@ separately, the held-out loss of a policy is computed on its slice alone, and th
 batched matmul computes a slice with the same kernel whatever K is (pinned by
 `tests/test_batched.py`). `train_policy` is this path with K = 1, so a job gives
 the same numbers alone, in a group, or under any launcher.
+
+A flow-matching policy (`policy.objective=flow`, `study.learn.flow`) trains through the
+same stack: its denoiser is the same Linear-ReLU stack, and each step replaces a
+policy's (frames, chunk) batch by its (noisy input, velocity) pairs, drawn from that
+policy's own noise stream on its own slice (`flow.TrainingPairs`).
 """
 
 from __future__ import annotations
@@ -29,7 +34,9 @@ import torch
 from torch import nn
 
 from study.data.demos import Demo
-from study.learn.policy import MLPPolicy, PolicyConfig
+from study.learn.factory import Policy, build_policy
+from study.learn.flow import TrainingPairs, held_out_pairs
+from study.learn.policy import FLOW, PolicyConfig
 from study.learn.precision import compute_dtype
 from study.learn.train import TrainResult, ema_decay_at, epoch_batches, split_holdout, warmup_cosine
 from study.learn.windows import Windows, make_windows, step_arrays
@@ -132,7 +139,7 @@ class _Samples:
     mask: torch.Tensor  # (n, chunk) float, 1 where the target is a real action
 
     @classmethod
-    def of(cls, policy: MLPPolicy, windows: Windows) -> _Samples:
+    def of(cls, policy: Policy, windows: Windows) -> _Samples:
         with torch.no_grad():
             x = policy.obs_norm(torch.as_tensor(windows.frames, dtype=torch.float32)).flatten(1)
             y = policy.act_norm(torch.as_tensor(windows.targets, dtype=torch.float32))
@@ -143,20 +150,27 @@ class _Samples:
 class _Member:
     """A policy of a stack: its module, its data and its batch stream."""
 
-    policy: MLPPolicy
+    policy: Policy
     train: _Samples
     val: _Samples | None
     generator: torch.Generator
+    seed: int
 
     @classmethod
     def of(cls, demos: list[Demo], config: PolicyConfig, seed: int) -> _Member:
         torch.manual_seed(seed)  # the initial weights: drawn as a lone policy draws them
         generator = torch.Generator().manual_seed(seed)
         train_demos, val_demos = split_holdout(demos, config.holdout, seed)
-        policy = MLPPolicy(*step_arrays(train_demos), config)
+        policy = build_policy(*step_arrays(train_demos), config)
         windows = make_windows(train_demos, config.history, config.chunk)
-        val = make_windows(val_demos, config.history, config.chunk) if val_demos else None
-        return cls(policy, _Samples.of(policy, windows), val and _Samples.of(policy, val), generator)
+        val = (
+            _Samples.of(policy, make_windows(val_demos, config.history, config.chunk)) if val_demos else None
+        )
+        if val is not None and config.objective == FLOW:  # inputs and velocity targets, drawn once
+            val = _Samples(
+                *held_out_pairs(val.x, val.y, seed, config.time_features, config.flow_target), val.mask
+            )
+        return cls(policy, _Samples.of(policy, windows), val, generator, seed)
 
 
 def masked_mse(prediction: torch.Tensor, y: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -223,10 +237,12 @@ class _Stack:
         self.dtype = compute_dtype(config.precision)
         self.net = StackedNet([m.policy.net for m in members])
         self.action_dim = members[0].policy.action_dim
+        self.seeds = [m.seed for m in members]
         self.checkpoints = [_Checkpoint() if m.val is not None else None for m in members]
 
     def predict(self, views: Sequence[torch.Tensor], x: torch.Tensor) -> torch.Tensor:
-        """(K, B, in) -> (K, B, chunk, d_a) normalised prediction in fp32, as `MLPPolicy.forward`."""
+        """(K, B, in) -> (K, B, chunk, d_a) normalised prediction in fp32, as `MLPPolicy.forward` (or the
+        velocity, as `FlowPolicy.velocity`)."""
         out = self.net.apply(views, x).float()
         out = out.view(out.shape[0], out.shape[1], self.config.chunk, self.action_dim)
         return torch.tanh(out) if self.config.tanh else out
@@ -240,6 +256,12 @@ class _Stack:
         y_all, mask_all = torch.cat([d.y for d in data]), torch.cat([d.mask for d in data])
         offsets = np.cumsum([0] + [len(d.x) for d in data[:-1]]).tolist()
         streams = [epoch_batches(len(m.train.x), batch, m.generator) for m in self.members]
+        # flow matching: each policy's noisy inputs and velocity targets, from its own noise stream
+        pairs = (
+            TrainingPairs(self.seeds, config.time_features, config.flow_target)
+            if config.objective == FLOW
+            else None
+        )
         # fused: one kernel for the whole update of all K policies instead of one per tensor
         optimiser = torch.optim.AdamW([flat], lr=config.lr, weight_decay=config.weight_decay, fused=True)
         group = optimiser.param_groups[0]
@@ -254,10 +276,11 @@ class _Stack:
             block = []
             for step, idx in enumerate(rows, start=block_start):
                 params = flat if self.dtype == torch.float32 else flat.to(self.dtype)
-                prediction = self.predict(
-                    self.net.views(params), x_all.index_select(0, idx).view(k, batch, -1)
-                )
-                yb = y_all.index_select(0, idx).view(prediction.shape)
+                xb = x_all.index_select(0, idx).view(k, batch, -1)
+                yb = y_all.index_select(0, idx).view(k, batch, config.chunk, self.action_dim)
+                if pairs is not None:
+                    xb, yb = pairs(xb, yb)
+                prediction = self.predict(self.net.views(params), xb)
                 per_policy = masked_mse(prediction, yb, mask_all.index_select(0, idx).view(k, batch, -1))
                 optimiser.zero_grad(set_to_none=True)
                 per_policy.sum().backward()  # d(sum)/d(loss_k) = 1: each slice gets its own loss's gradient
@@ -335,7 +358,8 @@ def train_policy(
     seed: int,
     on_progress: Callable[[int], None] | None = None,
 ) -> TrainResult:
-    """Fit the MLP by masked MSE on normalised action chunks; `on_progress(n)`: n more steps done."""
+    """Fit the policy by masked MSE on normalised action chunks (or, with `objective=flow`, on the flow's
+    velocities); `on_progress(n)`: n more steps done."""
     outcome = train_policies([demos], config, [seed], on_progress)[0]
     if isinstance(outcome, FloatingPointError):
         raise outcome

@@ -8,6 +8,7 @@ buffer, temporal ensembling of its chunks) is `study.evaluate.control`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,13 @@ from torch import nn
 
 from study.checks import require_all
 from study.learn.precision import PRECISIONS
+
+REGRESSION, FLOW = (
+    "regression",
+    "flow",
+)  # what a policy's network is trained to output (PolicyConfig.objective)
+OBJECTIVES = (REGRESSION, FLOW)
+FLOW_TARGETS = ("velocity", "sample")  # what a flow policy's network outputs (study.learn.flow)
 
 
 @dataclass
@@ -37,9 +45,14 @@ class PolicyConfig:
     holdout: float = 0.0  # share of the training demos held out to pick the checkpoint (0: off)
     eval_every: int = 100  # steps between held-out evaluations
     precision: str = "auto"  # matmul precision: auto (bf16 on AMX, else fp32), fp32, bf16; see precision.py
+    objective: str = REGRESSION  # regression: the MLP's MSE; flow: a flow-matching policy (study.learn.flow)
+    action_steps: int = 0  # 0: query every step and ensemble; n: execute n actions of each chunk open loop
+    denoise_steps: int = 10  # flow only: Euler steps from noise to an action chunk at inference
+    time_features: int = 16  # flow only: sinusoidal features of the flow time fed to the denoiser
+    flow_target: str = "velocity"  # flow only: the network outputs the velocity, or the clean chunk (sample)
 
     def __post_init__(self) -> None:
-        keys = ("hidden", "batch_size", "steps", "history", "chunk", "eval_every")
+        keys = ("hidden", "batch_size", "steps", "history", "chunk", "eval_every", "denoise_steps")
         rules = {key: (getattr(self, key) >= 1, ">= 1") for key in keys}
         rules |= {
             "lr": (self.lr > 0, "> 0"),
@@ -50,6 +63,14 @@ class PolicyConfig:
             "ema_decay": (0 <= self.ema_decay < 1, "in [0, 1)"),
             "holdout": (0 <= self.holdout < 0.5, "in [0, 0.5)"),
             "precision": (self.precision in PRECISIONS, " | ".join(PRECISIONS)),
+            "objective": (self.objective in OBJECTIVES, " | ".join(OBJECTIVES)),
+            "flow_target": (self.flow_target in FLOW_TARGETS, " | ".join(FLOW_TARGETS)),
+            "action_steps": (0 <= self.action_steps <= self.chunk, f"in 0..policy.chunk ({self.chunk})"),
+            "time_features": (self.time_features >= 2 and self.time_features % 2 == 0, "even and >= 2"),
+            "tanh": (
+                not (self.tanh and self.objective == FLOW),
+                "false with objective=flow (a velocity is unbounded)",
+            ),
         }
         require_all("policy", self, rules)
 
@@ -89,6 +110,7 @@ class MLPPolicy(nn.Module):
         super().__init__()
         self.history, self.chunk, self.tanh = config.history, config.chunk, config.tanh
         self.ensemble_decay = config.ensemble_decay  # how its executor weighs overlapping chunks
+        self.action_steps = config.action_steps  # or executes open loop (study.evaluate.control)
         self.obs_dim, self.action_dim = obs.shape[1], actions.shape[1]
         self.obs_norm = Normalizer(obs, config.std_floor)
         self.act_norm = Normalizer(actions, config.std_floor, "range" if config.tanh else "standard")
@@ -111,6 +133,10 @@ class MLPPolicy(nn.Module):
         """(B, history, d_o) -> (B, chunk, d_a) actions in the simulator's units."""
         x = torch.as_tensor(frames, dtype=torch.float32)
         return self.act_norm.inverse(self(x)).numpy().astype(np.float64)
+
+    def sampler(self, seed: int) -> Callable[[np.ndarray], np.ndarray]:
+        """What the executor queries: `predict` itself, which draws nothing (`seed` is unused)."""
+        return self.predict
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """(B, d_o) -> (B, d_a): one step with no past (the history padded with this frame), the

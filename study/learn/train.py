@@ -20,14 +20,15 @@ import numpy as np
 import torch
 
 from study.data.demos import Demo
-from study.learn.policy import MLPPolicy, PolicyConfig
+from study.learn.factory import Policy
+from study.learn.policy import PolicyConfig
 
 HOLDOUT_SEED_TAG = 4_243  # the held-out split's stream, apart from the batches' and the init's
 
 
 @dataclass
 class TrainResult:
-    policy: MLPPolicy
+    policy: Policy  # MLPPolicy or FlowPolicy (study.learn.factory)
     losses: np.ndarray  # (steps,) training loss per step
     seconds: float  # trained in a stack of K: this policy's share, 1/K of the stack's time
     samples: int
