@@ -33,7 +33,7 @@ from study.atomic import atomic_path, write_text
 from study.data.cache import cached_dataset
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
-from study.evaluate import EvalConfig, controller, eval_episodes, evaluate
+from study.evaluate import EvalConfig, controller, eval_episodes, evaluate, mechanism_fields
 from study.learn.batched import Outcome, train_policies
 from study.learn.curation import (
     CurationConfig,
@@ -309,7 +309,7 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
     t0 = time.perf_counter()
     # One batch: the large evaluation, whose first n_rollouts episodes are the paper's protocol.
     episodes = eval_episodes(env, spec.seed, spec.scale.n_eval, spec.evaluation)
-    large = evaluate(env, controller(trained.policy), *episodes)
+    large = evaluate(env, controller(trained.policy, spec.seed), *episodes)
     rollouts = large.head(spec.scale.n_rollouts)
     eval_seconds = time.perf_counter() - t0
 
@@ -349,6 +349,7 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
         selected_step=trained.selected_step,
         precision=resolve_precision(spec.policy.precision),
         train_group_size=trained.group_size,
+        **mechanism_fields(large, spec.sim),
     )
     result.save(spec.out_dir / RESULT)
     return result

@@ -60,6 +60,11 @@ class JobResult:
     precision: str | None = None  # what policy.precision resolved to on this machine (auto: bf16 on AMX)
     train_group_size: int = 0  # policies trained in one stack with this one (0: detect, none trained)
     reading: str = "ours"  # the conf/reading option its metric, injector and simulator choices come from
+    # The mechanism (study.evaluate.signature), on the large evaluation: the share of its episodes that
+    # commanded the gripper open while carrying the block away from the goal, and the mean gripper
+    # command while carrying (None where no episode carried, and for a detect job).
+    release_signature_share: float | None = None
+    carry_gripper_command: float | None = None
 
     def save(self, path: Path) -> None:
         write_text(path, json.dumps(asdict(self), indent=2))

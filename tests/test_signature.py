@@ -1,0 +1,93 @@
+"""The early-release signature and the carry command, on scripted rollouts whose gripper is known,
+and in a job's result.json."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from study.evaluate import EvalConfig, carry_command, eval_episodes, evaluate, release_signature
+from study.pipeline import layout
+from study.pipeline.config import PROJECT_ROOT
+from study.sim.env import PickPlaceEnv
+from study.sim.expert import Phase
+
+from .test_outcomes import SIM, ObservingExpert
+
+
+class GripperFault(ObservingExpert):
+    """The observing expert with a gripper command of its own while carrying."""
+
+    def __init__(self, fault: str) -> None:
+        super().__init__("none")
+        self.gripper_fault = fault
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        action = super().__call__(obs)
+        carrying = self.expert.phase == Phase.CARRY
+        near_goal = np.linalg.norm(obs[:, :2] - np.asarray(SIM.goal), axis=1) < 0.8 * SIM.goal_radius
+        if self.gripper_fault == "sag":  # an averaged command: lower, yet above the release threshold
+            action[(self.expert.phase >= Phase.LIFT) & (self.expert.phase <= Phase.PLACE), 6] = 0.8
+        elif self.gripper_fault == "open_over_goal":  # lets go in the air, but above the goal disc
+            action[carrying & near_goal, 6] = 0.0
+        return action
+
+
+def _rollouts(policy):
+    env = PickPlaceEnv(SIM)
+    return evaluate(env, policy, *eval_episodes(env, seed=0, n_episodes=20, config=EvalConfig()))
+
+
+def test_an_early_release_has_the_signature_and_a_clean_expert_has_none() -> None:
+    early = _rollouts(ObservingExpert("drop"))  # opens as it crosses x = 5 cm, 10 cm short of the goal
+    assert release_signature(early, SIM).all()
+    clean = _rollouts(ObservingExpert("none"))
+    assert clean.success_rate == 1.0 and not release_signature(clean, SIM).any()
+    assert carry_command(clean, SIM) == pytest.approx(1.0)  # the expert holds the command closed
+
+
+def test_a_sagging_command_is_no_release_and_the_carry_command_shows_it() -> None:
+    sag = _rollouts(GripperFault("sag"))
+    assert not release_signature(sag, SIM).any() and sag.success_rate == 1.0  # the fingers still hold
+    assert carry_command(sag, SIM) == pytest.approx(0.8)
+
+
+def test_letting_go_over_the_goal_or_never_is_no_early_release() -> None:
+    over_goal = _rollouts(GripperFault("open_over_goal"))
+    assert (over_goal.outcomes() != "never_grasped").all()
+    assert not release_signature(over_goal, SIM).any()
+    assert not release_signature(_rollouts(ObservingExpert("never_release")), SIM).any()
+    idle = _rollouts(ObservingExpert("idle"))  # never grasps: no carry, no carry command
+    assert not release_signature(idle, SIM).any() and carry_command(idle, SIM) is None
+
+
+def test_a_diffusion_smoke_job_writes_the_mechanism_keys(tmp_path: Path) -> None:
+    outputs = tmp_path / "outputs"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "study.run",
+            "policy=diffusion",
+            "scale=smoke",
+            "rerun=off",
+            "regime=structural",
+            "metric=none",
+            f"paths.outputs={outputs}",
+        ],
+        cwd=PROJECT_ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    folder = layout.job_dir(outputs, "smoke", "structural", "none", 42, "policy=diffusion")
+    result = json.loads((folder / "result.json").read_text())
+    assert 0.0 <= result["release_signature_share"] <= 1.0
+    assert result["carry_gripper_command"] is None or 0.0 <= result["carry_gripper_command"] <= 1.0
+    assert result["success_rate"] is not None and result["failure_modes"]  # nothing renamed beside them
