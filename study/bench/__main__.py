@@ -25,6 +25,7 @@ import torch
 from study.bench.audit import bench as bench_audit
 from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
 from study.bench.metrics import bench as bench_metrics
+from study.bench.policy_class import bench_policy_classes
 from study.bench.training import bench_group, bench_spec, bench_training, grid_estimates
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
 from study.metrics import PAPER_DETECTORS, POLICY_AWARE_METRICS
@@ -162,6 +163,9 @@ def main(argv: list[str] | None = None) -> int:
     print("== paper grid (54 jobs) on 2 cores, before (fp32, one policy per job) and after (stacks of 9)")
     report["grid"] = grid_estimates(training, report["group"])
     print(json.dumps(report["grid"], indent=2))
+    print("== policy classes: CPU s per paper-scale structural job (target: diffusion within 3x the default)")
+    report["policy_classes"] = bench_policy_classes(outputs)
+    print(json.dumps(report["policy_classes"], indent=2))
     print(f"== audit (target: {args.audit_episodes} episodes through all seven metrics <= 60 s per format)")
     report["audit"] = run_audit_bench(outputs, args.audit_episodes)
     print(json.dumps(report["audit"], indent=2))

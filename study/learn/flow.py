@@ -5,9 +5,13 @@ The formulation is conditional flow matching on the straight (optimal-transport)
 flow, Liu et al. 2023), used as an action head as Diffusion Policy uses DDPM (Chi et al.
 2023). With a normalised action chunk x1, noise x0 ~ N(0, I) and a time t ~ U[0, 1],
 the network sees x_t = (1 - t) x0 + t x1 beside the observation and t, and is trained by
-(masked) MSE to output the path's velocity x1 - x0. At inference an Euler integration
-of the learned velocity field from fresh noise (t = 0) to t = 1 gives one sample of the
-chunk: the policy draws a mode of its demonstrations instead of averaging them.
+(masked) MSE to output either the path's velocity x1 - x0 (`flow_target=velocity`, the
+paper's form) or the clean chunk x1 (`sample`, as Diffusion Policy's sample prediction and
+Li & He 2025's x-prediction): the marginal velocity is then (E[x1 | x_t] - x_t) / (1 - t),
+the same flow under a (1 - t)^2 loss weight, and at t = 0 the network starts as the BC
+regression. At inference an Euler integration of the velocity field from fresh noise
+(t = 0) to t = 1 gives one sample of the chunk: the policy draws a mode of its
+demonstrations, where regression averages them.
 
 The denoiser is the paper's MLP (Linear-ReLU-Linear-ReLU-Linear) on [observation frames,
 noisy chunk, sinusoidal time features], so the stacked trainer (`study.learn.batched`)
