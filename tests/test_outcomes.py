@@ -119,6 +119,7 @@ def test_a_job_writes_the_large_evaluation_under_its_own_keys(tmp_path: Path) ->
     assert saved.n_eval_large == 12 and saved.n_rollouts == 4 and len(saved.rollout_success) == 4
     assert set(saved.failure_modes) == set(FAILURE_MODES)
     assert sum(saved.failure_modes.values()) + saved.success_rate_large == pytest.approx(1.0)
+    assert 0.0 <= saved.release_signature_share <= 1.0  # the mechanism measure, for a BC job too
     # the protocol's episodes are the first n_rollouts of the large set, run in the same batch
     env = PickPlaceEnv(spec.sim)
     assert 12 * saved.success_rate_large >= sum(saved.rollout_success)
