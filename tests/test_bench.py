@@ -35,3 +35,16 @@ def test_stack_matmuls_do_the_products_of_a_training_step(monkeypatch: pytest.Mo
 def test_matmul_ceiling_is_a_positive_time_per_policy_step() -> None:
     seconds = training.matmul_ceiling([11, 16, 16, 7], k=2, batch=8, steps=3, dtype=torch.float32)
     assert np.isfinite(seconds) and seconds > 0
+
+
+def test_the_policy_class_bench_times_both_learners_on_one_job_each(tmp_path) -> None:
+    from study.bench.policy_class import GENERATIVE, bench_policy_classes
+
+    rows = bench_policy_classes(tmp_path, scale="smoke")
+    default = next(name for name in rows if name != GENERATIVE)
+    assert set(rows) == {default, GENERATIVE}
+    assert rows[default]["train_over_default"] == 1.0 and rows[default]["eval_over_default"] == 1.0
+    for row in rows.values():
+        assert row["train_cpu_s"] > 0 and row["eval_cpu_s"] > 0 and row["n_eval"] == 20  # the smoke sizes
+        assert 0.0 <= row["release_signature_share"] <= 1.0
+    assert not any(tmp_path.rglob("result.json"))  # the jobs ran in a scratch folder, removed after

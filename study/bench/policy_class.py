@@ -21,14 +21,14 @@ from study.recording import RerunConfig
 GENERATIVE = "diffusion"  # conf/policy/diffusion.yaml
 
 
-def job_costs(option: str, outputs: Path, seed: int) -> dict[str, float | None]:
-    """CPU seconds of one paper-scale structural job's training and evaluation under `policy=<option>`."""
+def job_costs(option: str, outputs: Path, seed: int, scale: str = "paper") -> dict[str, float | None]:
+    """CPU seconds of one structural job's training and evaluation under `policy=<option>`."""
     from study.validate.grid import composed
 
-    policy = composed(default_choices()["sim"], option, "paper")[1]
+    _, policy, sizes, _ = composed(default_choices()["sim"], option, scale)
     with tempfile.TemporaryDirectory(dir=outputs) as tmp:
         spec = bench_spec("none", seed, Path(tmp) / "job", outputs / "cache", f"bench-{option}")
-        spec = dataclasses.replace(spec, policy=policy, rerun=RerunConfig(mode="off"))
+        spec = dataclasses.replace(spec, policy=policy, scale=sizes, rerun=RerunConfig(mode="off"))
         job = prepare_job(spec)
         start = time.process_time()
         outcome = train_jobs([job])[0]
@@ -45,10 +45,12 @@ def job_costs(option: str, outputs: Path, seed: int) -> dict[str, float | None]:
     }
 
 
-def bench_policy_classes(outputs: Path, seed: int = 42) -> dict[str, dict[str, float | None]]:
+def bench_policy_classes(
+    outputs: Path, seed: int = 42, scale: str = "paper"
+) -> dict[str, dict[str, float | None]]:
     """`job_costs` of the default learner and of the diffusion policy, with the ratios to the default's."""
     default = default_choices()["policy"]
-    rows = {option: job_costs(option, outputs, seed) for option in (default, GENERATIVE)}
+    rows = {option: job_costs(option, outputs, seed, scale) for option in (default, GENERATIVE)}
     base = rows[default]
     for row in rows.values():
         row["train_over_default"] = row["train_cpu_s"] / base["train_cpu_s"]
