@@ -17,7 +17,7 @@ the same numbers alone, in a group, or under any launcher.
 
 A flow-matching policy (`policy.objective=flow`, `study.learn.flow`) trains through the
 same stack: its denoiser is the same Linear-ReLU stack, and each step replaces a
-policy's (frames, chunk) batch by its (noisy input, velocity) pairs, drawn from that
+policy's (frames, chunk) batch by its (noisy input, target) pairs, drawn from that
 policy's own noise stream on its own slice (`flow.TrainingPairs`).
 """
 
@@ -166,7 +166,7 @@ class _Member:
         val = (
             _Samples.of(policy, make_windows(val_demos, config.history, config.chunk)) if val_demos else None
         )
-        if val is not None and config.objective == FLOW:  # inputs and velocity targets, drawn once
+        if val is not None and config.objective == FLOW:  # noisy inputs and their targets, drawn once
             val = _Samples(
                 *held_out_pairs(val.x, val.y, seed, config.time_features, config.flow_target), val.mask
             )
@@ -241,8 +241,8 @@ class _Stack:
         self.checkpoints = [_Checkpoint() if m.val is not None else None for m in members]
 
     def predict(self, views: Sequence[torch.Tensor], x: torch.Tensor) -> torch.Tensor:
-        """(K, B, in) -> (K, B, chunk, d_a) normalised prediction in fp32, as `MLPPolicy.forward` (or the
-        velocity, as `FlowPolicy.velocity`)."""
+        """(K, B, in) -> (K, B, chunk, d_a) normalised prediction in fp32, as `MLPPolicy.forward` (or a
+        flow policy's network output, before `FlowPolicy.velocity` turns it into a velocity)."""
         out = self.net.apply(views, x).float()
         out = out.view(out.shape[0], out.shape[1], self.config.chunk, self.action_dim)
         return torch.tanh(out) if self.config.tanh else out
@@ -256,7 +256,7 @@ class _Stack:
         y_all, mask_all = torch.cat([d.y for d in data]), torch.cat([d.mask for d in data])
         offsets = np.cumsum([0] + [len(d.x) for d in data[:-1]]).tolist()
         streams = [epoch_batches(len(m.train.x), batch, m.generator) for m in self.members]
-        # flow matching: each policy's noisy inputs and velocity targets, from its own noise stream
+        # flow matching: each policy's noisy inputs and their targets, from its own noise stream
         pairs = (
             TrainingPairs(self.seeds, config.time_features, config.flow_target)
             if config.objective == FLOW
@@ -358,8 +358,8 @@ def train_policy(
     seed: int,
     on_progress: Callable[[int], None] | None = None,
 ) -> TrainResult:
-    """Fit the policy by masked MSE on normalised action chunks (or, with `objective=flow`, on the flow's
-    velocities); `on_progress(n)`: n more steps done."""
+    """Fit the policy by masked MSE on normalised action chunks (with `objective=flow`, on the flow's
+    targets at noisy chunks); `on_progress(n)`: n more steps done."""
     outcome = train_policies([demos], config, [seed], on_progress)[0]
     if isinstance(outcome, FloatingPointError):
         raise outcome

@@ -5,8 +5,8 @@ The formulation is conditional flow matching on the straight (optimal-transport)
 flow, Liu et al. 2023), used as an action head as Diffusion Policy uses DDPM (Chi et al.
 2023). With a normalised action chunk x1, noise x0 ~ N(0, I) and a time t ~ U[0, 1],
 the network sees x_t = (1 - t) x0 + t x1 beside the observation and t, and is trained by
-(masked) MSE to output either the path's velocity x1 - x0 (`flow_target=velocity`, the
-paper's form) or the clean chunk x1 (`sample`, as Diffusion Policy's sample prediction and
+(masked) MSE to output either the path's velocity x1 - x0 (`flow_target=velocity`, Lipman
+et al.'s form) or the clean chunk x1 (`sample`, as Diffusion Policy's sample prediction and
 Li & He 2025's x-prediction): the marginal velocity is then (E[x1 | x_t] - x_t) / (1 - t),
 the same flow under a (1 - t)^2 loss weight, and at t = 0 the network starts as the BC
 regression. At inference an Euler integration of the velocity field from fresh noise
@@ -17,8 +17,9 @@ The denoiser is the paper's MLP (Linear-ReLU-Linear-ReLU-Linear) on [observation
 noisy chunk, sinusoidal time features], so the stacked trainer (`study.learn.batched`)
 trains it as it trains the BC MLP. Every draw derives from the job's seed: the training
 noise and times from (seed, NOISE_SEED_TAG), a held-out split's fixed pairs from
-(seed, HELD_OUT_SEED_TAG), and evaluation episode i's sampling noise from
-(seed, SAMPLING_SEED_TAG, i), whichever batch the episode runs in.
+(seed, HELD_OUT_SEED_TAG), and the sampling noise of row i of an evaluation batch from
+(seed, SAMPLING_SEED_TAG, i): the protocol's first n_rollouts episodes, the head of the large
+evaluation, sample as they would alone.
 """
 
 from __future__ import annotations
@@ -144,8 +145,8 @@ class FlowPolicy(nn.Module):
 
 
 class EpisodeSampler:
-    """(B, history, d_o) -> (B, chunk, d_a) samples; `reset(batch)` starts episode i's noise stream at
-    (seed, SAMPLING_SEED_TAG, i), so an episode's samples do not depend on the batch it runs in."""
+    """(B, history, d_o) -> (B, chunk, d_a) samples; `reset(batch)` starts row i's noise stream at
+    (seed, SAMPLING_SEED_TAG, i), so an episode's samples do not depend on the rows after it."""
 
     def __init__(self, policy: FlowPolicy, seed: int) -> None:
         self.policy, self.seed = policy, seed

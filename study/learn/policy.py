@@ -18,10 +18,8 @@ from torch import nn
 from study.checks import require_all
 from study.learn.precision import PRECISIONS
 
-REGRESSION, FLOW = (
-    "regression",
-    "flow",
-)  # what a policy's network is trained to output (PolicyConfig.objective)
+# What a policy's network is trained for (PolicyConfig.objective): the action itself, or a flow to it.
+REGRESSION, FLOW = "regression", "flow"
 OBJECTIVES = (REGRESSION, FLOW)
 FLOW_TARGETS = ("velocity", "sample")  # what a flow policy's network outputs (study.learn.flow)
 
