@@ -20,14 +20,15 @@ from .conftest import SUBTLE
 # The paper's layer sizes and batch (the kernels must be the real ones); few steps, but two check blocks.
 CONFIG = {"steps": 105, "warmup_steps": 10}
 CHUNK = {"chunk": 10}  # the default learner (conf/policy/chunk.yaml): a 256 -> 70 output layer
-FLOW = {"objective": "flow", "action_steps": 5, **CHUNK}  # policy=diffusion: a 97-wide input, noise each step
+# policy=diffusion (conf/policy/diffusion.yaml): a 97-wide input, fresh noise each step
+FLOW = {"objective": "flow", "flow_target": "sample", "action_steps": 5, **CHUNK}
 # Every other learner option, each through the stack: history frames with tanh, the EMA, the held-out
 # checkpoint (evaluated twice within the 105 steps and at the last one).
 OPTIONS = {
     "history_tanh": {"history": 4, "tanh": True, **CHUNK},
     "ema": {"ema_decay": 0.9, **CHUNK},
     "holdout": {"holdout": 0.2, "eval_every": 40, **CHUNK},
-    "flow_ema": {"ema_decay": 0.9, **FLOW},
+    "flow_velocity_ema": {"ema_decay": 0.9, **FLOW, "flow_target": "velocity"},
     "flow_holdout": {"holdout": 0.2, "eval_every": 40, **FLOW},
 }
 
