@@ -1,6 +1,6 @@
-"""Stage 4, the downstream judge's learning: curation (keep, sample N) and behaviour cloning (the
-policy, its training loop and schedules). Running the trained policy is the next stage,
-`study.evaluate`."""
+"""Stage 4, the downstream judge's learning: curation (keep, sample N) and the policy (behaviour
+cloning, or the flow-matching `policy=diffusion`), its training loop and schedules. Running the
+trained policy is the next stage, `study.evaluate`."""
 
 from study.learn.policy import PolicyConfig
 
