@@ -4,8 +4,6 @@ and in a job's result.json."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,10 +11,10 @@ import pytest
 
 from study.evaluate import EvalConfig, carry_command, eval_episodes, evaluate, release_signature
 from study.pipeline import layout
-from study.pipeline.config import PROJECT_ROOT
 from study.sim.env import PickPlaceEnv
 from study.sim.expert import Phase
 
+from .conftest import cli
 from .test_outcomes import SIM, ObservingExpert
 
 
@@ -68,23 +66,8 @@ def test_letting_go_over_the_goal_or_never_is_no_early_release() -> None:
 
 def test_a_diffusion_smoke_job_writes_the_mechanism_keys(tmp_path: Path) -> None:
     outputs = tmp_path / "outputs"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "study.run",
-            "policy=diffusion",
-            "scale=smoke",
-            "rerun=off",
-            "regime=structural",
-            "metric=none",
-            f"paths.outputs={outputs}",
-        ],
-        cwd=PROJECT_ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    args = ["policy=diffusion", "scale=smoke", "rerun=off", "regime=structural", "metric=none"]
+    done = cli("study.run", *args, f"paths.outputs={outputs}")
     assert done.returncode == 0, done.stderr[-2000:]
     folder = layout.job_dir(outputs, "smoke", "structural", "none", 42, "policy=diffusion")
     result = json.loads((folder / "result.json").read_text())
