@@ -21,8 +21,8 @@ import numpy as np
 
 from study.checks import require
 from study.data.demos import CLEAN, Dataset, DefectLabel, Demo, LabelTable
-from study.sim.env import ACTION_DIM, OBS_DIM, STATE_DIM, PickPlaceEnv, SimConfig
-from study.sim.expert import Phase, ScriptedExpert
+from study.sim.env import ACTION_DIM, PickPlaceEnv, SimConfig
+from study.testbed import Layout, Testbed, as_testbed
 
 INJECTORS = ("action_noise", "tremor", "truncation", "detour", "early_release")
 # The paper's two regimes: which injectors each one mixes (conf/regime/*.yaml compose them).
@@ -90,41 +90,51 @@ class RegimeConfig:
 class Plan:
     """Per-episode perturbations for one batched expert run."""
 
-    offsets: np.ndarray  # (B, T, ACTION_DIM) additive action perturbation
+    offsets: np.ndarray  # (B, T, action_dim) additive action perturbation
     detour_at: np.ndarray  # (B,) carry progress that starts a detour, nan = none
     detour_steps: int
     release_x: np.ndarray  # (B,) x the carrying arm crosses when it opens the gripper, nan = none
     release_steps: int = 0  # how long it stays open; 0 = to the end
 
     @classmethod
-    def clean(cls, batch: int, horizon: int, detour_steps: int = 1, release_steps: int = 0) -> Plan:
+    def clean(
+        cls,
+        batch: int,
+        horizon: int,
+        detour_steps: int = 1,
+        release_steps: int = 0,
+        action_dim: int = ACTION_DIM,
+    ) -> Plan:
         nan = np.full(batch, np.nan)
-        return cls(np.zeros((batch, horizon, ACTION_DIM)), nan, detour_steps, nan.copy(), release_steps)
+        return cls(np.zeros((batch, horizon, action_dim)), nan, detour_steps, nan.copy(), release_steps)
 
 
 @dataclass
 class Episodes:
     """What a batched expert run recorded, plus where perturbations fired."""
 
-    states: np.ndarray  # (B, T, STATE_DIM)
-    observations: np.ndarray  # (B, T, OBS_DIM)
-    actions: np.ndarray  # (B, T, ACTION_DIM)
+    states: np.ndarray  # (B, T, state_dim)
+    observations: np.ndarray  # (B, T, obs_dim)
+    actions: np.ndarray  # (B, T, action_dim)
     success: np.ndarray  # (B,)
     detour_step: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     release_step: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
 
-def run_expert(env: PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episodes:
+def run_expert(world: Testbed | PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episodes:
     """Run the scripted expert on B fresh episodes at once under `plan`."""
-    horizon = env.config.horizon
+    testbed = as_testbed(world)
+    layout, horizon = testbed.layout, testbed.horizon
     batch = plan.offsets.shape[0]
-    state = env.reset(env.sample_objects(rng, batch))
-    noise = env.sample_noise(rng, batch)
-    expert = ScriptedExpert(env.config)
+    starts = testbed.sample_starts(rng, batch)
+    noise = testbed.sample_noise(rng, batch)
+    env, expert = testbed.env(), testbed.expert()
+    state = env.reset(starts)
     expert.reset(batch)
-    states = np.empty((batch, horizon, STATE_DIM))
-    obs = np.empty((batch, horizon, OBS_DIM))
-    actions = np.empty((batch, horizon, ACTION_DIM))
+    states = np.empty((batch, horizon, layout.state_dim))
+    obs = np.empty((batch, horizon, layout.obs_dim))
+    actions = np.empty((batch, horizon, layout.action_dim))
+    motion, gripper = layout.motion, layout.gripper_target
     detour_step = np.full(batch, -1)
     release_step = np.full(batch, -1)
     rows = np.arange(batch)
@@ -133,7 +143,7 @@ def run_expert(env: PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episo
         obs[:, t] = env.observe(state, noise[:, t])
         action = expert.act(state) + plan.offsets[:, t]
         progress = expert.carry_progress(state)
-        in_carry = expert.phase == Phase.CARRY
+        in_carry = expert.carrying
 
         start = in_carry & (detour_step < 0) & (progress >= plan.detour_at)
         detour_step[start] = t
@@ -141,15 +151,15 @@ def run_expert(env: PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episo
         looping = (detour_step >= 0) & (k < plan.detour_steps) & (detour_step >= plan.detour_steps)
         # Replay the last `detour_steps` moves backwards, then let the expert finish.
         source = np.clip(detour_step - 1 - k, 0, None)
-        action[looping, :6] = -actions[rows[looping], source[looping], :6]
+        action[looping, motion] = -actions[rows[looping], source[looping], motion]
 
-        # The same place in the workspace for every defective demo: a systematic error.
-        opens = in_carry & (release_step < 0) & (state.ee_pos[:, 0] >= plan.release_x)
+        # The same point of the carry for every defective demo: a systematic error.
+        opens = in_carry & (release_step < 0) & (expert.release_coordinate(state) >= plan.release_x)
         release_step[opens] = t
         held_open = (release_step >= 0) & (
             (plan.release_steps == 0) | (t - release_step < plan.release_steps)
         )
-        action[held_open, 6] = 0.0
+        action[held_open, gripper] = layout.gripper_open
 
         actions[:, t] = env.clip_action(action)
         state = env.step(state, actions[:, t])
@@ -157,21 +167,25 @@ def run_expert(env: PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episo
 
 
 def make_plan(
-    injector: np.ndarray, params: DefectParams, config: SimConfig, rng: np.random.Generator
+    injector: np.ndarray, params: DefectParams, world: Testbed | SimConfig, rng: np.random.Generator
 ) -> tuple[Plan, list[dict[str, float]]]:
-    """Perturbation plan for episodes whose injector names are given (CLEAN = none)."""
-    batch, horizon = len(injector), config.horizon
-    plan = Plan.clean(batch, horizon, params.detour_steps, params.release_steps)
+    """Perturbation plan for episodes whose injector names are given (CLEAN = none).
+
+    Noise and tremor are set in metres (and radians) and turned into the testbed's action units."""
+    testbed = as_testbed(world)
+    layout, batch, horizon = testbed.layout, len(injector), testbed.horizon
+    plan = Plan.clean(batch, horizon, params.detour_steps, params.release_steps, layout.action_dim)
     record: list[dict[str, float]] = [{} for _ in range(batch)]
+    unit = layout.translation_unit
     for b in np.flatnonzero(injector == "action_noise"):
-        plan.offsets[b, :, :6] = _ar1(rng, horizon, params)
+        plan.offsets[b, :, layout.motion] = _ar1(rng, horizon, params, layout)
         record[b] = {"phi": params.noise_phi, "sigma_translation": params.noise_sigma_translation}
     for b in np.flatnonzero(injector == "tremor"):
         direction = rng.normal(size=3)
         direction /= np.linalg.norm(direction)
         phase = rng.uniform(0, 2 * np.pi)
-        wave = np.sin(2 * np.pi * params.tremor_hz * config.dt * np.arange(horizon) + phase)
-        plan.offsets[b, :, :3] = params.tremor_amplitude * wave[:, None] * direction
+        wave = np.sin(2 * np.pi * params.tremor_hz * testbed.dt * np.arange(horizon) + phase)
+        plan.offsets[b, :, layout.translation] = params.tremor_amplitude * wave[:, None] * direction / unit
         record[b] = {"hz": params.tremor_hz, "amplitude": params.tremor_amplitude, "phase": phase}
     for b in np.flatnonzero(injector == "detour"):
         plan.detour_at[b] = params.detour_at
@@ -183,11 +197,18 @@ def make_plan(
     return plan, record
 
 
-def _ar1(rng: np.random.Generator, horizon: int, params: DefectParams) -> np.ndarray:
-    """(T, 6) stationary AR(1) noise: x_t = phi x_{t-1} + sqrt(1 - phi^2) sigma e_t."""
-    sigma = np.repeat([params.noise_sigma_translation, params.noise_sigma_rotation], 3)
+def _ar1(rng: np.random.Generator, horizon: int, params: DefectParams, layout: Layout) -> np.ndarray:
+    """(T, motion columns) stationary AR(1) noise: x_t = phi x_{t-1} + sqrt(1 - phi^2) sigma e_t."""
+    n_rotation = 0 if layout.rotation is None else layout.rotation.stop - layout.rotation.start
+    n_translation = layout.translation.stop - layout.translation.start
+    sigma = np.concatenate(
+        [
+            np.full(n_translation, params.noise_sigma_translation / layout.translation_unit),
+            np.full(n_rotation, params.noise_sigma_rotation),
+        ]
+    )
     phi = params.noise_phi
-    eps = rng.normal(size=(horizon, 6)) * sigma
+    eps = rng.normal(size=(horizon, len(sigma))) * sigma
     out = np.empty_like(eps)
     out[0] = eps[0]
     for t in range(1, horizon):
@@ -205,42 +226,44 @@ def assign_defects(regime: RegimeConfig, pool_size: int, rng: np.random.Generato
 
 
 def make_dataset(
-    regime: RegimeConfig, params: DefectParams, config: SimConfig, pool_size: int, seed: int
+    regime: RegimeConfig, params: DefectParams, world: Testbed | SimConfig, pool_size: int, seed: int
 ) -> Dataset:
-    """The contaminated pool of one (regime, seed); bit-identical for a seed."""
+    """The contaminated pool of one (regime, seed) on a testbed (a `SimConfig`: the NumPy one);
+    bit-identical for a seed."""
     assign_rng, plan_rng, sim_rng, cut_rng, id_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)
     )
-    env = PickPlaceEnv(config)
+    testbed = as_testbed(world)
+    horizon, action_dim = testbed.horizon, testbed.layout.action_dim
     if pool_size < 1:
         raise ValueError(f"pool_size={pool_size} is out of range: allowed >= 1")
     injector = assign_defects(regime, pool_size, assign_rng)
-    plan, record = make_plan(injector, params, config, plan_rng)
+    plan, record = make_plan(injector, params, testbed, plan_rng)
     offsets = plan.offsets.copy()
     if params.injection == "recorded":
         plan.offsets[:] = 0.0  # the arm runs clean; the offsets corrupt only the recorded actions
-    episodes = run_expert(env, sim_rng, plan)
-    _rerun_failed_clean(env, sim_rng, injector, episodes)
+    episodes = run_expert(testbed, sim_rng, plan)
+    _rerun_failed_clean(testbed, sim_rng, injector, episodes)
     if params.injection == "recorded":
-        corrupted = (episodes.actions + offsets).reshape(-1, ACTION_DIM)
-        episodes.actions = env.clip_action(corrupted).reshape(episodes.actions.shape)
+        corrupted = (episodes.actions + offsets).reshape(-1, action_dim)
+        episodes.actions = testbed.env().clip_action(corrupted).reshape(episodes.actions.shape)
 
     ids = [f"demo-{i:04d}" for i in id_rng.permutation(pool_size)]
     demos, labels = [], {}
     for b, demo_id in enumerate(ids):
-        stop, label = config.horizon, DefectLabel(CLEAN)
+        stop, label = horizon, DefectLabel(CLEAN)
         name = str(injector[b])
         if name == "truncation":
             lo, hi = params.truncation_keep
-            stop = int(round(config.horizon * cut_rng.uniform(lo, hi)))
-            label = DefectLabel(name, stop, config.horizon, {"keep": stop / config.horizon})
+            stop = int(round(horizon * cut_rng.uniform(lo, hi)))
+            label = DefectLabel(name, stop, horizon, {"keep": stop / horizon})
         elif name == "detour":
             s = int(episodes.detour_step[b])
             label = DefectLabel(name, s, s + params.detour_steps, record[b])
         elif name == "early_release":
-            label = DefectLabel(name, int(episodes.release_step[b]), config.horizon, record[b])
+            label = DefectLabel(name, int(episodes.release_step[b]), horizon, record[b])
         elif name != CLEAN:
-            label = DefectLabel(name, 0, config.horizon, record[b])
+            label = DefectLabel(name, 0, horizon, record[b])
         demos.append(
             Demo(
                 demo_id,
@@ -255,14 +278,15 @@ def make_dataset(
 
 
 def _rerun_failed_clean(
-    env: PickPlaceEnv, rng: np.random.Generator, injector: np.ndarray, episodes: Episodes
+    testbed: Testbed, rng: np.random.Generator, injector: np.ndarray, episodes: Episodes
 ) -> None:
     """A clean demo is a successful expert episode: redraw the rare failures."""
     for _ in range(MAX_CLEAN_RETRIES):
         failed = np.flatnonzero(((injector == CLEAN) | (injector == "truncation")) & ~episodes.success)
         if len(failed) == 0:
             return
-        redo = run_expert(env, rng, Plan.clean(len(failed), env.config.horizon))
+        clean = Plan.clean(len(failed), testbed.horizon, action_dim=testbed.layout.action_dim)
+        redo = run_expert(testbed, rng, clean)
         for name in ("states", "observations", "actions", "success"):
             getattr(episodes, name)[failed] = getattr(redo, name)
     raise RuntimeError(f"the scripted expert kept failing after {MAX_CLEAN_RETRIES} redraws")

@@ -14,9 +14,10 @@ import numpy as np
 
 from study.checks import require_int
 from study.evaluate.outcomes import failure_shares, outcomes
-from study.sim.env import ACTION_DIM, STATE_DIM, PickPlaceEnv
+from study.sim.env import PickPlaceEnv
+from study.testbed import Testbed, as_testbed
 
-# (B, OBS_DIM) -> (B, ACTION_DIM); a stateful one (`study.evaluate.control.ChunkExecutor`) also has
+# (B, obs_dim) -> (B, action_dim); a stateful one (`study.evaluate.control.ChunkExecutor`) also has
 # `reset(batch)`, which `evaluate` calls before the first step.
 Policy = Callable[[np.ndarray], np.ndarray]
 
@@ -33,8 +34,8 @@ class EvalConfig:
 
 @dataclass
 class Rollouts:
-    states: np.ndarray  # (B, T, STATE_DIM) before each step
-    actions: np.ndarray  # (B, T, ACTION_DIM) as executed
+    states: np.ndarray  # (B, T, state_dim) before each step
+    actions: np.ndarray  # (B, T, action_dim) as executed
     success: np.ndarray  # (B,)
     grasped: np.ndarray  # (B, T + 1) the block is held, from the reset state to the final one
     object_height: np.ndarray  # (B, T + 1) the block's centre above the table plane (m)
@@ -65,30 +66,35 @@ class Rollouts:
 
 
 def eval_episodes(
-    env: PickPlaceEnv, seed: int, n_episodes: int, config: EvalConfig
+    world: Testbed | PickPlaceEnv, seed: int, n_episodes: int, config: EvalConfig
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Initial block positions (B, 2) and perception noise (B, T, 3) of evaluation
-    episode i, each from its own stream: disjoint from the demos' and the same
-    whichever batch the episode is run in."""
+    """Initial conditions (B, k) (the NumPy testbed's block positions, Fetch's reset seeds) and
+    perception noise (B, T, 3) of evaluation episode i, each from its own stream: disjoint from
+    the demos' and the same whichever batch the episode is run in."""
+    testbed = as_testbed(world)
     if n_episodes < 1:
         raise ValueError(f"n_rollouts={n_episodes} is invalid: must be >= 1")
-    xy, noise = [], []
+    starts, noise = [], []
     for i in range(n_episodes):
         rng = np.random.default_rng(np.random.SeedSequence([seed, config.seed_offset, i]))
-        xy.append(env.sample_objects(rng, 1)[0])
-        noise.append(env.sample_noise(rng, 1)[0])
-    return np.array(xy), np.array(noise)
+        starts.append(testbed.sample_starts(rng, 1)[0])
+        noise.append(testbed.sample_noise(rng, 1)[0])
+    return np.array(starts), np.array(noise)
 
 
-def evaluate(env: PickPlaceEnv, policy: Policy, object_xy: np.ndarray, noise: np.ndarray) -> Rollouts:
+def evaluate(
+    world: Testbed | PickPlaceEnv, policy: Policy, starts: np.ndarray, noise: np.ndarray
+) -> Rollouts:
     """Run `policy` closed loop on all episodes at once."""
-    state = env.reset(object_xy)
-    n, horizon = len(object_xy), env.config.horizon
+    testbed = as_testbed(world)
+    env = testbed.env()
+    state = env.reset(starts)
+    n, horizon, layout = len(starts), testbed.horizon, testbed.layout
     reset = getattr(policy, "reset", None)
     if reset is not None:
         reset(n)
-    states = np.empty((n, horizon, STATE_DIM))
-    actions = np.empty((n, horizon, ACTION_DIM))
+    states = np.empty((n, horizon, layout.state_dim))
+    actions = np.empty((n, horizon, layout.action_dim))
     grasped = np.empty((n, horizon + 1), dtype=bool)
     height = np.empty((n, horizon + 1))
     for t in range(horizon):
@@ -97,4 +103,4 @@ def evaluate(env: PickPlaceEnv, policy: Policy, object_xy: np.ndarray, noise: np
         actions[:, t] = env.clip_action(policy(env.observe(state, noise[:, t])))
         state = env.step(state, actions[:, t])
     grasped[:, horizon], height[:, horizon] = state.grasped, state.object_pos[:, 2]
-    return Rollouts(states, actions, env.success(state), grasped, height, env.config.object_half_height)
+    return Rollouts(states, actions, env.success(state), grasped, height, testbed.rest_height)

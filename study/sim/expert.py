@@ -44,6 +44,15 @@ class ScriptedExpert:
         self.phase = np.full(batch, Phase.APPROACH, dtype=np.int64)
         self.carry_start = np.full((batch, 2), np.nan)
 
+    @property
+    def carrying(self) -> np.ndarray:
+        """(B,) bool: in the carry phase."""
+        return self.phase == Phase.CARRY
+
+    def release_coordinate(self, state: SimState) -> np.ndarray:
+        """(B,) the arm's x: the early release fires at a fixed place in the workspace."""
+        return state.ee_pos[:, 0]
+
     def carry_progress(self, state: SimState) -> np.ndarray:
         """(B,) fraction of the carry distance covered; 0 outside the carry."""
         total = np.linalg.norm(self._goal - self.carry_start, axis=1)

@@ -1,0 +1,73 @@
+"""The NumPy pick-and-place proxy (`study.sim`) as a testbed: the study's first and default one."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from typing import Any
+
+import numpy as np
+
+from study.sim.env import (
+    ACTION_DIM,
+    ACTION_NAMES,
+    EE_ORIENTATION,
+    EE_POSITION,
+    GRIPPER,
+    GRIPPER_TARGET,
+    OBJECT_POSITION,
+    OBS_DIM,
+    STATE_DIM,
+    PickPlaceEnv,
+    SimConfig,
+)
+from study.sim.expert import ScriptedExpert
+from study.testbed.interface import Layout, Scene
+
+LAYOUT = Layout(
+    state_dim=STATE_DIM,
+    obs_dim=OBS_DIM,
+    action_dim=ACTION_DIM,
+    ee_position=EE_POSITION,
+    gripper=GRIPPER,
+    object_position=OBJECT_POSITION,
+    goal=None,  # one fixed goal for every episode (SimConfig.goal)
+    gripper_target=GRIPPER_TARGET,
+    gripper_open=0.0,
+    translation=slice(0, 3),
+    rotation=EE_ORIENTATION,
+    translation_unit=1.0,  # actions are metres per step
+    action_names=ACTION_NAMES,
+)
+
+
+class NumpyTestbed:
+    """`PickPlaceEnv` and `ScriptedExpert` under one `SimConfig`."""
+
+    name = "numpy"
+    layout = LAYOUT
+
+    def __init__(self, sim: SimConfig) -> None:
+        self.sim = sim
+        self.horizon = sim.horizon
+        self.dt = sim.dt
+        self.rest_height = sim.object_half_height
+        self._env = PickPlaceEnv(sim)
+
+    def key(self) -> dict[str, Any]:
+        return {"sim": asdict(self.sim)}  # the key pools had before there were testbeds
+
+    def sample_starts(self, rng: np.random.Generator, batch: int) -> np.ndarray:
+        return self._env.sample_objects(rng, batch)
+
+    def sample_noise(self, rng: np.random.Generator, batch: int) -> np.ndarray:
+        return self._env.sample_noise(rng, batch)
+
+    def env(self) -> PickPlaceEnv:
+        return PickPlaceEnv(self.sim)
+
+    def expert(self) -> ScriptedExpert:
+        return ScriptedExpert(self.sim)
+
+    def scene(self) -> Scene:
+        s = self.sim
+        return Scene(s.workspace_low, s.workspace_high, (*s.goal, s.workspace_low[2]), s.goal_radius)

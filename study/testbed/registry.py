@@ -1,0 +1,51 @@
+"""The `testbed` config group's schema and the one place a testbed is built from its name."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from study.checks import require
+from study.sim.env import PickPlaceEnv, SimConfig
+from study.testbed.fetch import FetchConfig, FetchTestbed
+from study.testbed.interface import Testbed
+from study.testbed.numpy_sim import NumpyTestbed
+
+
+@dataclass
+class TestbedConfig:
+    """`conf/testbed/<name>.yaml`: which testbed, and the Fetch testbed's options if it is Fetch.
+
+    The NumPy testbed's physics stay in the `sim` group (`conf/sim/`), as before there were two."""
+
+    __test__ = False  # not a pytest test class, whatever its name
+    name: str = "numpy"
+    fetch: FetchConfig | None = None
+
+    def __post_init__(self) -> None:
+        require(self.name in TESTBEDS, "testbed.name", self.name, " | ".join(TESTBEDS))
+
+
+def _fetch(config: TestbedConfig, sim: SimConfig) -> Testbed:
+    """Fetch (MuJoCo loads here, when a job asks for it, not on import)."""
+    return FetchTestbed(config.fetch if config.fetch is not None else FetchConfig())
+
+
+TESTBEDS: dict[str, Callable[[TestbedConfig, SimConfig], Testbed]] = {
+    "numpy": lambda config, sim: NumpyTestbed(sim),
+    "fetch": _fetch,
+}
+
+
+def make_testbed(config: TestbedConfig, sim: SimConfig) -> Testbed:
+    """The testbed `config.name` names; `sim` is the NumPy testbed's physics."""
+    return TESTBEDS[config.name](config, sim)
+
+
+def as_testbed(world: Testbed | SimConfig | PickPlaceEnv) -> Testbed:
+    """A testbed from what a NumPy-only caller has (its `SimConfig` or env); a testbed unchanged."""
+    if isinstance(world, SimConfig):
+        return NumpyTestbed(world)
+    if isinstance(world, PickPlaceEnv):
+        return NumpyTestbed(world.config)
+    return world
