@@ -4,6 +4,7 @@ defaults:
   - study_schema
   - sim: rigid      # fingers stop at the block, as a parallel gripper's (docs/decisions.md); sim=default is the compliant model
   - defects: default
+  - testbed: numpy  # after defects: a testbed may set the injectors' options it reads in its own units (fetch.yaml)
   - regime: subtle
   - metric: knn
   - policy: chunk    # ACT chunking: the most stable learner on clean demos (docs/decisions.md); policy=mlp is the paper's

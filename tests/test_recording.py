@@ -54,7 +54,7 @@ def job_inputs() -> dict:
     dataset = make_dataset(SUBTLE, DefectParams(), sim, N_DEMOS, seed=1)
     return {
         "job": JOB,
-        "sim": sim,
+        "testbed": sim,
         "dataset": dataset,
         "table": fake_table(dataset),
         "losses": np.exp(-np.arange(N_STEPS) / 10.0),

@@ -25,7 +25,8 @@ import numpy as np
 
 from study import checks
 from study.data.demos import DemoView
-from study.sim.env import PickPlaceEnv, SimConfig
+from study.sim.env import SimConfig
+from study.testbed import BatchEnv, Testbed, as_testbed
 
 
 class Metric(Protocol):
@@ -47,21 +48,23 @@ ENV_SEED_TAG = 314_159
 
 @dataclass(frozen=True)
 class EnvHandle:
-    """The simulator a metric may roll out in: its physics (`sim`) and a seed for its episodes.
+    """The simulator a metric may roll out in: the job's testbed and a seed for its episodes.
 
     Deliberately nothing about the pool: no regime, no defect parameters, no labels.
     """
 
-    sim: SimConfig
+    testbed: Testbed
     seed: int
 
     @classmethod
-    def for_job(cls, sim: SimConfig, job_seed: int) -> EnvHandle:
-        """The handle of a job: its simulator and an episode seed derived from (not equal to) its seed."""
-        return cls(sim, int(np.random.SeedSequence([job_seed, ENV_SEED_TAG]).generate_state(1)[0]))
+    def for_job(cls, testbed: Testbed | SimConfig, job_seed: int) -> EnvHandle:
+        """The handle of a job: its testbed (a `SimConfig`: the NumPy one) and an episode seed derived
+        from (not equal to) its seed."""
+        seed = int(np.random.SeedSequence([job_seed, ENV_SEED_TAG]).generate_state(1)[0])
+        return cls(as_testbed(testbed), seed)
 
-    def make(self) -> PickPlaceEnv:
-        return PickPlaceEnv(self.sim)
+    def make(self) -> BatchEnv:
+        return self.testbed.env()
 
     def rng(self, *stream: int) -> np.random.Generator:
         """A generator for one named stream of the metric's episodes (e.g. initial states)."""

@@ -70,10 +70,9 @@ class Rollouts:
 
 def roll_out(handle: EnvHandle, steps: learned.Steps, n: int, n_neighbours: int) -> Rollouts:
     """n episodes of the sampled nearest-neighbour policy on the pool's steps, stepped as one batch."""
-    env = handle.make()
-    horizon = env.config.horizon
+    env, horizon = handle.make(), handle.testbed.horizon
     tree = KDTree(steps.x)
-    state = env.reset(env.sample_objects(handle.rng(INITIAL_STATES), n))
+    state = env.reset(handle.testbed.sample_starts(handle.rng(INITIAL_STATES), n))
     choice = handle.rng(NEIGHBOUR_CHOICE)
     states = np.empty((n, horizon, steps.x.shape[1] - 1))
     k = min(n_neighbours, len(steps.x))
@@ -113,17 +112,16 @@ class DemoScore:
         if self.env is None:
             raise MetricError(
                 f"metric {self.name!r} rolls a policy out in the simulator and was given none: "
-                "the job passes it through study.metrics.with_env(metric, EnvHandle.for_job(sim, seed))"
+                "the job passes it through study.metrics.with_env(metric, EnvHandle.for_job(testbed, seed))"
             )
-        env = self.env.make()
-        width = env.reset(np.zeros((1, 2))).physical().shape[1]
+        width = self.env.testbed.layout.state_dim
         if views[0].states.shape[1] != width:
             raise MetricError(
                 f"metric {self.name!r}: the pool's states have {views[0].states.shape[1]} columns, the "
                 f"simulator's {width}; Demo-SCORE needs demos recorded in the simulator it rolls out in"
             )
         order, _ = learned.content_order(views)
-        steps = learned.step_rows(views, order, env.config.horizon)
+        steps = learned.step_rows(views, order, self.env.testbed.horizon)
         rollouts = roll_out(self.env, steps, self.n_rollouts, self.n_neighbours)
         rate = float(rollouts.success.mean())
         if rate in (0.0, 1.0):

@@ -38,6 +38,7 @@ from study.pipeline.reading import ReadingConfig
 from study.pipeline.variant import choices_of, differences, variant_name
 from study.recording.stream import RerunConfig
 from study.sim.env import SimConfig
+from study.testbed import TestbedConfig
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 CONF = PROJECT_ROOT / "conf"
@@ -75,7 +76,8 @@ class StudyConfig:
     threads: int = 1
     stage: str = "full"  # full | detect: stop after scoring, for detection sweeps
     paths: PathsConfig = field(default_factory=PathsConfig)
-    sim: SimConfig = field(default_factory=SimConfig)
+    testbed: TestbedConfig = field(default_factory=TestbedConfig)  # conf/testbed/: numpy | fetch
+    sim: SimConfig = field(default_factory=SimConfig)  # the NumPy testbed's physics
     defects: DefectParams = field(default_factory=DefectParams)
     regime: RegimeConfig = MISSING
     metric: Any = MISSING  # per-metric parameters; validated by the metric's own dataclass

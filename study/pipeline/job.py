@@ -57,7 +57,8 @@ from study.progress import progress
 from study.provenance import config_hash
 from study.recording import RerunConfig
 from study.recording.stream import write_recording
-from study.sim.env import PickPlaceEnv, SimConfig
+from study.sim.env import SimConfig
+from study.testbed import Testbed, TestbedConfig, as_testbed, make_testbed
 
 log = logging.getLogger(__name__)
 CURATION_SEED_TAG = 7_919  # separates the N-sample stream from the data and eval streams
@@ -86,6 +87,7 @@ class JobSpec:
     variant_values: dict[str, str] = field(default_factory=dict)
     reading: str = "ours"  # the conf/reading option: whose reading of the paper's open choices
     evaluation: EvalConfig = field(default_factory=EvalConfig)  # where the evaluation episodes come from
+    testbed: TestbedConfig = field(default_factory=TestbedConfig)  # which world; `sim` is the NumPy one's
 
     def __post_init__(self) -> None:
         """Reject a pool too small for its metric or for N before any work is done."""
@@ -99,6 +101,9 @@ class JobSpec:
                 "raise scale.pool_size or curation.keep_fraction, or lower scale.n_train"
             )
 
+    def make_testbed(self) -> Testbed:
+        return make_testbed(self.testbed, self.sim)
+
     @property
     def keep_fraction(self) -> float:
         if self.metric_name == NO_CURATION:
@@ -107,13 +112,13 @@ class JobSpec:
 
 
 def pool_key(
-    regime: RegimeConfig, defects: DefectParams, sim: SimConfig, pool_size: int, seed: int
+    regime: RegimeConfig, defects: DefectParams, world: Testbed | SimConfig, pool_size: int, seed: int
 ) -> dict[str, Any]:
-    """Everything a contaminated pool depends on: its cache key."""
+    """Everything a contaminated pool depends on: its cache key (a NumPy pool's as before testbeds)."""
     return {
         "regime": asdict(regime),
         "defects": asdict(defects),
-        "sim": asdict(sim),
+        **as_testbed(world).key(),
         "pool_size": pool_size,
         "seed": seed,
     }
@@ -124,19 +129,26 @@ _recent_pools: OrderedDict[str, Dataset] = OrderedDict()
 
 
 def cached_pool(
-    regime: RegimeConfig, defects: DefectParams, sim: SimConfig, pool_size: int, seed: int, cache_dir: Path
+    regime: RegimeConfig,
+    defects: DefectParams,
+    world: Testbed | SimConfig,
+    pool_size: int,
+    seed: int,
+    cache_dir: Path,
 ) -> Dataset:
-    """The pool of one (regime, seed): built, or loaded from `cache_dir`, once per process for
-    consecutive uses of it."""
-    key = pool_key(regime, defects, sim, pool_size, seed)
+    """The pool of one (regime, seed) on a testbed: built, or loaded from `cache_dir`, once per
+    process for consecutive uses of it."""
+    testbed = as_testbed(world)
+    key = pool_key(regime, defects, testbed, pool_size, seed)
     memo = config_hash({"cache_dir": str(cache_dir), **key})
     if memo in _recent_pools:
         _recent_pools.move_to_end(memo)
         return _recent_pools[memo]
 
     def build() -> Dataset:
-        return make_dataset(regime, defects, sim, pool_size, seed)
+        return make_dataset(regime, defects, testbed, pool_size, seed)
 
+    # The file name's digest of `key` tells testbeds apart.
     dataset = cached_dataset(cache_dir, f"{regime.name}-seed{seed}", key, build)
     _recent_pools[memo] = dataset
     while len(_recent_pools) > RECENT_POOLS:
@@ -145,11 +157,12 @@ def cached_pool(
 
 
 def dataset_key(spec: JobSpec) -> dict[str, Any]:
-    return pool_key(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed)
+    return pool_key(spec.regime, spec.defects, spec.make_testbed(), spec.scale.pool_size, spec.seed)
 
 
 def load_pool(spec: JobSpec) -> Dataset:
-    return cached_pool(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed, spec.cache_dir)
+    testbed = spec.make_testbed()
+    return cached_pool(spec.regime, spec.defects, testbed, spec.scale.pool_size, spec.seed, spec.cache_dir)
 
 
 def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
@@ -159,7 +172,7 @@ def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
     if spec.metric is None:
         return np.zeros(len(dataset.ids))
     # A metric that declares `needs_env` (Demo-SCORE) gets the simulator, never the labels.
-    metric = with_env(spec.metric, EnvHandle.for_job(spec.sim, spec.seed))
+    metric = with_env(spec.metric, EnvHandle.for_job(spec.make_testbed(), spec.seed))
     return checked_scores(metric, dataset.views(), dataset.ids)  # every metric is order-invariant
 
 
@@ -305,11 +318,11 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
         raise ValueError(f"job {job.name} (stage={spec.stage}) needs a trained policy to finish")
 
     dataset, table = job.curated.dataset, job.curated.table
-    env = PickPlaceEnv(spec.sim)
+    testbed = spec.make_testbed()
     t0 = time.perf_counter()
     # One batch: the large evaluation, whose first n_rollouts episodes are the paper's protocol.
-    episodes = eval_episodes(env, spec.seed, spec.scale.n_eval, spec.evaluation)
-    large = evaluate(env, controller(trained.policy), *episodes)
+    episodes = eval_episodes(testbed, spec.seed, spec.scale.n_eval, spec.evaluation)
+    large = evaluate(testbed, controller(trained.policy), *episodes)
     rollouts = large.head(spec.scale.n_rollouts)
     eval_seconds = time.perf_counter() - t0
 
@@ -322,7 +335,7 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
         write_recording(
             spec.out_dir / RECORDING,
             job=f"{spec.regime.name}_{spec.metric_name}_seed{spec.seed}",
-            sim=spec.sim,
+            testbed=testbed,
             dataset=dataset,
             table=table,
             losses=trained.losses,

@@ -134,6 +134,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         variant_values=variant,
         reading=typed.reading.name,
         evaluation=typed.evaluation,
+        testbed=typed.testbed,
     )
 
 
@@ -160,8 +161,9 @@ def check_metric(spec: JobSpec) -> None:
         return
     check_declaration(metric, spec.metric_name, taken=CONDITIONS)
     probe_seed = int(np.random.SeedSequence([spec.seed, PROBE_SEED_TAG]).generate_state(1)[0])
-    probe = make_dataset(spec.regime, spec.defects, spec.sim, PROBE_SIZE, probe_seed)
-    check_behaviour(with_env(metric, EnvHandle.for_job(spec.sim, spec.seed)), probe.views(), spec.seed)
+    testbed = spec.make_testbed()
+    probe = make_dataset(spec.regime, spec.defects, testbed, PROBE_SIZE, probe_seed)
+    check_behaviour(with_env(metric, EnvHandle.for_job(testbed, spec.seed)), probe.views(), spec.seed)
 
 
 class RejectBeforeRun(Callback):

@@ -22,10 +22,22 @@ from typing import Any
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 # The sections whose values shape a job's numbers.
-SECTIONS = ("sim", "defects", "policy", "curation", "regime", "metric", "scale", "reading", "evaluation")
+SECTIONS = (
+    "testbed",
+    "sim",
+    "defects",
+    "policy",
+    "curation",
+    "regime",
+    "metric",
+    "scale",
+    "reading",
+    "evaluation",
+)
 TOP_LEVEL = ("stage",)  # top-level values that shape them too
-IN_PATH = {"regime.name", "metric.name", "scale.name", "reading.name"}  # folder names, or named
-NAMED = ("sim", "defects", "policy", "reading")  # groups whose non-default choice is named in the variant
+IN_PATH = {"regime.name", "metric.name", "scale.name", "reading.name", "testbed.name"}  # or named
+# groups whose non-default choice is named in the variant
+NAMED = ("testbed", "sim", "defects", "policy", "reading")
 MAX_LENGTH = 120  # longer variants keep their start and end in a hash
 
 

@@ -7,7 +7,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from study.data.demos import CLEAN, Dataset, DefectLabel
-from study.recording.style import AUDIT_TABLE_COLUMNS, EYE, TABLE_COLUMNS
+from study.recording.style import AUDIT_TABLE_COLUMNS, TABLE_COLUMNS
+from study.testbed import Layout
 
 
 def _highlight(curation: pd.DataFrame, shown: list[str]) -> str | None:
@@ -24,7 +25,14 @@ def _is_local(label: DefectLabel, length: int) -> bool:
     return not label.is_clean and not (label.start <= 0 and label.stop >= length)
 
 
-def blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_rollouts: int) -> rrb.Blueprint:
+def blueprint(
+    shown: list[str],
+    curation: pd.DataFrame,
+    dataset: Dataset,
+    n_rollouts: int,
+    columns: Layout,
+    eye: rrb.EyeControls3D,
+) -> rrb.Blueprint:
     highlight = _highlight(curation, shown)
     # Marks of defects that span the whole episode (noise, tremor) would cover that plot: only local ones.
     lengths = {d.demo_id: d.length for d in dataset.demos}
@@ -34,13 +42,13 @@ def blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_roll
         name="dataset (green = trained, pale = kept, red = dropped, orange = defect)",
         origin="/",
         contents=["+ scene/**", "+ demos/**"],
-        eye_controls=EYE,
+        eye_controls=eye,
     )
     evaluation = rrb.Spatial3DView(
         name="rollouts (green = success, red = failure)",
         origin="/",
         contents=["+ scene/**", "+ rollouts/**"],
-        eye_controls=EYE,
+        eye_controls=eye,
     )
     series = [
         rrb.TimeSeriesView(
@@ -54,8 +62,9 @@ def blueprint(shown: list[str], curation: pd.DataFrame, dataset: Dataset, n_roll
     ]
     if highlight is not None:
         label = dataset.labels[highlight]
-        # The deltas are ~0.02 and the gripper target 0..1: hide the target here so the deltas are readable.
-        deltas = rr.SeriesLines.from_fields(visible_series=[True] * 6 + [False])
+        # The deltas are small beside the gripper command: hide the command so the deltas are readable.
+        visible = [i != columns.gripper_target for i in range(columns.action_dim)]
+        deltas = rr.SeriesLines.from_fields(visible_series=visible)
         series.insert(
             0,
             rrb.TimeSeriesView(

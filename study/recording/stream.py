@@ -48,15 +48,19 @@ from study.recording.style import (
     DROPPED,
     EE_RADIUS,
     FAILURE,
+    GOAL_COLOR,
+    GOAL_MARK,
     KEPT,
     MARK_RADIUS,
     MAX_DOTS,
     OBJECT_RADIUS,
     SUCCESS,
     TRAINED,
+    eye_controls,
 )
 from study.recording.viewer import open_viewer
-from study.sim.env import ACTION_NAMES, EE_POSITION, GRIPPER, OBJECT_POSITION, SimConfig
+from study.sim.env import SimConfig
+from study.testbed import Layout, Scene, Testbed, as_testbed
 
 log = logging.getLogger(__name__)
 
@@ -89,7 +93,7 @@ def write_recording(
     path: Path,
     *,
     job: str,
-    sim: SimConfig,
+    testbed: Testbed | SimConfig,
     dataset: Dataset,
     table: pd.DataFrame,
     losses: np.ndarray,
@@ -103,12 +107,15 @@ def write_recording(
     shown = [d.demo_id for d in dataset.demos[: max(0, caps.max_demos)]]
     n_rollouts = min(max(0, caps.max_rollouts), len(rollouts.success))
 
-    with recording_file(path, job, blueprint(shown, curation, dataset, n_rollouts)) as rec:
-        _log_scene(rec, sim)
-        _log_demos(rec, dataset, curation, shown)
+    testbed = as_testbed(testbed)
+    layout, scene = testbed.layout, testbed.scene()
+    view = blueprint(shown, curation, dataset, n_rollouts, layout, eye_controls(scene))
+    with recording_file(path, job, view) as rec:
+        _log_scene(rec, scene)
+        _log_demos(rec, dataset, curation, shown, layout)
         _log_curation(rec, job, curation, rollouts)
         _log_training(rec, losses)
-        _log_rollouts(rec, rollouts, n_rollouts)
+        _log_rollouts(rec, rollouts, n_rollouts, layout)
     if caps.mode == "spawn":
         open_viewer(path)
 
@@ -154,8 +161,8 @@ def _status_color(kept: bool, trained: bool) -> np.ndarray:
     return TRAINED if trained else KEPT if kept else DROPPED
 
 
-def _log_scene(rec: rr.RecordingStream, sim: SimConfig) -> None:
-    low, high = np.asarray(sim.workspace_low, np.float32), np.asarray(sim.workspace_high, np.float32)
+def _log_scene(rec: rr.RecordingStream, scene: Scene) -> None:
+    low, high = np.asarray(scene.workspace_low, np.float32), np.asarray(scene.workspace_high, np.float32)
     center, half = (low + high) / 2, (high - low) / 2
     rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     rec.log(
@@ -173,16 +180,29 @@ def _log_scene(rec: rr.RecordingStream, sim: SimConfig) -> None:
         rr.Boxes3D(centers=[center], half_sizes=[half], colors=[[120, 120, 120, 90]], radii=0.0005),
         static=True,
     )
+    if scene.goal is None:
+        return  # each episode has its own goal, logged with its paths
     rec.log(
         "scene/goal",
         rr.Cylinders3D(
             lengths=[0.002],
-            radii=[sim.goal_radius],
-            centers=[[sim.goal[0], sim.goal[1], low[2] + 0.001]],
-            colors=[[60, 130, 230, 255]],
+            radii=[scene.goal_radius],
+            centers=[[scene.goal[0], scene.goal[1], scene.goal[2] + 0.001]],
+            colors=[GOAL_COLOR],
             fill_mode="solid",
             labels=["goal"],
         ),
+        static=True,
+    )
+
+
+def _log_goal(rec: rr.RecordingStream, base: str, states: np.ndarray, layout: Layout) -> None:
+    """An episode's own goal (a testbed whose goal is part of the state): a sphere of the goal's radius."""
+    if layout.goal is None:
+        return
+    rec.log(
+        f"{base}/goal",
+        rr.Points3D([states[0, layout.goal]], radii=[GOAL_MARK], colors=[GOAL_COLOR], labels=["goal"]),
         static=True,
     )
 
@@ -198,7 +218,9 @@ def _style(archetype: type, **fields: object) -> list:
     return list(archetype.from_fields(**fields).as_component_batches())
 
 
-def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame, shown: list[str]) -> None:
+def _log_demos(
+    rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame, shown: list[str], layout: Layout
+) -> None:
     demos = {d.demo_id: d for d in dataset.demos}
     statuses = {(k, t): _status_color(k, t) for k in (False, True) for t in (False, True)}
     ee_style = {
@@ -210,7 +232,8 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
         for s, c in statuses.items()
     }
     grip_style = {s: _style(rr.SeriesLines, colors=[c], widths=1.0) for s, c in statuses.items()}
-    action_style = _style(rr.SeriesLines, colors=ACTION_COLORS, names=ACTION_NAMES, widths=1.5)
+    names = layout.action_names
+    action_style = _style(rr.SeriesLines, colors=ACTION_COLORS[: len(names)], names=names, widths=1.5)
     mark_style = _style(rr.Points3D, colors=[DEFECT], show_labels=False)
     steps_style = _style(rr.SeriesPoints, colors=[DEFECT], marker_sizes=2.0)
     step_cols: dict[int, rr.TimeColumn] = {}
@@ -221,7 +244,7 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
         demo, row, label = demos[demo_id], rows[demo_id], dataset.labels[demo_id]
         status = (bool(row["kept"]), bool(row["trained"]))
         states = demo.states.astype(np.float32)
-        ee, obj = states[:, EE_POSITION], states[:, OBJECT_POSITION]
+        ee, obj = states[:, layout.ee_position], states[:, layout.object_position]
         base = f"demos/{demo_id}"
         what = "trained" if status[1] else "kept" if status[0] else "dropped"
         # The curation facts ride on the ee path itself: selecting the path in the viewer shows them.
@@ -243,12 +266,15 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
             static=True,
         )
         rec.log(f"{base}/object", rr.LineStrips3D.from_fields(strips=[obj]), obj_style[status], static=True)
+        _log_goal(rec, base, states, layout)
         if demo.length not in step_cols:
             step_cols[demo.length] = rr.TimeColumn("step", sequence=np.arange(demo.length, dtype=np.int64))
         step_col = step_cols[demo.length]
         rec.log(f"{base}/gripper", grip_style[status], static=True)
         rec.send_columns(
-            f"{base}/gripper", indexes=[step_col], columns=rr.Scalars.columns(scalars=states[:, GRIPPER])
+            f"{base}/gripper",
+            indexes=[step_col],
+            columns=rr.Scalars.columns(scalars=states[:, layout.gripper]),
         )
         rec.log(f"{base}/action", action_style, static=True)
         rec.send_columns(
@@ -272,7 +298,7 @@ def _log_demos(rec: rr.RecordingStream, dataset: Dataset, curation: pd.DataFrame
         rec.send_columns(
             f"{base}/defect/steps",
             indexes=[rr.TimeColumn("step", sequence=hit)],
-            columns=rr.Scalars.columns(scalars=states[hit, GRIPPER]),
+            columns=rr.Scalars.columns(scalars=states[hit, layout.gripper]),
         )
 
 
@@ -348,7 +374,7 @@ def _log_training(rec: rr.RecordingStream, losses: np.ndarray) -> None:
         )
 
 
-def _log_rollouts(rec: rr.RecordingStream, rollouts: Rollouts, n_full: int) -> None:
+def _log_rollouts(rec: rr.RecordingStream, rollouts: Rollouts, n_full: int, layout: Layout) -> None:
     success = np.asarray(rollouts.success, dtype=bool).reshape(-1)
     if len(success):
         rec.send_columns(
@@ -364,13 +390,15 @@ def _log_rollouts(rec: rr.RecordingStream, rollouts: Rollouts, n_full: int) -> N
         rec.log(base, rr.AnyValues(success=ok, rollout_index=i), static=True)
         rec.log(
             f"{base}/ee",
-            rr.LineStrips3D([states[i, :, EE_POSITION]], colors=[color], radii=EE_RADIUS),
+            rr.LineStrips3D([states[i, :, layout.ee_position]], colors=[color], radii=EE_RADIUS),
             static=True,
         )
         rec.log(
             f"{base}/object",
             rr.LineStrips3D(
-                [states[i, :, OBJECT_POSITION]], colors=[color[:3].tolist() + [110]], radii=OBJECT_RADIUS
+                [states[i, :, layout.object_position]],
+                colors=[color[:3].tolist() + [110]],
+                radii=OBJECT_RADIUS,
             ),
             static=True,
         )
@@ -378,5 +406,5 @@ def _log_rollouts(rec: rr.RecordingStream, rollouts: Rollouts, n_full: int) -> N
         rec.send_columns(
             f"{base}/gripper",
             indexes=[rr.TimeColumn("step", sequence=np.arange(states.shape[1], dtype=np.int64))],
-            columns=rr.Scalars.columns(scalars=states[i, :, GRIPPER]),
+            columns=rr.Scalars.columns(scalars=states[i, :, layout.gripper]),
         )

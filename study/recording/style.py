@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import rerun.blueprint as rrb
 
+from study.testbed import Scene
+
 APP_PREFIX = "demo-audit"
 ACTION_COLORS = [
     [230, 80, 80],
@@ -30,7 +32,15 @@ MARK_RADIUS = 0.0045  # defect onset
 DOT_RADIUS = 0.0018  # affected steps after the onset
 MAX_DOTS = 25
 TABLE_COLUMNS = ["demo_id", "score", "kept", "trained", "label"]
-EYE = rrb.EyeControls3D(position=(-0.12, -0.56, 0.30), look_target=(-0.02, 0.0, 0.06), eye_up=(0.0, 0.0, 1.0))
+GOAL_COLOR = [60, 130, 230, 255]
+GOAL_MARK = 0.008  # radius of an episode's own goal point (m)
+
+
+def eye_controls(scene: Scene) -> rrb.EyeControls3D:
+    """The 3-D views' camera: where the testbed's scene says to look from, z up."""
+    position, target = scene.eye
+    return rrb.EyeControls3D(position=position, look_target=target, eye_up=(0.0, 0.0, 1.0))
+
 
 # Audit recordings colour each episode by its score: worst red, middling amber, best green.
 SCORE_LOW = np.array([215, 50, 40, 255], dtype=np.uint8)

@@ -44,12 +44,13 @@ class Layout:
 
 @dataclass(frozen=True)
 class Scene:
-    """What a recording draws as the static world: the workspace box and a fixed goal disc."""
+    """What a recording draws as the static world: the workspace box, a fixed goal disc, the camera."""
 
     workspace_low: tuple[float, float, float]
     workspace_high: tuple[float, float, float]
     goal: tuple[float, float, float] | None  # None where each episode has its own goal (in its states)
     goal_radius: float
+    eye: tuple[tuple[float, float, float], tuple[float, float, float]]  # camera position, look target
 
 
 class BatchState(Protocol):

@@ -39,6 +39,8 @@ LAYOUT = Layout(
     action_names=ACTION_NAMES,
 )
 
+EYE = ((-0.12, -0.56, 0.30), (-0.02, 0.0, 0.06))  # in front of the table, a little to the left, above
+
 
 class NumpyTestbed:
     """`PickPlaceEnv` and `ScriptedExpert` under one `SimConfig`."""
@@ -70,4 +72,5 @@ class NumpyTestbed:
 
     def scene(self) -> Scene:
         s = self.sim
-        return Scene(s.workspace_low, s.workspace_high, (*s.goal, s.workspace_low[2]), s.goal_radius)
+        goal = (*s.goal, s.workspace_low[2])
+        return Scene(s.workspace_low, s.workspace_high, goal, s.goal_radius, EYE)

@@ -15,6 +15,7 @@ from study.testbed.interface import Scene
 __all__ = ["FetchBatch", "FetchConfig", "FetchExpert", "FetchState", "FetchTestbed", "Phase"]
 SCENE_MARGIN = 0.05  # the recording's box reaches past the block and goal ranges by 5 cm (m)
 AIR = 0.45  # the env draws goals up to 45 cm above the table
+EYE_OFFSET = (-0.9, 0.0, 0.5)  # the camera behind the robot's base, looking over the table
 
 
 class FetchTestbed:
@@ -53,4 +54,7 @@ class FetchTestbed:
         table = self.rest_height - env.model.geom_size[-1][2]  # the block's bottom face rests on it
         low = (centre[0] - reach, centre[1] - reach, table)
         high = (centre[0] + reach, centre[1] + reach, table + AIR + SCENE_MARGIN)
-        return Scene(tuple(map(float, low)), tuple(map(float, high)), None, float(env.distance_threshold))
+        target = (float(centre[0]), float(centre[1]), float(table + SCENE_MARGIN))
+        eye = tuple(float(t + d) for t, d in zip(target, EYE_OFFSET, strict=True))
+        low, high = tuple(map(float, low)), tuple(map(float, high))
+        return Scene(low, high, None, float(env.distance_threshold), (eye, target))
