@@ -27,7 +27,7 @@ class FetchTestbed:
     def __init__(self, config: FetchConfig) -> None:
         self.config = config
         env = fetch_env(config.env_id)
-        self.horizon = env.horizon
+        self.horizon = config.horizon  # the env's own TimeLimit is `env.horizon` (50) steps
         self.dt = float(env.dt)
         self.rest_height = float(env.height_offset)
 
