@@ -15,6 +15,7 @@ from omegaconf import OmegaConf
 from study.data.defects import DefectParams, RegimeConfig, make_dataset, make_plan, run_expert
 from study.testbed import make_testbed
 from study.testbed.fetch import FetchTestbed
+from tests.test_recording import column, read
 
 ROOT = Path(__file__).resolve().parents[1]
 B = 8  # episodes per check: a few seconds of MuJoCo
@@ -142,4 +143,12 @@ def test_a_fetch_smoke_sweep_runs_end_to_end(tmp_path: Path) -> None:
         assert result["status"] == "ok" and result["pool_size"] == 40
         assert 0.0 <= result["success_rate"] <= 1.0 and result["auroc"] is not None
         assert (job / "scores.csv").read_text().count("\n") == 41
-        assert (job / "recording.rrd").stat().st_size > 0
+    # The recording draws the Fetch scene in 3-D: gripper and block paths and each demo's own goal.
+    chunks, _ = read(job / "recording.rrd")
+    scores = (job / "scores.csv").read_text().splitlines()[1:]
+    demo = scores[0].split(",")[0]
+    [goal] = column(chunks[f"demos/{demo}/goal"], "Points3D:positions")
+    [path] = column(chunks[f"demos/{demo}/ee"], "LineStrips3D:strips")
+    assert np.asarray(path).shape == (60, 3) and np.asarray(goal).size == 3
+    assert np.asarray(path)[:, 0].mean() > 1.0  # in the Fetch world's frame (the table at x ~ 1.3 m)
+    assert "scene/goal" not in chunks and "scene/table" in chunks  # goals are per demo on Fetch

@@ -288,7 +288,7 @@ def test_a_zero_rollout_budget_fails_on_the_command_line_and_leaves_nothing(tmp_
 
 
 def test_the_env_handle_carries_the_simulator_and_a_seed_only() -> None:
-    assert [f.name for f in dataclasses.fields(EnvHandle)] == ["sim", "seed"]
+    assert [f.name for f in dataclasses.fields(EnvHandle)] == ["testbed", "seed"]
     assert HANDLE.seed != 3  # derived from the job seed, not equal to it: it cannot rebuild the pool
     assert EnvHandle.for_job(SimConfig(), 3) == HANDLE != EnvHandle.for_job(SimConfig(), 4)
 

@@ -170,7 +170,7 @@ def test_defect_range_is_marked_on_path_and_series(saved: tuple, job_inputs: dic
 
 
 def test_early_release_moment_is_marked(tmp_path: Path, job_inputs: dict) -> None:
-    sim = job_inputs["sim"]
+    sim = job_inputs["testbed"]
     dataset = make_dataset(STRUCTURAL, DefectParams(), sim, N_DEMOS, seed=1)
     path = tmp_path / "structural.rrd"
     inputs = {

@@ -3,6 +3,7 @@
 # come from contact and friction. The `sim` group does not apply here.
 testbed:
   name: fetch
+  dt: 0.04        # the env's control period (20 MuJoCo substeps of 2 ms): the metrics' sample rate is 25 Hz
   fetch:
     env_id: FetchPickAndPlace-v4  # gymnasium-robotics 1.4.2's newest Fetch pick-and-place: 50 steps of 40 ms
     horizon: 60         # the env's 50-step limit + 10: the expert's slowest clean demo ends ~step 47, a detour

@@ -23,6 +23,7 @@ import pandas as pd
 import torch
 
 from study.bench.audit import bench as bench_audit
+from study.bench.fetch import bench as bench_fetch
 from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
 from study.bench.metrics import bench as bench_metrics
 from study.bench.training import bench_group, bench_spec, bench_training, grid_estimates
@@ -162,6 +163,9 @@ def main(argv: list[str] | None = None) -> int:
     print("== paper grid (54 jobs) on 2 cores, before (fp32, one policy per job) and after (stacks of 9)")
     report["grid"] = grid_estimates(training, report["group"])
     print(json.dumps(report["grid"], indent=2))
+    print("== Fetch testbed (MuJoCo): env steps per CPU second, the 10-seed grid on 2 cores per n_eval")
+    report["fetch"] = bench_fetch(report["grid"]["job_cpu_s_after"])
+    print(json.dumps(report["fetch"], indent=2))
     print(f"== audit (target: {args.audit_episodes} episodes through all seven metrics <= 60 s per format)")
     report["audit"] = run_audit_bench(outputs, args.audit_episodes)
     print(json.dumps(report["audit"], indent=2))

@@ -58,6 +58,12 @@ class NumpyTestbed:
     def key(self) -> dict[str, Any]:
         return {"sim": asdict(self.sim)}  # the key pools had before there were testbeds
 
+    def __eq__(self, other: object) -> bool:  # two testbeds are the same world if they build the same pools
+        return type(other) is type(self) and other.key() == self.key()
+
+    def __hash__(self) -> int:
+        return hash(repr(self.key()))
+
     def sample_starts(self, rng: np.random.Generator, batch: int) -> np.ndarray:
         return self._env.sample_objects(rng, batch)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from study.checks import require
+from study.checks import ConfigError, require
 from study.sim.env import PickPlaceEnv, SimConfig
 from study.testbed.fetch import FetchConfig, FetchTestbed
 from study.testbed.interface import Testbed
@@ -20,10 +20,12 @@ class TestbedConfig:
 
     __test__ = False  # not a pytest test class, whatever its name
     name: str = "numpy"
+    dt: float = 0.05  # seconds per control step: the sample period of the demos (metrics read a rate)
     fetch: FetchConfig | None = None
 
     def __post_init__(self) -> None:
         require(self.name in TESTBEDS, "testbed.name", self.name, " | ".join(TESTBEDS))
+        require(self.dt > 0, "testbed.dt", self.dt, "> 0")
 
 
 def _fetch(config: TestbedConfig, sim: SimConfig) -> Testbed:
@@ -38,8 +40,15 @@ TESTBEDS: dict[str, Callable[[TestbedConfig, SimConfig], Testbed]] = {
 
 
 def make_testbed(config: TestbedConfig, sim: SimConfig) -> Testbed:
-    """The testbed `config.name` names; `sim` is the NumPy testbed's physics."""
-    return TESTBEDS[config.name](config, sim)
+    """The testbed `config.name` names; `sim` is the NumPy testbed's physics. Its control period
+    must be `config.dt`, the one the metrics are configured with."""
+    testbed = TESTBEDS[config.name](config, sim)
+    if abs(testbed.dt - config.dt) > 1e-12:
+        raise ConfigError(
+            f"testbed.dt={config.dt} but the {config.name} testbed steps every {testbed.dt} s; "
+            f"set testbed.dt={testbed.dt}"
+        )
+    return testbed
 
 
 def as_testbed(world: Testbed | SimConfig | PickPlaceEnv) -> Testbed:

@@ -34,6 +34,12 @@ class FetchTestbed:
     def key(self) -> dict[str, Any]:
         return {"testbed": self.name, "fetch": asdict(self.config)}
 
+    def __eq__(self, other: object) -> bool:  # two testbeds are the same world if they build the same pools
+        return type(other) is type(self) and other.key() == self.key()
+
+    def __hash__(self) -> int:
+        return hash(repr(self.key()))
+
     def sample_starts(self, rng: np.random.Generator, batch: int) -> np.ndarray:
         """(B, 1) the env's reset seeds: block and goal are drawn by the env from each."""
         return rng.integers(0, SEED_HIGH, size=(batch, 1))
