@@ -74,6 +74,11 @@ def carry_command(rollouts: Rollouts, sim: SimConfig) -> float | None:
     return float(per_episode.mean())
 
 
+# The keys on a testbed the measure is not defined for yet: its carry test and release threshold are
+# the NumPy gripper's (fixed goal disc, closure command in [0, 1]); Fetch's goals move and +1 opens.
+UNMEASURED: dict[str, float | None] = {"release_signature_share": None, "carry_gripper_command": None}
+
+
 def mechanism_fields(rollouts: Rollouts, sim: SimConfig) -> dict[str, float | None]:
     """The `result.json` keys of the measure: the share of all episodes with the signature, and the
     carry command."""
