@@ -40,6 +40,7 @@ from study.checks import require, require_all
 from study.data.demos import CLEAN, Dataset, DefectLabel
 from study.evaluate.rollouts import Rollouts
 from study.recording.blueprint import blueprint
+from study.recording.scene import log_goal, log_scene
 from study.recording.style import (
     ACTION_COLORS,
     APP_PREFIX,
@@ -48,8 +49,6 @@ from study.recording.style import (
     DROPPED,
     EE_RADIUS,
     FAILURE,
-    GOAL_COLOR,
-    GOAL_MARK,
     KEPT,
     MARK_RADIUS,
     MAX_DOTS,
@@ -60,7 +59,7 @@ from study.recording.style import (
 )
 from study.recording.viewer import open_viewer
 from study.sim.env import SimConfig
-from study.testbed import Layout, Scene, Testbed, as_testbed
+from study.testbed import Layout, Testbed, as_testbed
 
 log = logging.getLogger(__name__)
 
@@ -111,7 +110,7 @@ def write_recording(
     layout, scene = testbed.layout, testbed.scene()
     view = blueprint(shown, curation, dataset, n_rollouts, layout, eye_controls(scene))
     with recording_file(path, job, view) as rec:
-        _log_scene(rec, scene)
+        log_scene(rec, scene)
         _log_demos(rec, dataset, curation, shown, layout)
         _log_curation(rec, job, curation, rollouts)
         _log_training(rec, losses)
@@ -159,52 +158,6 @@ def _curation_frame(table: pd.DataFrame, dataset: Dataset) -> pd.DataFrame:
 
 def _status_color(kept: bool, trained: bool) -> np.ndarray:
     return TRAINED if trained else KEPT if kept else DROPPED
-
-
-def _log_scene(rec: rr.RecordingStream, scene: Scene) -> None:
-    low, high = np.asarray(scene.workspace_low, np.float32), np.asarray(scene.workspace_high, np.float32)
-    center, half = (low + high) / 2, (high - low) / 2
-    rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    rec.log(
-        "scene/table",
-        rr.Boxes3D(
-            centers=[[center[0], center[1], low[2] - 0.002]],
-            half_sizes=[[half[0], half[1], 0.002]],
-            colors=[[205, 190, 165, 255]],
-            fill_mode="solid",
-        ),
-        static=True,
-    )
-    rec.log(
-        "scene/workspace",
-        rr.Boxes3D(centers=[center], half_sizes=[half], colors=[[120, 120, 120, 90]], radii=0.0005),
-        static=True,
-    )
-    if scene.goal is None:
-        return  # each episode has its own goal, logged with its paths
-    rec.log(
-        "scene/goal",
-        rr.Cylinders3D(
-            lengths=[0.002],
-            radii=[scene.goal_radius],
-            centers=[[scene.goal[0], scene.goal[1], scene.goal[2] + 0.001]],
-            colors=[GOAL_COLOR],
-            fill_mode="solid",
-            labels=["goal"],
-        ),
-        static=True,
-    )
-
-
-def _log_goal(rec: rr.RecordingStream, base: str, states: np.ndarray, layout: Layout) -> None:
-    """An episode's own goal (a testbed whose goal is part of the state): a sphere of the goal's radius."""
-    if layout.goal is None:
-        return
-    rec.log(
-        f"{base}/goal",
-        rr.Points3D([states[0, layout.goal]], radii=[GOAL_MARK], colors=[GOAL_COLOR], labels=["goal"]),
-        static=True,
-    )
 
 
 def _defect_steps(label: DefectLabel, length: int) -> np.ndarray:
@@ -266,7 +219,7 @@ def _log_demos(
             static=True,
         )
         rec.log(f"{base}/object", rr.LineStrips3D.from_fields(strips=[obj]), obj_style[status], static=True)
-        _log_goal(rec, base, states, layout)
+        log_goal(rec, base, states, layout)
         if demo.length not in step_cols:
             step_cols[demo.length] = rr.TimeColumn("step", sequence=np.arange(demo.length, dtype=np.int64))
         step_col = step_cols[demo.length]
