@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import re
 from graphlib import CycleError, TopologicalSorter
 from pathlib import Path
 
@@ -59,3 +60,26 @@ def test_the_loop_check_sees_a_loop() -> None:
 def test_every_module_stays_under_400_lines() -> None:
     sizes = {module_name(p): len(p.read_text().splitlines()) for p in PACKAGE.rglob("*.py")}
     assert not {m: n for m, n in sizes.items() if n > MAX_LINES}, "split these modules by idea"
+
+
+CITED = re.compile(r"\bissues? \d+\b", re.IGNORECASE)
+READ_BY_USERS = (
+    "study/**/*.py",
+    "conf/**/*.yaml",
+    "notebooks/*.py",
+    "docs/*.md",
+    "examples/**/*.py",
+    "README.md",
+)
+
+
+def test_no_file_a_reader_has_cites_an_issue_number() -> None:
+    """A reader has no tracker: a decision is cited by its entry in docs/decisions.md."""
+    cited = [
+        f"{path.relative_to(PROJECT_ROOT)}: {match.group(0)}"
+        for pattern in READ_BY_USERS
+        for path in PROJECT_ROOT.glob(pattern)
+        for match in CITED.finditer(path.read_text())
+    ]
+    assert not cited, cited
+    assert CITED.search("see issue 11") and not CITED.search("an issue with 11 jobs")
