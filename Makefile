@@ -15,7 +15,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose fit readings clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fit readings clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
@@ -85,6 +85,12 @@ dose: setup  ## none: 6 regimes x 6 contamination rates x seeds 0..9; the oracle
 	time $(PY) -m study.run -m +experiment=dose regime=clean regime.contamination=0 metric=none,oracle paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=dose paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=dose regime=any_defect metric=oracle paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+
+policy-class: setup  ## behaviour cloning beside policy=diffusion: dose (early release, action noise) and the diffusion grid, seeds 0..9 (440 jobs)
+	@echo "== policy classes: the clean anchor, 2 classes x 2 regimes x 6 rates, the paper grid under policy=diffusion -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=policy_class regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=policy_class paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=paper 'seed=range(0,10)' policy=diffusion paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
 fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))

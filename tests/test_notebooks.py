@@ -39,7 +39,8 @@ def _env() -> dict[str, str]:
 
 # The robustness experiments on a few of their cells (the full ones are hundreds of paper-scale
 # jobs): the paper-literal instrument's grid on two seeds, two injectors' dose curves at two rates
-# with their clean anchor and the oracle's curve, and three severity levels. Each leaves most of its
+# with their clean anchor and the oracle's curve, three severity levels, both policy classes at the
+# paper's rate with their anchor. Each leaves most of its
 # grid missing on purpose, so the pages must say what is missing and report the rest.
 ROBUSTNESS_SUBSETS = (
     ("robustness", "+instrument=paper_literal", "seed=0,7"),
@@ -48,7 +49,10 @@ ROBUSTNESS_SUBSETS = (
     ("dose", "regime=any_defect", "metric=oracle", "regime.contamination=0.2,0.6", "seed=0,1"),
     ("severity", "+severity=early_release_0,early_release_4,tremor_0", "seed=0,1"),
     ("readings", "reading=author_code", "seed=0"),
+    ("policy_class", "regime=early_release", "regime.contamination=0.4", "seed=0,1"),
+    ("policy_class", "regime=clean", "regime.contamination=0", "seed=0,1"),  # BC's: the dose anchor's jobs
 )
+POLICY_CLASS_ANCHOR = ROBUSTNESS_SUBSETS[-1]
 # The readings page reads the fit's tables: a smoke fit on one fit seed, judged on one held-out seed.
 SMOKE_FIT = ("--scale", "smoke", "--fit-seeds", "1000", "--heldout-seeds", "0", "--name", "smoke_fit")
 
@@ -120,7 +124,7 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
 
 def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # noqa: ANN001
     html, run, seconds = book
-    assert len(SOURCES) == 10
+    assert len(SOURCES) == 11
     # a sweep without an instrument check: page 6 says so instead of failing
     assert "No instrument check found" in _outputs_text(
         nbformat.read(layout.book_source_dir(sweep) / "06_instrument.ipynb", as_version=4)
@@ -282,6 +286,7 @@ def test_a_failing_notebook_is_named_and_exits_non_zero(
 def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_resume(sweep: Path) -> None:
     from study import report
     from study.report import dose as dose_study
+    from study.report import policy_class
     from study.report import severity as severity_study
 
     table = report.load_results(sweep, variant=None)
@@ -296,9 +301,12 @@ def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_
     assert len(severity) == 3 * 7 * 2 and severity["success_rate"].isna().all()  # detect only: no policy
     assert severity["variant"].str.contains("defects.release_x").any()
 
-    anchor = [sweep / p / layout.RESULT for p in dose.loc[dose["regime"] == "clean", "path"]]
+    # the policy-class anchor: its behaviour-cloning jobs are the dose anchor's, its diffusion ones its own
+    classes = policy_class.class_jobs(table)
+    anchor = [sweep / p / layout.RESULT for p in classes.loc[classes["regime"] == "clean", "path"]]
+    assert len(anchor) == 2 * 2 and set(classes["policy_class"]) == {"chunk", "diffusion"}
     stamps = [p.stat().st_mtime_ns for p in anchor]
-    again = run_experiment(sweep, *ROBUSTNESS_SUBSETS[2])
+    again = run_experiment(sweep, *POLICY_CLASS_ANCHOR)
     assert again.returncode == 0, again.stderr[-2000:]
     assert (again.stdout + again.stderr).count("already finished with this config, skipped") == len(anchor)
     assert [p.stat().st_mtime_ns for p in anchor] == stamps
@@ -313,5 +321,9 @@ def test_the_robustness_pages_report_what_is_there_and_what_is_missing(sweep: Pa
     assert "This is also the structural regime's curve" in dose
     severity = page("08_severity")
     assert "of 1750 severity jobs finished" in severity and "**early_release**" in severity
+    classes = page("11_policy_class")
+    assert "job(s) of `conf/experiment/policy_class.yaml` missing" in classes
+    assert "**behaviour cloning** at 40% early release" in classes
+    assert "**flow matching (diffusion)** at 40% early release" in classes
     claims = page("05_claims")
     assert "paper_literal" in claims and "(2 seeds)" in claims and "(3 seeds)" in claims

@@ -13,6 +13,7 @@ from study.metrics import PAPER_CONDITIONS
 from study.pipeline.config import CONF, composed, default_choices
 from study.pipeline.variant import NAMED, variant_name
 from study.report.bootstrap import BOOT_SEED, N_BOOT
+from study.report.policy_class import GENERATIVE
 from study.report.readings import with_shared_jobs
 from study.report.results import REGIMES, paper_grid
 from study.report.verdicts import check_claims
@@ -25,6 +26,7 @@ def instrument_names() -> dict[str, str]:
     the claims map's column names. The variant is built as `study.pipeline.variant` builds a job's."""
     names = {variant_name({"reading": p.stem}): p.stem for p in sorted((CONF / "reading").glob("*.yaml"))}
     names.pop("reading=ours", None)  # ours is the default reading: its jobs are the default column
+    names[variant_name({"policy": GENERATIVE})] = GENERATIVE  # the second policy class's grid
     defaults = default_choices()
     for path in sorted((CONF / "instrument").glob("*.yaml")):
         choices = composed([f"+instrument={path.stem}"], hydra=True).hydra.runtime.choices

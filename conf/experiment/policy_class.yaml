@@ -1,0 +1,21 @@
+# @package _global_
+# Policy classes: the default behaviour-cloning learner and the generative policy=diffusion without
+# curation, on early release alone (the structural regime's defect) and on action noise at six
+# contamination rates: 2 classes x 2 regimes x 6 rates x 10 seeds = 240 jobs; with the clean anchor
+# (20 jobs) and the paper grid under policy=diffusion (180 jobs, its claims-map column). The default
+# learner's jobs are the dose sweep's own (the same folders: `make dose` and this share them).
+# `make policy-class` runs the three parts:
+#   python -m study.run -m +experiment=policy_class regime=clean regime.contamination=0
+#   python -m study.run -m +experiment=policy_class
+#   python -m study.run -m +experiment=paper 'seed=range(0,10)' policy=diffusion
+defaults:
+  - override /hydra/launcher: batched   # stacks of policies that share a learner: conf/hydra/launcher/batched.yaml
+
+hydra:
+  sweeper:
+    params:
+      seed: range(0,10)
+      policy: chunk,diffusion   # the default learner (docs/decisions.md, the instrument) and the generative one
+      regime.contamination: 0.05,0.1,0.2,0.3,0.4,0.6
+      regime: early_release,action_noise
+      metric: none

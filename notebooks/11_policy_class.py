@@ -1,0 +1,145 @@
+# ---
+# jupyter:
+#   jupytext:
+#     cell_metadata_filter: tags,-all
+#     formats: ipynb,py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+#       format_version: '1.3'
+#       jupytext_version: 1.19.7
+# ---
+
+# %% [markdown]
+# # Policy classes: does averaging explain the harm?
+#
+# The paper reads its two regimes through one property of behaviour cloning: it averages its
+# demonstrations, so zero-mean wobble washes out and a systematic wrong action does not. It tests one
+# policy class. A generative policy does not average: it may learn the early-release demos' open
+# command as a mode and sample it in a share of its rollouts, or ignore it. This page puts the
+# default learner (chunked behaviour cloning) beside `policy=diffusion`, a flow-matching action-chunk
+# policy on the same observation and chunk (`conf/policy/diffusion.yaml`; its validation as an
+# instrument: `docs/decisions.md`, "A generative learner"). `make policy-class` runs both without
+# curation on early release alone (the structural regime's defect) and on action noise at six rates,
+# and the paper grid under `policy=diffusion`.
+#
+# Two measures come from the evaluation rollouts themselves (`study.evaluate.signature`), not from
+# the policy class:
+#
+# * **release signature**: the share of episodes that command the fingers open while carrying the
+#   block (held, lifted, away from the goal);
+# * **carry command**: the mean executed gripper command over the carry steps (1 closed, 0 open), the
+#   averaged command of a regression policy.
+
+# %% tags=["parameters"]
+OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
+
+# %%
+import seaborn as sns
+from IPython.display import Markdown, display
+
+from study import report
+from study.report import policy_class as pc
+from study.report import robustness as rb
+
+sns.set_theme(style="whitegrid", context="notebook")
+OUTPUTS = report.resolve_outputs(OUTPUTS)
+results = report.load_results(OUTPUTS, variant=None)
+jobs = pc.class_jobs(results)
+dose = pc.class_dose(jobs)
+mechanism = pc.mechanism_table(jobs)
+labels = pc.policy_classes()
+display(Markdown(pc.class_note(jobs, pc.class_missing(jobs))))
+
+# %% [markdown]
+# ## Success against contamination, per class
+# Mean success over training seeds on the large evaluation set without curation, with its 95%
+# bootstrap CI ({numref}`fig-policy-class-dose`).
+
+# %%
+fig, panels = report.panel_grid(list(pc.CLASS_REGIMES), "no policy-class jobs in this sweep", (4.5, 3.3), 2)
+for ax, regime in panels:
+    for policy, part in dose[dose["regime"] == regime].groupby("policy_class", sort=False):
+        ax.plot(part["contamination"], part["success"], marker="o", label=labels[policy])
+        ax.fill_between(part["contamination"], part["ci_low"], part["ci_high"], alpha=0.2)
+    ax.set(title=regime.replace("_", " "), xlabel="contamination", ylabel="success (%)", ylim=(0, 100))
+    ax.legend(fontsize=8, loc="lower left")
+fig.tight_layout()
+report.figure(fig, OUTPUTS, "policy_class_dose")
+
+# %% [markdown]
+# :::{glue:figure} policy_class_dose
+# :name: fig-policy-class-dose
+#
+# Success without curation of each policy class against the share of the pool the defect
+# contaminates; bands: 95% bootstrap CI over training seeds.
+# :::
+
+# %% [markdown]
+# ## The mechanism in the rollouts
+# The release-signature share and the carry command against the early-release share, per class
+# ({numref}`fig-policy-class-signature`). Under averaging, a regression policy's carry command sags
+# toward open as the rate grows; a policy that samples modes shows the release in more episodes.
+
+# %%
+fig, panels = report.panel_grid(["signature", "command"], "no policy-class jobs in this sweep", (4.5, 3.3), 2)
+structural = mechanism[mechanism["regime"] == pc.STRUCTURAL_DEFECT] if len(mechanism) else mechanism
+titles = {"signature": ("release_signature_share", "episodes with the signature (%)", (0, 100))}
+titles["command"] = ("carry_gripper_command", "mean carry command (1 = closed)", (0, 1.05))
+for ax, panel in panels:
+    column, ylabel, ylim = titles[panel]
+    for policy, part in structural.groupby("policy_class", sort=False):
+        ax.plot(part["contamination"], part[column], marker="o", label=labels[policy])
+        ax.fill_between(part["contamination"], part[f"{column}_low"], part[f"{column}_high"], alpha=0.2)
+    ax.set(xlabel="early-release contamination", ylabel=ylabel, ylim=ylim)
+    ax.legend(fontsize=8, loc="best")
+fig.tight_layout()
+report.figure(fig, OUTPUTS, "policy_class_signature")
+
+# %% [markdown]
+# :::{glue:figure} policy_class_signature
+# :name: fig-policy-class-signature
+#
+# Left: the share of evaluation episodes that open the gripper while carrying; right: the mean
+# executed gripper command over the carry; per policy class, against the early-release share of the
+# pool (0: the clean anchor); bands: 95% bootstrap CI over training seeds.
+# :::
+
+# %% [markdown]
+# ## Does averaging explain what is seen?
+# The rule is fixed in `study.report.policy_class.averaging_verdict` before any sweep: a class
+# averages if its carry command sags by more than 0.05 while its success falls by more than
+# 5 points; it samples the release as a mode if its signature share rises by more than 5 points
+# (each with its whole 95% CI, paired by seed against the clean anchor), at 40% early release, the
+# paper's rate.
+
+# %%
+for sentence in pc.averaging_verdict(jobs, 0.4):
+    display(Markdown(f"- {sentence}"))
+
+# %%
+report.table(
+    mechanism.set_index(["regime", "policy_class", "contamination"]).round(3),
+    "tab-policy-class-mechanism",
+    "Release-signature share (%) and carry command per class, regime and contamination",
+)
+
+# %% [markdown]
+# ## The claims under each class
+# The paper grid at the same seeds under each policy class, each judged on its own jobs
+# ({numref}`tab-policy-class-claims`). Detection does not depend on the policy, so C1-C4 and C10
+# move only with the seeds; the downstream claims C5-C9 are where a class can differ. A class
+# without a column has not run its grid in this sweep (`make sweep`, `make policy-class`).
+
+# %%
+claims_map = rb.claims_map(results)
+columns = [c for c in (rb.DEFAULT_VARIANT, pc.GENERATIVE) if c in claims_map]
+claims_map = claims_map[columns].rename(columns={rb.DEFAULT_VARIANT: labels[next(iter(labels))]})
+display(
+    report.table(
+        claims_map.rename_axis("claim"),
+        "tab-policy-class-claims",
+        "Each claim's verdict under each policy class (seeds in brackets)",
+    )
+)
+display(Markdown(rb.claims_map_sentence(claims_map)))
