@@ -86,8 +86,8 @@ dose: setup  ## none: 6 regimes x 6 contamination rates x seeds 0..9; the oracle
 	time $(PY) -m study.run -m +experiment=dose paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=dose regime=any_defect metric=oracle paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
-policy-class: setup  ## behaviour cloning beside policy=diffusion: dose (early release, action noise) and the diffusion grid, seeds 0..9 (440 jobs)
-	@echo "== policy classes: the clean anchor, 2 classes x 2 regimes x 6 rates, the paper grid under policy=diffusion -> $(OUT)/runs"
+policy-class: setup  ## behaviour cloning beside policy=diffusion: dose (early release, action noise) and the diffusion grid, seeds 0..9 (320 jobs)
+	@echo "== policy classes: the clean anchor, 2 classes x 2 regimes x 3 rates, the paper grid under policy=diffusion -> $(OUT)/runs"
 	time $(PY) -m study.run -m +experiment=policy_class regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=policy_class paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=paper 'seed=range(0,10)' policy=diffusion paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)

@@ -1,7 +1,7 @@
 # @package _global_
 # Policy classes: the default behaviour-cloning learner and the generative policy=diffusion without
-# curation, on early release alone (the structural regime's defect) and on action noise at six
-# contamination rates: 2 classes x 2 regimes x 6 rates x 10 seeds = 240 jobs; with the clean anchor
+# curation, on early release alone (the structural regime's defect) and on action noise at three
+# contamination rates: 2 classes x 2 regimes x 3 rates x 10 seeds = 120 jobs; with the clean anchor
 # (20 jobs) and the paper grid under policy=diffusion (180 jobs, its claims-map column). The default
 # learner's jobs are the dose sweep's own (the same folders: `make dose` and this share them).
 # `make policy-class` runs the three parts:
@@ -16,6 +16,6 @@ hydra:
     params:
       seed: range(0,10)
       policy: chunk,diffusion   # the default learner (docs/decisions.md, the instrument) and the generative one
-      regime.contamination: 0.05,0.1,0.2,0.3,0.4,0.6
+      regime.contamination: 0.2,0.4,0.6   # the paper's 40% and either side; the dose page's six cost a class ~80 min here
       regime: early_release,action_noise
       metric: none
