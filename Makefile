@@ -15,7 +15,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fit readings clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch fit readings clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
@@ -91,6 +91,11 @@ policy-class: setup  ## behaviour cloning beside policy=diffusion: dose (early r
 	time $(PY) -m study.run -m +experiment=policy_class regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=policy_class paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=paper 'seed=range(0,10)' policy=diffusion paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+
+fetch: setup  ## the paper grid on MuJoCo's Fetch pick-and-place at seeds 0..9 and its clean-pool check (190 jobs)
+	@echo "== Fetch: the clean-pool check, then 2 regimes x 9 conditions x seeds 0..9 under testbed=fetch -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=fetch regime=clean metric=none paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=fetch paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
 fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))

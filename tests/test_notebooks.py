@@ -124,7 +124,7 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
 
 def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # noqa: ANN001
     html, run, seconds = book
-    assert len(SOURCES) == 11
+    assert len(SOURCES) == 12
     # a sweep without an instrument check: page 6 says so instead of failing
     assert "No instrument check found" in _outputs_text(
         nbformat.read(layout.book_source_dir(sweep) / "06_instrument.ipynb", as_version=4)
@@ -321,6 +321,7 @@ def test_the_robustness_pages_report_what_is_there_and_what_is_missing(sweep: Pa
     assert "This is also the structural regime's curve" in dose
     severity = page("08_severity")
     assert "of 1750 severity jobs finished" in severity and "**early_release**" in severity
+    assert "**No Fetch jobs** in this sweep: run `make fetch`" in page("10_fetch")
     classes = page("11_policy_class")
     assert "job(s) of `conf/experiment/policy_class.yaml` missing" in classes
     assert "**behaviour cloning** at 40% early release" in classes

@@ -16,6 +16,7 @@ from study.report.bootstrap import BOOT_SEED, N_BOOT
 from study.report.policy_class import GENERATIVE
 from study.report.readings import with_shared_jobs
 from study.report.results import REGIMES, paper_grid
+from study.report.testbeds import FETCH, fetch_variant
 from study.report.verdicts import check_claims
 
 DEFAULT_VARIANT = "default"  # how the claims map names the default testbed and learner
@@ -27,6 +28,7 @@ def instrument_names() -> dict[str, str]:
     names = {variant_name({"reading": p.stem}): p.stem for p in sorted((CONF / "reading").glob("*.yaml"))}
     names.pop("reading=ours", None)  # ours is the default reading: its jobs are the default column
     names[variant_name({"policy": GENERATIVE})] = GENERATIVE  # the second policy class's grid
+    names[fetch_variant()] = FETCH  # the physics-engine testbed's grid (`make fetch`)
     defaults = default_choices()
     for path in sorted((CONF / "instrument").glob("*.yaml")):
         choices = composed([f"+instrument={path.stem}"], hydra=True).hydra.runtime.choices

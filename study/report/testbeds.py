@@ -1,0 +1,129 @@
+"""The testbed study: the paper grid on the NumPy proxy beside MuJoCo's Fetch pick-and-place.
+
+Which findings carry over from a NumPy proxy to a physics engine, where grasp, slip and drop come
+from contact and friction? This module puts the two testbeds' paper grids side by side: detection
+AUROC per (regime, metric) and success per (regime, condition), mean ± sd over seeds; checks the
+Fetch instrument by the criteria the default one was chosen by (`study.validate.summary`: clean
+success within MEAN_RANGE, between-seed sd at most SD_BAR at 10 seeds), on its clean-pool jobs
+(`regime=clean metric=none`); and leaves the claims to the claims map, whose `fetch` column this
+names. Computed from saved results; nothing here simulates or trains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from study.pipeline.config import composed, default_choices, job_variant
+from study.pipeline.variant import variant_name
+from study.report.results import paper_grid, reported_conditions, reported_detectors
+from study.report.tables import fmt_mean_sd, summary
+from study.validate.summary import MEAN_RANGE, SD_BAR
+
+FETCH = "fetch"  # conf/testbed/fetch.yaml
+EXPERIMENT = "fetch"  # conf/experiment/fetch.yaml: the grid and its clean-pool check (`make fetch`)
+VALIDATION_SEEDS = 10  # the criteria's seed count
+CLEAN = ("clean", "none")  # (regime, metric) of a job trained on N demos of an all-clean pool
+
+
+def fetch_variant() -> str:
+    """The variant folder of `+experiment=fetch`'s jobs (the testbed and its evaluation size), computed
+    as a job computes its own."""
+    cfg = composed([f"+experiment={EXPERIMENT}"], hydra=True)
+    return variant_name(job_variant(cfg, cfg.hydra.runtime.choices))
+
+
+def testbed_jobs(results: pd.DataFrame) -> pd.DataFrame:
+    """Jobs of the default variant and of `make fetch`'s, with a `testbed` column (the option).
+    `results` is every variant (`load_results(..., variant=None)`)."""
+    default = default_choices()["testbed"]
+    variants = {"": default, fetch_variant(): FETCH}
+    jobs = results[results["variant"].fillna("").isin(variants)]
+    return jobs.assign(testbed=jobs["variant"].fillna("").map(variants)).reset_index(drop=True)
+
+
+def side_by_side(jobs: pd.DataFrame, quantity: str, regime: str, digits: int = 3) -> pd.DataFrame:
+    """One row per metric (AUROC) or condition (success) of `regime`: each testbed's mean ± sd over
+    seeds, its seed count, and Fetch minus NumPy."""
+    grid = paper_grid(jobs)
+    names = reported_detectors(grid) if quantity == "auroc" else reported_conditions(grid)
+    testbeds = list(dict.fromkeys([default_choices()["testbed"], FETCH]))
+    stats = {t: summary(grid[grid["testbed"] == t], quantity) for t in testbeds}
+    rows = []
+    for name in names:
+        row: dict[str, object] = {"metric": name}
+        means = {}
+        for testbed, table in stats.items():
+            hit = table[(table["regime"] == regime) & (table["metric"] == name)]
+            mean, sd, n = (
+                (hit["mean"].iloc[0], hit["sd"].iloc[0], hit["n"].iloc[0]) if len(hit) else (np.nan,) * 3
+            )
+            means[testbed] = mean
+            row |= {testbed: fmt_mean_sd(mean, sd, digits), f"{testbed} seeds": 0 if np.isnan(n) else int(n)}
+        first, second = (means[t] for t in testbeds)
+        row[f"{FETCH} − {testbeds[0]}"] = (
+            f"{second - first:+.{digits}f}" if np.isfinite(second - first) else "—"
+        )
+        rows.append(row)
+    return pd.DataFrame(rows).set_index("metric")
+
+
+def instrument_check(jobs: pd.DataFrame) -> pd.DataFrame:
+    """Per testbed: clean-pool success (large evaluation) over seeds, its between-seed and binomial sd,
+    and whether it meets the criteria; fewer than VALIDATION_SEEDS seeds is 'inconclusive'."""
+    rows = []
+    low, high = MEAN_RANGE
+    for testbed, part in jobs.groupby("testbed", sort=False):
+        clean = part[(part["regime"] == CLEAN[0]) & (part["metric"] == CLEAN[1])]
+        column = (
+            "success_large"
+            if "success_large" in clean and clean["success_large"].notna().any()
+            else "success"
+        )
+        values = clean[column].dropna()
+        if values.empty:
+            continue
+        p = values.mean() / 100.0
+        n_eval = (
+            float(clean["n_eval_large"].mean())
+            if column == "success_large"
+            else float(clean["n_rollouts"].mean())
+        )
+        sd = float(values.std(ddof=1)) if len(values) > 1 else np.nan
+        if len(values) < VALIDATION_SEEDS:
+            verdict = f"inconclusive: {len(values)} of {VALIDATION_SEEDS} seeds"
+        elif low <= values.mean() <= high and sd <= SD_BAR:
+            verdict = "meets the criteria"
+        else:
+            verdict = f"fails (needs success in [{low:g}, {high:g}]% and sd <= {SD_BAR:g})"
+        rows.append(
+            {
+                "testbed": testbed,
+                "success": float(values.mean()),
+                "sd_seeds": sd,
+                "sd_binomial": 100.0 * float(np.sqrt(p * (1 - p) / n_eval)),
+                "seeds": len(values),
+                "verdict": verdict,
+            }
+        )
+    return pd.DataFrame(rows, columns=["testbed", "success", "sd_seeds", "sd_binomial", "seeds", "verdict"])
+
+
+def testbed_note(jobs: pd.DataFrame) -> str:
+    """How many paper-grid jobs each testbed has, and what to run for the missing ones."""
+    grid = paper_grid(jobs)
+    counts = grid.groupby("testbed").size()
+    if FETCH not in counts:
+        return (
+            "**No Fetch jobs** in this sweep: run `make fetch` (its clean-pool check and the paper grid "
+            "under `testbed=fetch`); the tables below show the NumPy testbed alone."
+        )
+    seeds = {
+        t: sorted(int(s) for s in grid.loc[grid["testbed"] == t, "seed"].dropna().unique())
+        for t in counts.index
+    }
+    return (
+        "Paper-grid jobs per testbed: "
+        + "; ".join(f"{t} {n} (seeds {seeds[t]})" for t, n in counts.items())
+        + "."
+    )
