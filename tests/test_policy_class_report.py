@@ -105,3 +105,11 @@ def test_the_missing_jobs_are_the_experiments_grid_less_what_finished() -> None:
 
 def test_the_claims_map_names_the_generative_column() -> None:
     assert robustness.instrument_names()[f"policy={pc.GENERATIVE}"] == pc.GENERATIVE
+
+
+def test_a_sweep_with_only_the_clean_anchor_gives_empty_tables_not_errors() -> None:
+    jobs = pc.class_jobs(sweep(50, 10, gen_opens=True))
+    anchor = jobs[jobs["regime"] == "clean"]
+    mechanism = pc.mechanism_table(anchor, n_boot=100)
+    assert mechanism.empty and {"policy_class", "release_signature_share_high"} <= set(mechanism.columns)
+    assert pc.class_dose(anchor.iloc[:0]).empty

@@ -81,7 +81,8 @@ def class_dose(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) 
         dose_table(part, n_boot, seed).assign(policy_class=policy)
         for policy, part in jobs.groupby("policy_class", sort=False)
     ]
-    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=["policy_class", "regime"])
+    columns = ["policy_class", "regime", "metric", "contamination", "success", "ci_low", "ci_high"]
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=columns)
 
 
 def mechanism_table(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
@@ -105,7 +106,8 @@ def mechanism_table(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
                 mean, lo, hi = mean_ci(values, n_boot, seed) if len(values) else (np.nan,) * 3
                 row |= {name: mean, f"{name}_low": lo, f"{name}_high": hi}
             rows.append(row)
-    return pd.DataFrame(rows)
+    measures = [f"{m}{end}" for m in MECHANISM for end in ("", "_low", "_high")]
+    return pd.DataFrame(rows, columns=["policy_class", "regime", "contamination", "n_seeds", *measures])
 
 
 def paired_change(
