@@ -35,6 +35,8 @@ SWEPT = {
     "severity": PAPER_DETECTORS,  # detection only: nothing to compare with oracle or none
     "policy_aware": (*POLICY_AWARE_METRICS, ORACLE, NO_CURATION),
     "dose": (NO_CURATION,),  # the oracle's curve is its own run (`make dose`)
+    "policy_class": (NO_CURATION,),  # each class's harm without curation; its grid is `paper`'s
+    "fetch": PAPER_CONDITIONS,
 }
 
 
