@@ -293,8 +293,10 @@ def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_
     assert table["path"].is_unique  # no two jobs of the experiments share a folder
     dose = dose_study.dose_results(table)
     ours = dose[dose["regime"] != "subtle"]  # subtle at 0.4 under none: the paper grid's own jobs
-    assert len(ours) == 2 * 2 * 2 + 2 * 2 + 2 * 2  # none: 2 injectors x 2 rates x 2 seeds; oracle; anchor
-    assert set(dose_study.contamination_of(ours).round(2)) == {0.0, 0.2, 0.6}
+    # none: 2 injectors x 2 rates x 2 seeds; the oracle; the anchor; the policy-class subset's BC jobs
+    # at early release's own 40%, which are the dose grid's too
+    assert len(ours) == 2 * 2 * 2 + 2 * 2 + 2 * 2 + 2
+    assert set(dose_study.contamination_of(ours).round(2)) == {0.0, 0.2, 0.4, 0.6}
     literal = table[table["variant"] == "sim=default,policy=mlp"]
     assert len(literal) == 2 * 9 * 2 and set(literal["policy"]) == {"mlp"}
     severity = severity_study.severity_results(table)
