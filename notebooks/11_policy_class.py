@@ -117,6 +117,16 @@ report.figure(fig, OUTPUTS, "policy_class_signature")
 for sentence in pc.averaging_verdict(jobs, 0.4):
     display(Markdown(f"- {sentence}"))
 
+# %% [markdown]
+# **Read after the sweep, not part of the rule above**: the rule's carry command is a mean over the
+# whole carry, which a release in its last steps barely moves. The shape of the signature across
+# rates tells the two mechanisms apart instead: the share of rollouts with it per share of
+# early-release demos in the pool (95% CI from the share's).
+
+# %%
+for sentence in pc.signature_per_demo(mechanism):
+    display(Markdown(f"- {sentence}"))
+
 # %%
 report.table(
     mechanism.set_index(["regime", "policy_class", "contamination"]).round(3),

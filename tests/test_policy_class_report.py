@@ -113,3 +113,26 @@ def test_a_sweep_with_only_the_clean_anchor_gives_empty_tables_not_errors() -> N
     mechanism = pc.mechanism_table(anchor, n_boot=100)
     assert mechanism.empty and {"policy_class", "release_signature_share_high"} <= set(mechanism.columns)
     assert pc.class_dose(anchor.iloc[:0]).empty
+
+
+def test_the_signature_per_demo_tells_a_threshold_from_a_proportional_release() -> None:
+    """BC's signature jumps past the releasing demos' share; the generative one's stays below it."""
+    rows = []
+    for policy, shares in ((BC, (0.02, 0.66, 0.88)), (pc.GENERATIVE, (0.06, 0.17, 0.31))):
+        for level, share in zip(RATES[1:] + (0.6,), shares, strict=False):
+            for seed in SEEDS:
+                rows.append(
+                    {
+                        "policy_class": policy,
+                        "regime": "early_release",
+                        "contamination": level,
+                        "seed": seed,
+                        "release_signature_share": share,
+                        "carry_gripper_command": 0.9,
+                    }
+                )
+    jobs = pd.DataFrame(rows)
+    sentences = pc.signature_per_demo(pc.mechanism_table(jobs, n_boot=100))
+    bc, gen = sentences
+    assert bc.startswith("**behaviour cloning**") and "above 1 from 40%" in bc
+    assert "below 1 at every rate" in gen

@@ -177,6 +177,48 @@ def averaging_verdict(jobs: pd.DataFrame, level: float) -> list[str]:
     return [*out, f"The generative policy {tail}."]
 
 
+def signature_per_demo(mechanism: pd.DataFrame) -> list[str]:
+    """Per class, read after the sweep (not part of `averaging_verdict`'s fixed rule): the share of
+    rollouts with the release signature per share of early-release demos in the pool, at each rate.
+
+    A policy that samples its demonstrations' modes releases in at most about the releasing demos'
+    share of rollouts (a ratio up to 1); one that averages them releases in none while the mean command
+    stays above the release threshold and in nearly all once it crosses it, so its ratio runs from
+    near 0 to above 1."""
+    rows = mechanism[(mechanism["regime"] == STRUCTURAL_DEFECT) & (mechanism["contamination"] > 0)]
+    out = []
+    for policy, part in rows.groupby("policy_class", sort=False):
+        ratios = {
+            float(c): (r / (100 * c), lo / (100 * c), hi / (100 * c))
+            for c, r, lo, hi in part[
+                [
+                    "contamination",
+                    "release_signature_share",
+                    "release_signature_share_low",
+                    "release_signature_share_high",
+                ]
+            ].itertuples(index=False)
+        }
+        listed = ", ".join(f"{r:.2f} [{lo:.2f}, {hi:.2f}] at {c:.0%}" for c, (r, lo, hi) in ratios.items())
+        above = [c for c, (_, lo, _) in ratios.items() if lo > 1]
+        if above:
+            shape = (
+                f"above 1 from {min(above):.0%}: more rollouts release than the pool holds releasing demos,"
+                " which sampling its demonstrations' modes alone would not give and an averaged command past"
+                " the release threshold does"
+            )
+        elif all(hi < 1 for _, _, hi in ratios.values()):
+            shape = (
+                "below 1 at every rate: at most the releasing demos' share, as sampling their mode would give"
+            )
+        else:
+            shape = "not resolved from 1 at every rate"
+        out.append(
+            f"**{policy_classes()[policy]}**: signature share per early-release share {listed}; {shape}."
+        )
+    return out
+
+
 def _points(change: tuple[float, ...]) -> str:
     return f"{change[0]:+.1f} points [{change[1]:+.1f}, {change[2]:+.1f}]"
 
