@@ -74,7 +74,7 @@ def test_the_mechanism_table_reports_the_signature_in_percent_per_rate() -> None
 
 def test_the_verdict_follows_the_measures_not_the_class() -> None:
     sampled = " ".join(pc.averaging_verdict(pc.class_jobs(sweep(50, 10, gen_opens=True)), 0.4))
-    assert "it averages" in sampled and "as a sampled mode would" in sampled
+    assert "it averages" in sampled and "the rule's mark of a sampled mode" in sampled
     assert "loses less success" in sampled
     neither = " ".join(
         pc.averaging_verdict(pc.class_jobs(sweep(10, 50, gen_opens=False, bc_sags=False)), 0.4)

@@ -78,5 +78,10 @@ def test_the_instrument_check_applies_the_default_testbeds_criteria() -> None:
 
 
 def test_the_note_says_what_to_run_without_fetch_jobs() -> None:
-    assert "run `make fetch`" in tb.testbed_note(jobs(fetch_seeds=range(0)))
+    assert tb.testbed_note(jobs(fetch_seeds=range(0))).startswith(
+        "**No Fetch jobs** in this sweep: run `make fetch`"
+    )
+    only_check = jobs()
+    only_check = only_check[(only_check["testbed"] != "fetch") | (only_check["regime"] == "clean")]
+    assert tb.testbed_note(only_check).startswith("**No Fetch paper-grid jobs** (10 of its clean-pool check)")
     assert "fetch 180" in tb.testbed_note(jobs())

@@ -160,7 +160,11 @@ def averaging_verdict(jobs: pd.DataFrame, level: float) -> list[str]:
                 if averages
                 else "no averaging sag is resolved"
             )
-            + ("; it opens during the carry more often, as a sampled mode would" if samples else "")
+            + (
+                "; its release signature rises past 5 points, the rule's mark of a sampled mode"
+                if samples
+                else ""
+            )
             + "."
         )
     drops = {c: paired_change(jobs, c, STRUCTURAL_DEFECT, success, level) for c in classes}

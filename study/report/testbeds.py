@@ -114,9 +114,15 @@ def testbed_note(jobs: pd.DataFrame) -> str:
     grid = paper_grid(jobs)
     counts = grid.groupby("testbed").size()
     if FETCH not in counts:
+        checked = int(((jobs["testbed"] == FETCH) & (jobs["regime"] == CLEAN[0])).sum())
+        head = (
+            "**No Fetch jobs** in this sweep"
+            if not checked
+            else f"**No Fetch paper-grid jobs** ({checked} of its clean-pool check)"
+        )
         return (
-            "**No Fetch jobs** in this sweep: run `make fetch` (its clean-pool check and the paper grid "
-            "under `testbed=fetch`); the tables below show the NumPy testbed alone."
+            f"{head}: run `make fetch` (its clean-pool check and the paper grid under `testbed=fetch`); "
+            "the tables below show the NumPy testbed alone."
         )
     seeds = {
         t: sorted(int(s) for s in grid.loc[grid["testbed"] == t, "seed"].dropna().unique())
