@@ -161,7 +161,7 @@ def averaging_verdict(jobs: pd.DataFrame, level: float) -> list[str]:
                 else "no averaging sag is resolved"
             )
             + (
-                "; its release signature rises past 5 points, the rule's mark of a sampled mode"
+                f"; its release signature rises past {MIN_EFFECT:g} points, the rule's mark of a sampled mode"
                 if samples
                 else ""
             )
