@@ -104,8 +104,8 @@ def claims_map_block(everything: pd.DataFrame, sources: pd.DataFrame | None = No
         "below 0 / straddles it. Columns: `conf/instrument/` and `conf/reading/` options (default = the "
         "default instrument under reading `ours`), `diffusion` (`policy=diffusion`, `make policy-class`) and "
         "`fetch` (`make fetch`) where their grids ran; each is judged on its own seeds. `paper_fit` was "
-        "fitted to the paper's detection tables only (`python -m study.fit`): its C1-C4 and C10 are fitted, its "
-        "downstream claims C5-C9 predictions.",
+        "fitted to the paper's detection tables only (`python -m study.fit`): its C1-C4 and C10 are "
+        "fitted, its downstream claims C5-C9 predictions.",
     ]
     return "\n".join(lines)
 
