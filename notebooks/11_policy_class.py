@@ -35,6 +35,7 @@
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
 
 # %%
+import matplotlib.pyplot as plt
 import seaborn as sns
 from IPython.display import Markdown, display
 
@@ -82,17 +83,23 @@ report.figure(fig, OUTPUTS, "policy_class_dose")
 # toward open as the rate grows; a policy that samples modes shows the release in more episodes.
 
 # %%
-fig, panels = report.panel_grid(["signature", "command"], "no policy-class jobs in this sweep", (4.5, 3.3), 2)
-structural = mechanism[mechanism["regime"] == pc.STRUCTURAL_DEFECT] if len(mechanism) else mechanism
-titles = {"signature": ("release_signature_share", "episodes with the signature (%)", (0, 100))}
-titles["command"] = ("carry_gripper_command", "mean carry command (1 = closed)", (0, 1.05))
-for ax, panel in panels:
-    column, ylabel, ylim = titles[panel]
+structural = mechanism[mechanism["regime"] == pc.STRUCTURAL_DEFECT]
+measures = [
+    ("release_signature_share", "episodes with the signature (%)", (0, 100)),
+    ("carry_gripper_command", "mean carry command (1 = closed)", (0, 1.05)),
+]
+fig, axes = plt.subplots(1, 2, figsize=(9, 3.3))  # two scales: no shared y axis
+for ax, (column, ylabel, ylim) in zip(axes, measures, strict=True):
     for policy, part in structural.groupby("policy_class", sort=False):
         ax.plot(part["contamination"], part[column], marker="o", label=labels[policy])
         ax.fill_between(part["contamination"], part[f"{column}_low"], part[f"{column}_high"], alpha=0.2)
+    if column == "release_signature_share":  # the releasing demos' own share, for the ratio below
+        ax.plot([0, 0.6], [0, 60], ls="--", color="0.5", label="early-release demos in the pool")
     ax.set(xlabel="early-release contamination", ylabel=ylabel, ylim=ylim)
-    ax.legend(fontsize=8, loc="best")
+    if structural.empty:
+        report.note_figure(ax, "no policy-class jobs in this sweep")
+    else:
+        ax.legend(fontsize=8, loc="best")
 fig.tight_layout()
 report.figure(fig, OUTPUTS, "policy_class_signature")
 
@@ -100,7 +107,8 @@ report.figure(fig, OUTPUTS, "policy_class_signature")
 # :::{glue:figure} policy_class_signature
 # :name: fig-policy-class-signature
 #
-# Left: the share of evaluation episodes that open the gripper while carrying; right: the mean
+# Left: the share of evaluation episodes that open the gripper while carrying (dashed: the pool's
+# share of early-release demos); right: the mean
 # executed gripper command over the carry; per policy class, against the early-release share of the
 # pool (0: the clean anchor); bands: 95% bootstrap CI over training seeds.
 # :::
