@@ -74,18 +74,13 @@ def test_out_of_range_values_fail_before_any_work(compose, tmp_path: Path) -> No
         build_spec(compose("sim.horizon=0"), tmp_path)
 
 
+TWO_JOBS = ("study.run", "-m", "metric=knn,iforest", "regime=structural", "scale=smoke")  # the README's
+
+
 @pytest.fixture(scope="module")
 def two_job_sweep(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess[str]]:
     outputs = tmp_path_factory.mktemp("sweep")
-    done = cli(
-        "study.run",
-        "-m",
-        "metric=knn,iforest",
-        "regime=structural",
-        "scale=smoke",
-        f"paths.outputs={outputs}",
-    )
-    return outputs, done
+    return outputs, cli(*TWO_JOBS, f"paths.outputs={outputs}")
 
 
 def test_the_users_two_job_multirun(two_job_sweep) -> None:
@@ -110,14 +105,7 @@ def test_rerun_skips_finished_jobs(two_job_sweep) -> None:
     outputs, _ = two_job_sweep
     result = job_dir(outputs, "structural", "knn") / "result.json"
     before = result.stat().st_mtime_ns
-    again = cli(
-        "study.run",
-        "-m",
-        "metric=knn,iforest",
-        "regime=structural",
-        "scale=smoke",
-        f"paths.outputs={outputs}",
-    )
+    again = cli(*TWO_JOBS, f"paths.outputs={outputs}")
     assert again.returncode == 0, again.stderr
     assert (again.stdout + again.stderr).count("already finished with this config, skipped") == 2
     assert result.stat().st_mtime_ns == before

@@ -18,7 +18,7 @@ from study.pipeline.config import composed, default_choices, job_variant
 from study.pipeline.variant import variant_name
 from study.report.results import paper_grid, reported_conditions, reported_detectors
 from study.report.tables import fmt_mean_sd, summary
-from study.validate.summary import MEAN_RANGE, SD_BAR
+from study.validate.summary import MEAN_RANGE, SD_BAR, meets_bar
 
 FETCH = "fetch"  # conf/testbed/fetch.yaml
 EXPERIMENT = "fetch"  # conf/experiment/fetch.yaml: the grid and its clean-pool check (`make fetch`)
@@ -92,8 +92,10 @@ def instrument_check(jobs: pd.DataFrame) -> pd.DataFrame:
         sd = float(values.std(ddof=1)) if len(values) > 1 else np.nan
         if len(values) < VALIDATION_SEEDS:
             verdict = f"inconclusive: {len(values)} of {VALIDATION_SEEDS} seeds"
-        elif low <= values.mean() <= high and sd <= SD_BAR:
-            verdict = "meets the criteria"
+        elif meets_bar(
+            pd.DataFrame({"success": [values.mean()], "sd_seeds": [sd], "condition": ["clean"]})
+        ).iloc[0]:
+            verdict = "meets the criteria"  # the default instrument's own test (study.validate.summary)
         else:
             verdict = f"fails (needs success in [{low:g}, {high:g}]% and sd <= {SD_BAR:g})"
         rows.append(
