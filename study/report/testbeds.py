@@ -11,6 +11,8 @@ names. Computed from saved results; nothing here simulates or trains.
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 import pandas as pd
 
@@ -26,6 +28,7 @@ VALIDATION_SEEDS = 10  # the criteria's seed count
 CLEAN = ("clean", "none")  # (regime, metric) of a job trained on N demos of an all-clean pool
 
 
+@cache  # conf/ does not change under a running process; composing costs ~0.3 s
 def fetch_variant() -> str:
     """The variant folder of `+experiment=fetch`'s jobs (the testbed and its evaluation size), computed
     as a job computes its own."""
