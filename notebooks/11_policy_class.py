@@ -29,7 +29,9 @@
 # * **release signature**: the share of episodes that command the fingers open while carrying the
 #   block (held, lifted, away from the goal);
 # * **carry command**: the mean executed gripper command over the carry steps (1 closed, 0 open), the
-#   averaged command of a regression policy.
+#   averaged command of a regression policy;
+# * **release-region command**: the same mean over only the carry steps in the band where the
+#   early-release demos open (`defects.release_x` +- `release_jitter`), where averaging would show.
 
 # %% tags=["parameters"]
 OUTPUTS = "../outputs"  # sweep folder; the environment variable DEMO_AUDIT_OUTPUTS overrides it
@@ -78,23 +80,27 @@ report.figure(fig, OUTPUTS, "policy_class_dose")
 
 # %% [markdown]
 # ## The mechanism in the rollouts
-# The release-signature share and the carry command against the early-release share, per class
-# ({numref}`fig-policy-class-signature`). Under averaging, a regression policy's carry command sags
-# toward open as the rate grows; a policy that samples modes shows the release in more episodes.
+# The release-signature share, the carry command and the release-region command against the
+# early-release share, per class ({numref}`fig-policy-class-signature`). Under averaging, a
+# regression policy's command sags toward open as the rate grows; a policy that samples modes shows
+# the release in more episodes.
 
 # %%
 structural = mechanism[mechanism["regime"] == pc.STRUCTURAL_DEFECT]
 measures = [
     ("release_signature_share", "episodes with the signature (%)", (0, 100)),
     ("carry_gripper_command", "mean carry command (1 = closed)", (0, 1.05)),
+    ("release_region_command", "command in the release band", (0, 1.05)),
 ]
-fig, axes = plt.subplots(1, 2, figsize=(9, 3.3))  # two scales: no shared y axis
+fig, axes = plt.subplots(1, 3, figsize=(13, 3.3))  # two scales: no shared y axis
 for ax, (column, ylabel, ylim) in zip(axes, measures, strict=True):
     for policy, part in structural.groupby("policy_class", sort=False):
         ax.plot(part["contamination"], part[column], marker="o", label=labels[policy])
         ax.fill_between(part["contamination"], part[f"{column}_low"], part[f"{column}_high"], alpha=0.2)
     if column == "release_signature_share":  # the releasing demos' own share, for the ratio below
         ax.plot([0, 0.6], [0, 60], ls="--", color="0.5", label="early-release demos in the pool")
+    if column == "release_region_command":
+        ax.axhline(pc.RELEASE_THRESHOLD, ls=":", color="0.3", label="release threshold")
     ax.set(xlabel="early-release contamination", ylabel=ylabel, ylim=ylim)
     if structural.empty:
         report.note_figure(ax, "no policy-class jobs in this sweep")
@@ -108,9 +114,10 @@ report.figure(fig, OUTPUTS, "policy_class_signature")
 # :name: fig-policy-class-signature
 #
 # Left: the share of evaluation episodes that open the gripper while carrying (dashed: the pool's
-# share of early-release demos); right: the mean
-# executed gripper command over the carry; per policy class, against the early-release share of the
-# pool (0: the clean anchor); bands: 95% bootstrap CI over training seeds.
+# share of early-release demos); middle: the mean executed gripper command over the carry; right:
+# the same over the carry steps in the early-release band (dotted: the closure under which the
+# fingers let go); per policy class, against the early-release share of the pool (0: the clean
+# anchor); bands: 95% bootstrap CI over training seeds.
 # :::
 
 # %% [markdown]
@@ -127,19 +134,21 @@ for sentence in pc.averaging_verdict(jobs, 0.4):
 
 # %% [markdown]
 # **Read after the sweep, not part of the rule above**: the rule's carry command is a mean over the
-# whole carry, which a release in its last steps barely moves. The shape of the signature across
-# rates tells the two mechanisms apart instead: the share of rollouts with it per share of
-# early-release demos in the pool (95% CI from the share's).
+# whole carry, which a release in its last steps barely moves. Two measures tell the mechanisms
+# apart instead: the share of rollouts with the signature per share of early-release demos in the
+# pool (95% CI from the share's), and the command in the early-release band itself, where the
+# releasing and the clean demos disagree.
 
 # %%
-for sentence in pc.signature_per_demo(mechanism):
+for sentence in pc.signature_per_demo(mechanism) + pc.release_region_reading(mechanism):
     display(Markdown(f"- {sentence}"))
 
 # %%
 report.table(
     mechanism.set_index(["regime", "policy_class", "contamination"]).round(3),
     "tab-policy-class-mechanism",
-    "Release-signature share (%) and carry command per class, regime and contamination",
+    "Release-signature share (%), carry command and release-region command per class, regime and"
+    " contamination",
 )
 
 # %% [markdown]

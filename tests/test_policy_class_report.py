@@ -34,6 +34,7 @@ def sweep(bc_drop: float, gen_drop: float, gen_opens: bool, bc_sags: bool = True
                     "success_large": 80.0 - drop * level + rng.normal(0, 1),
                     "carry_gripper_command": 0.95 - (0.3 * level if sags else 0.0) + rng.normal(0, 0.005),
                     "release_signature_share": 0.05 + (0.5 * level if opens else 0.0) + rng.normal(0, 0.005),
+                    "release_region_command": 0.95 - (level if sags else 0.0) + rng.normal(0, 0.005),
                 }
                 parts = {}
                 if policy != BC:
@@ -136,3 +137,23 @@ def test_the_signature_per_demo_tells_a_threshold_from_a_proportional_release() 
     bc, gen = sentences
     assert bc.startswith("**behaviour cloning**") and "above 1 from 40%" in bc
     assert "below 1 at every rate" in gen
+
+
+def test_the_release_region_reading_finds_where_the_command_crosses_the_threshold() -> None:
+    mechanism = pc.mechanism_table(pc.class_jobs(sweep(50, 10, gen_opens=True)), n_boot=300)
+    bc, gen = pc.release_region_reading(mechanism)
+    # BC's band command is 0.95 - rate: 0.75 at 20% (on the threshold, not below it), 0.55 at 40%
+    assert (
+        bc.startswith("**behaviour cloning**")
+        and f"below the release threshold ({pc.RELEASE_THRESHOLD:g})" in bc
+    )
+    assert "from 40%" in bc
+    assert "not below the release threshold" in gen  # the generative policy keeps it closed
+
+
+def test_jobs_saved_before_the_release_region_measure_leave_it_empty() -> None:
+    older = sweep(50, 10, gen_opens=True).drop(columns="release_region_command")
+    mechanism = pc.mechanism_table(pc.class_jobs(older), n_boot=100)
+    assert mechanism["release_region_command"].isna().all()
+    assert mechanism["release_signature_share"].notna().all()
+    assert pc.release_region_reading(mechanism) == []

@@ -1,5 +1,5 @@
-"""The early-release signature and the carry command, on scripted rollouts whose gripper is known,
-and in a job's result.json."""
+"""The early-release signature, the carry command and the release-region command, on scripted
+rollouts whose gripper is known, and in a job's result.json."""
 
 from __future__ import annotations
 
@@ -9,7 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from study.evaluate import EvalConfig, carry_command, eval_episodes, evaluate, release_signature
+from study.data.defects import DefectParams
+from study.evaluate import (
+    EvalConfig,
+    carry_command,
+    eval_episodes,
+    evaluate,
+    release_region_command,
+    release_signature,
+)
 from study.pipeline import layout
 from study.sim.env import PickPlaceEnv
 from study.sim.expert import Phase
@@ -33,7 +41,13 @@ class GripperFault(ObservingExpert):
             action[(self.expert.phase >= Phase.LIFT) & (self.expert.phase <= Phase.PLACE), 6] = 0.8
         elif self.gripper_fault == "open_over_goal":  # lets go in the air, but above the goal disc
             action[carrying & near_goal, 6] = 0.0
+        elif self.gripper_fault == "sag_at_release":  # averaged only where the releasing demos open
+            in_band = np.abs(obs[:, 0] - DEFECTS.release_x) <= DEFECTS.release_jitter
+            action[carrying & in_band, 6] = 0.8
         return action
+
+
+DEFECTS = DefectParams()  # the early-release band: x = 5 cm +- 1 cm
 
 
 def _rollouts(policy):
@@ -47,12 +61,23 @@ def test_an_early_release_has_the_signature_and_a_clean_expert_has_none() -> Non
     clean = _rollouts(ObservingExpert("none"))
     assert clean.success_rate == 1.0 and not release_signature(clean, SIM).any()
     assert carry_command(clean, SIM) == pytest.approx(1.0)  # the expert holds the command closed
+    assert release_region_command(clean, SIM, DEFECTS) == pytest.approx(1.0)
 
 
 def test_a_sagging_command_is_no_release_and_the_carry_command_shows_it() -> None:
     sag = _rollouts(GripperFault("sag"))
     assert not release_signature(sag, SIM).any() and sag.success_rate == 1.0  # the fingers still hold
     assert carry_command(sag, SIM) == pytest.approx(0.8)
+    assert release_region_command(sag, SIM, DEFECTS) == pytest.approx(0.8)
+
+
+def test_a_sag_in_the_release_band_shows_there_and_barely_in_the_whole_carry() -> None:
+    local = _rollouts(GripperFault("sag_at_release"))
+    assert not release_signature(local, SIM).any() and local.success_rate == 1.0
+    assert release_region_command(local, SIM, DEFECTS) == pytest.approx(0.8, abs=0.02)
+    assert carry_command(local, SIM) > 0.9  # the band is a few of the carry's steps
+    elsewhere = DefectParams(release_x=-0.5)  # a band the carry never crosses: nothing measured
+    assert release_region_command(local, SIM, elsewhere) is None
 
 
 def test_letting_go_over_the_goal_or_never_is_no_early_release() -> None:
@@ -62,6 +87,7 @@ def test_letting_go_over_the_goal_or_never_is_no_early_release() -> None:
     assert not release_signature(_rollouts(ObservingExpert("never_release")), SIM).any()
     idle = _rollouts(ObservingExpert("idle"))  # never grasps: no carry, no carry command
     assert not release_signature(idle, SIM).any() and carry_command(idle, SIM) is None
+    assert release_region_command(idle, SIM, DEFECTS) is None
 
 
 def test_a_diffusion_smoke_job_writes_the_mechanism_keys(tmp_path: Path) -> None:
@@ -73,4 +99,5 @@ def test_a_diffusion_smoke_job_writes_the_mechanism_keys(tmp_path: Path) -> None
     result = json.loads((folder / "result.json").read_text())
     assert 0.0 <= result["release_signature_share"] <= 1.0
     assert result["carry_gripper_command"] is None or 0.0 <= result["carry_gripper_command"] <= 1.0
+    assert result["release_region_command"] is None or 0.0 <= result["release_region_command"] <= 1.0
     assert result["success_rate"] is not None and result["failure_modes"]  # nothing renamed beside them

@@ -42,6 +42,7 @@ def job_costs(option: str, outputs: Path, seed: int, scale: str = "paper") -> di
         "success_rate_large": result.success_rate_large,
         "release_signature_share": result.release_signature_share,
         "carry_gripper_command": result.carry_gripper_command,
+        "release_region_command": result.release_region_command,
     }
 
 

@@ -5,7 +5,12 @@ during the carry (the early-release signature)."""
 from study.evaluate.control import ChunkExecutor, RecedingExecutor, controller
 from study.evaluate.outcomes import FAILURE_MODES, SUCCESS, failure_shares, outcomes
 from study.evaluate.rollouts import EvalConfig, Rollouts, eval_episodes, evaluate
-from study.evaluate.signature import carry_command, mechanism_fields, release_signature
+from study.evaluate.signature import (
+    carry_command,
+    mechanism_fields,
+    release_region_command,
+    release_signature,
+)
 
 __all__ = [
     "FAILURE_MODES",
@@ -21,5 +26,6 @@ __all__ = [
     "failure_shares",
     "mechanism_fields",
     "outcomes",
+    "release_region_command",
     "release_signature",
 ]

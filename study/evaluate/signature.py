@@ -12,7 +12,11 @@ the two apart, computed from what was executed, not from the policy class:
   the fingers let go (`SimConfig.contact_closure`; a binary gripper's executed command
   is 0 or 1, so the same threshold holds);
 - the **carry command**: the mean executed gripper command over the carry steps of an
-  episode, averaged over the episodes that carried, the averaged command of a BC policy.
+  episode, averaged over the episodes that carried, the averaged command of a BC policy;
+- the **release-region command**: the same mean over only the carry steps whose arm x lies in
+  the band where the early-release demos open (`defects.release_x` +- `release_jitter`). A
+  release late in the carry barely moves the whole carry's mean; averaging shows, if anywhere,
+  where the releasing and the clean demos disagree.
 
 The carry test shares `DROP_HEIGHT` with the failure modes (`study.evaluate.outcomes`):
 a block set down by the expert is never "lifted", so a clean place-and-release at the
@@ -23,9 +27,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from study.data.defects import DefectParams
 from study.evaluate.outcomes import DROP_HEIGHT
 from study.evaluate.rollouts import Rollouts
-from study.sim.env import GRIPPER_TARGET, OBJECT_POSITION, SimConfig
+from study.sim.env import EE_POSITION, GRIPPER_TARGET, OBJECT_POSITION, SimConfig
 
 
 def carrying(
@@ -63,26 +68,44 @@ def release_signature(rollouts: Rollouts, sim: SimConfig) -> np.ndarray:
     return (carry & (command < sim.contact_closure)).any(axis=1)
 
 
+def _mean_command(command: np.ndarray, steps: np.ndarray) -> float | None:
+    """Mean over the episodes with any of `steps` of each one's mean command over them; None if none has."""
+    counted = steps.any(axis=1)
+    if not counted.any():
+        return None
+    per_episode = (command * steps).sum(axis=1)[counted] / steps.sum(axis=1)[counted]
+    return float(per_episode.mean())
+
+
 def carry_command(rollouts: Rollouts, sim: SimConfig) -> float | None:
     """Mean over the episodes that carried of each one's mean gripper command while carrying; None if
     no episode carried its block."""
+    return _mean_command(*reversed(_carry_and_command(rollouts, sim)))
+
+
+def release_region_command(rollouts: Rollouts, sim: SimConfig, defects: DefectParams) -> float | None:
+    """The carry command over only the carry steps whose arm x lies in the early-release band,
+    `defects.release_x` +- `defects.release_jitter`; None if no episode carried through it."""
     carry, command = _carry_and_command(rollouts, sim)
-    carried = carry.any(axis=1)
-    if not carried.any():
-        return None
-    per_episode = (command * carry).sum(axis=1)[carried] / carry.sum(axis=1)[carried]
-    return float(per_episode.mean())
+    x = rollouts.states[:, : carry.shape[1], EE_POSITION][..., 0]
+    band = np.abs(x - defects.release_x) <= defects.release_jitter
+    return _mean_command(command, carry & band)
 
 
 # The keys on a testbed the measure is not defined for yet: its carry test and release threshold are
 # the NumPy gripper's (fixed goal disc, closure command in [0, 1]); Fetch's goals move and +1 opens.
-UNMEASURED: dict[str, float | None] = {"release_signature_share": None, "carry_gripper_command": None}
+UNMEASURED: dict[str, float | None] = {
+    "release_signature_share": None,
+    "carry_gripper_command": None,
+    "release_region_command": None,
+}
 
 
-def mechanism_fields(rollouts: Rollouts, sim: SimConfig) -> dict[str, float | None]:
-    """The `result.json` keys of the measure: the share of all episodes with the signature, and the
-    carry command."""
+def mechanism_fields(rollouts: Rollouts, sim: SimConfig, defects: DefectParams) -> dict[str, float | None]:
+    """The `result.json` keys of the measure: the share of all episodes with the signature, the carry
+    command and the release-region command."""
     return {
         "release_signature_share": float(release_signature(rollouts, sim).mean()),
         "carry_gripper_command": carry_command(rollouts, sim),
+        "release_region_command": release_region_command(rollouts, sim, defects),
     }

@@ -363,7 +363,7 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
         selected_step=trained.selected_step,
         precision=resolve_precision(spec.policy.precision),
         train_group_size=trained.group_size,
-        **(mechanism_fields(large, spec.sim) if spec.testbed.name == "numpy" else UNMEASURED),
+        **(mechanism_fields(large, spec.sim, spec.defects) if spec.testbed.name == "numpy" else UNMEASURED),
     )
     result.save(spec.out_dir / RESULT)
     return result

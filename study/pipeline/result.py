@@ -62,9 +62,11 @@ class JobResult:
     reading: str = "ours"  # the conf/reading option its metric, injector and simulator choices come from
     # The mechanism (study.evaluate.signature), on the large evaluation: the share of its episodes that
     # commanded the gripper open while carrying the block away from the goal, and the mean gripper
-    # command while carrying (None where no episode carried, and for a detect job).
+    # command while carrying, over the whole carry and over the early-release band of it (None where
+    # no episode carried there, and for a detect job).
     release_signature_share: float | None = None
     carry_gripper_command: float | None = None
+    release_region_command: float | None = None
 
     def save(self, path: Path) -> None:
         write_text(path, json.dumps(asdict(self), indent=2))

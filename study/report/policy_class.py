@@ -9,8 +9,8 @@ anchor, and the paper grid under `policy=diffusion` for the claims map. This mod
 
 - the dose curve of each class (`study.report.dose.dose_table`, per class);
 - the mechanism measured on the rollouts (`study.evaluate.signature`): the share of evaluation
-  episodes that open the gripper while carrying (the release signature) and the mean gripper
-  command over the carry, against the contamination rate, beside success;
+  episodes that open the gripper while carrying (the release signature), the mean gripper
+  command over the carry and over its early-release band, against the contamination rate;
 - a sentence on whether averaging explains what is seen, by the rule of `averaging_verdict`.
 
 Computed from saved results with the seed bootstrap of the other pages; nothing here trains.
@@ -27,11 +27,13 @@ from study.pipeline.variant import variant_keys
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
 from study.report.claims import MIN_EFFECT
 from study.report.dose import ANCHOR, contamination_of, dose_table
+from study.sim.env import SimConfig
 
 GENERATIVE = "diffusion"  # conf/policy/diffusion.yaml
 STRUCTURAL_DEFECT = "early_release"  # the structural regime's one injector (conf/regime/structural.yaml)
 CLASS_REGIMES = (STRUCTURAL_DEFECT, "action_noise")
-MECHANISM = ("release_signature_share", "carry_gripper_command")
+MECHANISM = ("release_signature_share", "carry_gripper_command", "release_region_command")
+RELEASE_THRESHOLD = SimConfig().contact_closure  # the closure under which the fingers let go
 EXPERIMENT = "policy_class"
 MIN_SAG = 0.05  # a carry command that "sags": down by more than a twentieth of its [0, 1] range
 # a share that "rises": up by more than the claims' clear effect (MIN_EFFECT points), CI and all
@@ -101,8 +103,10 @@ def mechanism_table(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
                 "contamination": float(level),
                 "n_seeds": len(part),
             }
-            for name, scale in (("release_signature_share", 100.0), ("carry_gripper_command", 1.0)):
-                values = scale * pd.to_numeric(part[name], errors="coerce").dropna().to_numpy()
+            for name in MECHANISM:
+                scale = 100.0 if name == "release_signature_share" else 1.0
+                saved = part[name] if name in part else pd.Series(dtype=float)  # older jobs lack a key
+                values = scale * pd.to_numeric(saved, errors="coerce").dropna().to_numpy()
                 mean, lo, hi = mean_ci(values, n_boot, seed) if len(values) else (np.nan,) * 3
                 row |= {name: mean, f"{name}_low": lo, f"{name}_high": hi}
             rows.append(row)
@@ -220,6 +224,36 @@ def signature_per_demo(mechanism: pd.DataFrame) -> list[str]:
         out.append(
             f"**{policy_classes()[policy]}**: signature share per early-release share {listed}; {shape}."
         )
+    return out
+
+
+def release_region_reading(mechanism: pd.DataFrame) -> list[str]:
+    """Per class, read after the sweep (not part of `averaging_verdict`'s rule): the mean gripper
+    command in the early-release band at each rate, and whether it stays above the release threshold.
+
+    Averaging predicts a command there that falls with the releasing demos' share and releases once it
+    crosses the threshold; a sampler keeps a closed command in the rollouts that do not release."""
+    rows = mechanism[mechanism["regime"] == STRUCTURAL_DEFECT].dropna(subset=["release_region_command"])
+    out = []
+    for policy, part in rows.groupby("policy_class", sort=False):
+        listed = ", ".join(
+            f"{m:.2f} [{lo:.2f}, {hi:.2f}] at {c:.0%}"
+            for c, m, lo, hi in part[
+                [
+                    "contamination",
+                    "release_region_command",
+                    "release_region_command_low",
+                    "release_region_command_high",
+                ]
+            ].itertuples(index=False)
+        )
+        below = part.loc[part["release_region_command_high"] < RELEASE_THRESHOLD, "contamination"]
+        where = (
+            f"below the release threshold ({RELEASE_THRESHOLD:g}), CI and all, from {below.min():.0%}"
+            if len(below)
+            else f"not below the release threshold ({RELEASE_THRESHOLD:g}) at any rate"
+        )
+        out.append(f"**{policy_classes()[policy]}**: command in the early-release band {listed}; {where}.")
     return out
 
 
