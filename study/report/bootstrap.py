@@ -99,6 +99,16 @@ def mean_ci(values: np.ndarray, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> 
     return float(values.mean()), *ci(values[idx].mean(axis=1))
 
 
+def paired_change(
+    wide: pd.DataFrame, level: float, n_boot: int = N_BOOT, seed: int = BOOT_SEED
+) -> tuple[float, float, float]:
+    """Mean and CI over seeds of column `level` minus the same seed's column 0 (the clean anchor) of a
+    (seed x contamination) table; NaN where either column is missing."""
+    if level not in wide or 0.0 not in wide:
+        return np.nan, np.nan, np.nan
+    return mean_ci((wide[level] - wide[0.0]).dropna().to_numpy(), n_boot, seed)
+
+
 def gap_recovered(m: Means, regime: str, metric: str) -> np.ndarray:
     """(metric − none) / (oracle − none) in success; NaN where there is no positive gap to recover."""
     none, oracle = m("success", regime, "none"), m("success", regime, "oracle")

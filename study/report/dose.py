@@ -14,7 +14,7 @@ from study.data.defects import INJECTORS
 from study.metrics import NO_CURATION, ORACLE
 from study.pipeline.config import experiment_grid
 from study.pipeline.variant import variant_keys
-from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
+from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci, paired_change
 from study.report.claims import MIN_SEEDS
 
 # Each injector alone, then the subtle mix. The structural regime is early_release alone, so the
@@ -125,8 +125,7 @@ def _curve_rows(regime: str, metric: str, wide: pd.DataFrame, n_boot: int, seed:
         row = {"regime": regime, "metric": metric, "contamination": float(level), "success": mean}
         row |= {"ci_low": lo, "ci_high": hi, "n_seeds": len(values)}
         if 0.0 in wide.columns:
-            paired = (wide[level] - wide[0.0]).dropna().to_numpy()
-            change, c_lo, c_hi = mean_ci(paired, n_boot, seed)
+            change, c_lo, c_hi = paired_change(wide, level, n_boot, seed)
             row |= {"change": change, "change_low": c_lo, "change_high": c_hi}
         rows.append(row)
     return rows

@@ -24,7 +24,7 @@ import pandas as pd
 from study.metrics import NO_CURATION
 from study.pipeline.config import default_choices, experiment_grid
 from study.pipeline.variant import variant_keys
-from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
+from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci, paired_change
 from study.report.claims import MIN_EFFECT
 from study.report.dose import ANCHOR, contamination_of, dose_table
 from study.sim.env import SimConfig
@@ -114,15 +114,13 @@ def mechanism_table(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_S
     return pd.DataFrame(rows, columns=["policy_class", "regime", "contamination", "n_seeds", *measures])
 
 
-def paired_change(
+def class_change(
     jobs: pd.DataFrame, policy: str, regime: str, column: str, level: float
 ) -> tuple[float, ...]:
     """Mean and 95% CI over seeds of `column` at `level` minus the same seed's clean anchor, for one class."""
     own = jobs[(jobs["policy_class"] == policy) & jobs["regime"].isin((regime, ANCHOR))]
     wide = own.pivot_table(index="seed", columns="contamination", values=column, aggfunc="mean")
-    if level not in wide or 0.0 not in wide:
-        return (np.nan, np.nan, np.nan)
-    return mean_ci((wide[level] - wide[0.0]).dropna().to_numpy(), N_BOOT, BOOT_SEED)
+    return paired_change(wide, level)
 
 
 def _beyond(change: tuple[float, ...], threshold: float) -> int:
@@ -145,9 +143,9 @@ def averaging_verdict(jobs: pd.DataFrame, level: float) -> list[str]:
     out = []
     for policy in classes:
         label = policy_classes()[policy]
-        command = paired_change(jobs, policy, STRUCTURAL_DEFECT, "carry_gripper_command", level)
-        share = paired_change(jobs, policy, STRUCTURAL_DEFECT, "release_signature_share", level)
-        harm = paired_change(jobs, policy, STRUCTURAL_DEFECT, success, level)
+        command = class_change(jobs, policy, STRUCTURAL_DEFECT, "carry_gripper_command", level)
+        share = class_change(jobs, policy, STRUCTURAL_DEFECT, "release_signature_share", level)
+        harm = class_change(jobs, policy, STRUCTURAL_DEFECT, success, level)
         if np.isnan(harm[0]):
             out.append(
                 f"**{label}**: no paired jobs at contamination {level:g} and 0: the verdict waits for them."
@@ -171,7 +169,7 @@ def averaging_verdict(jobs: pd.DataFrame, level: float) -> list[str]:
             )
             + "."
         )
-    drops = {c: paired_change(jobs, c, STRUCTURAL_DEFECT, success, level) for c in classes}
+    drops = {c: class_change(jobs, c, STRUCTURAL_DEFECT, success, level) for c in classes}
     bc, gen = drops[classes[0]], drops[classes[1]]
     if np.isnan(bc[0]) or np.isnan(gen[0]):
         return out
