@@ -131,3 +131,13 @@ def test_time_features_tell_flow_times_apart() -> None:
 def test_bad_flow_values_are_rejected(key: str, values: dict) -> None:
     with pytest.raises(ValueError, match=f"policy.{key}"):
         PolicyConfig(**values)
+
+
+def test_the_flow_learner_trains_in_bf16_with_fp32_master_weights(demos: list[Demo]) -> None:
+    short = dataclasses.replace(FLOW_SMOKE, steps=60)
+    fp32 = train_policy(demos, dataclasses.replace(short, precision="fp32"), seed=0)
+    bf16 = train_policy(demos, dataclasses.replace(short, precision="bf16"), seed=0)
+    weight = bf16.policy.net[0].weight
+    assert weight.dtype == torch.float32 and not torch.equal(weight, fp32.policy.net[0].weight)
+    assert np.isfinite(bf16.losses).all()
+    assert abs(bf16.losses[-10:].mean() - fp32.losses[-10:].mean()) < 0.1 * fp32.losses[-10:].mean()
