@@ -137,7 +137,9 @@ for sentence in pc.averaging_verdict(jobs, 0.4):
 # whole carry, which a release in its last steps barely moves. Two measures tell the mechanisms
 # apart instead: the share of rollouts with the signature per share of early-release demos in the
 # pool (95% CI from the share's), and the command in the early-release band itself, where the
-# releasing and the clean demos disagree.
+# releasing and the clean demos disagree. A mean over rollouts cannot by itself tell one averaged
+# command from a mix of sampled open and closed ones, so the band command is read beside the
+# signature's shape, not alone.
 
 # %%
 for sentence in pc.signature_per_demo(mechanism) + pc.release_region_reading(mechanism):
