@@ -81,6 +81,24 @@ for regime in report.REGIMES:
     )
 
 # %% [markdown]
+# ## Do the defects harm the policy on each testbed?
+# The oracle gap, oracle minus no curation in success, paired by seed with its 95% bootstrap CI: the
+# harm the regime's defects do that removing them undoes ({numref}`tab-fetch-gap`). On NumPy the
+# structural harm hinges on the gripper model; on Fetch, grasp, slip and drop come from contact.
+
+# %%
+gaps = tb.oracle_gap(jobs)
+display(
+    report.table(
+        gaps.set_index(["regime", "testbed"]).round(1),
+        "tab-fetch-gap",
+        "Oracle minus no-curation success (points) per regime and testbed, 95% CI over seeds",
+    )
+)
+for sentence in tb.gap_sentences(gaps):
+    display(Markdown(f"- {sentence}"))
+
+# %% [markdown]
 # ## Which findings carry over
 # The claims map's columns for the two testbeds, each judged on its own paper-grid jobs and seeds
 # ({numref}`tab-fetch-claims`); a testbed without a column has no complete grid in this sweep.

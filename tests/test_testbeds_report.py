@@ -85,3 +85,16 @@ def test_the_note_says_what_to_run_without_fetch_jobs() -> None:
     only_check = only_check[(only_check["testbed"] != "fetch") | (only_check["regime"] == "clean")]
     assert tb.testbed_note(only_check).startswith("**No Fetch paper-grid jobs** (10 of its clean-pool check)")
     assert "fetch 180" in tb.testbed_note(jobs())
+
+
+def test_the_oracle_gap_is_paired_by_seed_per_testbed_and_says_where_the_defects_harm() -> None:
+    rows = jobs()
+    oracle = rows["metric"] == "oracle"
+    harmed = oracle & (rows["testbed"] == "numpy") & (rows["regime"] == "structural")
+    rows.loc[harmed, "success"] = 90.0 + rows.loc[harmed, "seed"]  # none stays at 60: a gap of 30..39
+    gaps = tb.oracle_gap(rows, n_boot=300).set_index(["testbed", "regime"])
+    assert gaps.loc[("numpy", "structural"), "gap"] == 34.5
+    assert gaps.loc[("fetch", "structural"), "gap"] == 0.0 and gaps["seeds"].eq(10).all()
+    structural = next(s for s in tb.gap_sentences(gaps.reset_index()) if s.startswith("**structural**"))
+    assert "numpy +34.5 points" in structural and "a clear harm" in structural
+    assert "fetch +0.0 points [+0.0, +0.0], no harm over 5 points" in structural

@@ -16,8 +16,11 @@ from functools import cache
 import numpy as np
 import pandas as pd
 
+from study.metrics import NO_CURATION, ORACLE
 from study.pipeline.config import composed, default_choices, job_variant
 from study.pipeline.variant import variant_name
+from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
+from study.report.claims import MIN_EFFECT
 from study.report.results import paper_grid, reported_conditions, reported_detectors
 from study.report.tables import fmt_mean_sd, summary
 from study.validate.summary import MEAN_RANGE, SD_BAR, meets_bar
@@ -112,6 +115,52 @@ def instrument_check(jobs: pd.DataFrame) -> pd.DataFrame:
             }
         )
     return pd.DataFrame(rows, columns=["testbed", "success", "sd_seeds", "sd_binomial", "seeds", "verdict"])
+
+
+def oracle_gap(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
+    """Per (testbed, regime): oracle minus no-curation success in points, paired by seed, with its 95%
+    bootstrap CI: the harm a regime's defects do that removing them undoes."""
+    grid = paper_grid(jobs)
+    large = "success_large" in grid and grid["success_large"].notna().any()
+    column = "success_large" if large else "success"
+    rows = []
+    for (testbed, regime), part in grid.groupby(["testbed", "regime"], sort=False):
+        wide = part.pivot_table(index="seed", columns="metric", values=column, aggfunc="mean")
+        if ORACLE not in wide or NO_CURATION not in wide:
+            continue
+        gap = (wide[ORACLE] - wide[NO_CURATION]).dropna().to_numpy()
+        mean, low, high = mean_ci(gap, n_boot, seed)
+        rows.append(
+            {
+                "testbed": testbed,
+                "regime": regime,
+                "gap": mean,
+                "ci_low": low,
+                "ci_high": high,
+                "seeds": len(gap),
+            }
+        )
+    return pd.DataFrame(rows, columns=["testbed", "regime", "gap", "ci_low", "ci_high", "seeds"])
+
+
+def gap_sentences(gaps: pd.DataFrame) -> list[str]:
+    """Per regime, whether each testbed's defects harm the policy: a clear gap (the CI above
+    MIN_EFFECT points), none (the CI below it), or not resolved."""
+    out = []
+    for regime, part in gaps.groupby("regime", sort=False):
+        said = []
+        for row in part.itertuples(index=False):
+            if row.ci_low > MIN_EFFECT:
+                verdict = "a clear harm"
+            elif row.ci_high < MIN_EFFECT:
+                verdict = f"no harm over {MIN_EFFECT:g} points"
+            else:
+                verdict = "a harm not resolved from the threshold"
+            said.append(
+                f"{row.testbed} {row.gap:+.1f} points [{row.ci_low:+.1f}, {row.ci_high:+.1f}], {verdict}"
+            )
+        out.append(f"**{regime}**, oracle minus no curation: " + "; ".join(said) + ".")
+    return out
 
 
 def testbed_note(jobs: pd.DataFrame) -> str:
