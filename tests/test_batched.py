@@ -13,6 +13,7 @@ from study.data.defects import DefectParams, make_dataset
 from study.data.demos import Dataset
 from study.learn.batched import StackedNet, train_policies, train_policy
 from study.learn.policy import PolicyConfig
+from study.learn.precision import resolve_precision
 from study.sim.env import SimConfig
 
 from .conftest import SUBTLE
@@ -55,20 +56,23 @@ def _same(a, b) -> bool:
 def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str, learner: dict) -> None:
     config = PolicyConfig(precision=precision, **CONFIG, **learner)
     sets, seeds = _sets(pool), [3, 1, 4]
-    if precision == "fp32":  # the slower path: two are enough
+    # The path this CPU does not run natively (bf16 without AMX, where it is converted and ~10x
+    # slower; fp32 with AMX): two policies are enough there.
+    slow = precision != resolve_precision("auto")
+    if slow:
         sets, seeds = sets[:2], seeds[:2]
     stacked = train_policies(sets, config, seeds)
     alone = [train_policy(demos, config, seed) for demos, seed in zip(sets, seeds, strict=True)]
     assert all(_same(s, a) for s, a in zip(stacked, alone, strict=True))
     assert stacked[0].group_size == len(sets) and alone[0].group_size == 1
     assert not torch.equal(stacked[0].policy.net[0].weight, stacked[1].policy.net[0].weight)
-    if precision == "bf16":  # stack-mates and their order do not matter either
+    if not slow:  # stack-mates and their order do not matter either
         assert _same(train_policies([sets[2], sets[0]], config, [seeds[2], seeds[0]])[1], stacked[0])
 
 
 @pytest.mark.parametrize("option", list(OPTIONS))
 def test_every_learner_option_trains_in_the_stack_as_alone(pool: Dataset, option: str) -> None:
-    config = PolicyConfig(precision="bf16", **CONFIG, **OPTIONS[option])
+    config = PolicyConfig(precision="auto", **CONFIG, **OPTIONS[option])  # this CPU's native path
     sets, seeds = _sets(pool)[:2], [3, 1]
     stacked = train_policies(sets, config, seeds)
     alone = [train_policy(demos, config, seed) for demos, seed in zip(sets, seeds, strict=True)]
@@ -80,7 +84,7 @@ def test_every_learner_option_trains_in_the_stack_as_alone(pool: Dataset, option
 
 
 def test_a_policy_with_fewer_samples_than_a_batch_trains_in_its_own_stack(pool: Dataset) -> None:
-    config = PolicyConfig(batch_size=1500, precision="bf16", steps=20, warmup_steps=3)
+    config = PolicyConfig(batch_size=1500, precision="auto", steps=20, warmup_steps=3)
     small, big = pool.by_id(pool.ids[:10]), pool.by_id(pool.ids[:30])  # < and > 1500 samples
     assert sum(d.length for d in small) < 1500 < sum(d.length for d in big)
     stacked = train_policies([small, big], config, [0, 0])
@@ -89,7 +93,7 @@ def test_a_policy_with_fewer_samples_than_a_batch_trains_in_its_own_stack(pool: 
 
 
 def test_a_diverging_policy_fails_alone_and_its_stack_mates_finish(pool: Dataset) -> None:
-    config = PolicyConfig(precision="bf16", **CONFIG)
+    config = PolicyConfig(precision="auto", **CONFIG)
     good = pool.by_id(pool.ids[:20])
     broken = pool.by_id(pool.ids[20:40])
     observations = broken[0].observations.copy()
