@@ -16,6 +16,7 @@ from study.pipeline.config import experiment_grid
 from study.pipeline.variant import variant_keys
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci, paired_change
 from study.report.claims import MIN_SEEDS
+from study.report.results import success_column
 
 # Each injector alone, then the subtle mix. The structural regime is early_release alone, so the
 # dose sweep does not run it twice: its curve is early_release's (the pools are the same).
@@ -71,14 +72,6 @@ def dose_results(results: pd.DataFrame) -> pd.DataFrame:
     )
     wanted |= (regime == ANCHOR) & metric.isin(DOSE_CONDITIONS)
     return results[pure & wanted & _full(results)].reset_index(drop=True)
-
-
-def success_column(results: pd.DataFrame) -> str:
-    """The large evaluation set's success in percent where the sweep has it, else the protocol's 50."""
-    for column in ("success_large", "success"):
-        if column in results and results[column].notna().any():
-            return column
-    return "success"
 
 
 def contamination_of(results: pd.DataFrame) -> pd.Series:

@@ -27,6 +27,7 @@ from study.pipeline.variant import variant_keys
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci, paired_change
 from study.report.claims import MIN_EFFECT
 from study.report.dose import ANCHOR, contamination_of, dose_table
+from study.report.results import success_column
 from study.sim.env import SimConfig
 
 GENERATIVE = "diffusion"  # conf/policy/diffusion.yaml
@@ -139,7 +140,7 @@ def averaging_verdict(jobs: pd.DataFrame, level: float) -> list[str]:
     classes = [c for c in policy_classes() if c in set(jobs["policy_class"])]
     if len(classes) < 2:
         return ["Only one policy class has jobs in this sweep: run `make policy-class`."]
-    success = "success_large" if "success_large" in jobs else "success"
+    success = success_column(jobs)
     out = []
     for policy in classes:
         label = policy_classes()[policy]
@@ -183,6 +184,12 @@ def averaging_verdict(jobs: pd.DataFrame, level: float) -> list[str]:
     return [*out, f"The generative policy {tail}."]
 
 
+def _estimates(mechanism: pd.DataFrame, measure: str) -> list[tuple[float, float, float, float]]:
+    """(contamination, mean, CI low, CI high) of one `mechanism_table` measure, row by row."""
+    columns = ["contamination", measure, f"{measure}_low", f"{measure}_high"]
+    return [tuple(map(float, row)) for row in mechanism[columns].itertuples(index=False)]
+
+
 def signature_per_demo(mechanism: pd.DataFrame) -> list[str]:
     """Per class, read after the sweep (not part of `averaging_verdict`'s fixed rule): the share of
     rollouts with the release signature per share of early-release demos in the pool, at each rate.
@@ -195,15 +202,8 @@ def signature_per_demo(mechanism: pd.DataFrame) -> list[str]:
     out = []
     for policy, part in rows.groupby("policy_class", sort=False):
         ratios = {
-            float(c): (r / (100 * c), lo / (100 * c), hi / (100 * c))
-            for c, r, lo, hi in part[
-                [
-                    "contamination",
-                    "release_signature_share",
-                    "release_signature_share_low",
-                    "release_signature_share_high",
-                ]
-            ].itertuples(index=False)
+            c: (r / (100 * c), lo / (100 * c), hi / (100 * c))
+            for c, r, lo, hi in _estimates(part, "release_signature_share")
         }
         listed = ", ".join(f"{r:.2f} [{lo:.2f}, {hi:.2f}] at {c:.0%}" for c, (r, lo, hi) in ratios.items())
         above = [c for c, (_, lo, _) in ratios.items() if lo > 1]
@@ -236,14 +236,7 @@ def release_region_reading(mechanism: pd.DataFrame) -> list[str]:
     for policy, part in rows.groupby("policy_class", sort=False):
         listed = ", ".join(
             f"{m:.2f} [{lo:.2f}, {hi:.2f}] at {c:.0%}"
-            for c, m, lo, hi in part[
-                [
-                    "contamination",
-                    "release_region_command",
-                    "release_region_command_low",
-                    "release_region_command_high",
-                ]
-            ].itertuples(index=False)
+            for c, m, lo, hi in _estimates(part, "release_region_command")
         )
         below = part.loc[part["release_region_command_high"] < RELEASE_THRESHOLD, "contamination"]
         where = (

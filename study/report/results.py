@@ -75,6 +75,14 @@ def paper_grid(results: pd.DataFrame) -> pd.DataFrame:
     return results[results["regime"].isin(REGIMES) & full].reset_index(drop=True)
 
 
+def success_column(results: pd.DataFrame) -> str:
+    """The large evaluation set's success in percent where the sweep has it, else the protocol's 50."""
+    for column in ("success_large", "success"):
+        if column in results and results[column].notna().any():
+            return column
+    return "success"
+
+
 def with_success(results: pd.DataFrame) -> pd.DataFrame:
     """The table with `success` in percent, for tables that did not come through `load_results`."""
     if "success" in results or "success_rate" not in results:

@@ -21,7 +21,7 @@ from study.pipeline.config import composed, default_choices, job_variant
 from study.pipeline.variant import variant_name
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
 from study.report.claims import MIN_EFFECT
-from study.report.results import paper_grid, reported_conditions, reported_detectors
+from study.report.results import paper_grid, reported_conditions, reported_detectors, success_column
 from study.report.tables import fmt_mean_sd, summary
 from study.validate.summary import MEAN_RANGE, SD_BAR, meets_bar
 
@@ -81,11 +81,7 @@ def instrument_check(jobs: pd.DataFrame) -> pd.DataFrame:
     low, high = MEAN_RANGE
     for testbed, part in jobs.groupby("testbed", sort=False):
         clean = part[(part["regime"] == CLEAN[0]) & (part["metric"] == CLEAN[1])]
-        column = (
-            "success_large"
-            if "success_large" in clean and clean["success_large"].notna().any()
-            else "success"
-        )
+        column = success_column(clean)
         values = clean[column].dropna()
         if values.empty:
             continue
@@ -121,8 +117,7 @@ def oracle_gap(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) 
     """Per (testbed, regime): oracle minus no-curation success in points, paired by seed, with its 95%
     bootstrap CI: the harm a regime's defects do that removing them undoes."""
     grid = paper_grid(jobs)
-    large = "success_large" in grid and grid["success_large"].notna().any()
-    column = "success_large" if large else "success"
+    column = success_column(grid)
     rows = []
     for (testbed, regime), part in grid.groupby(["testbed", "regime"], sort=False):
         wide = part.pivot_table(index="seed", columns="metric", values=column, aggfunc="mean")
