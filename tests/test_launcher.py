@@ -10,10 +10,11 @@ import pandas as pd
 import pytest
 import torch
 import yaml
+from omegaconf import OmegaConf
 
 from hydra_plugins.study_batched_launcher.launcher import balanced_groups
 
-from .conftest import cli
+from .conftest import CONF, cli
 from .test_run import ONE_FAILING_JOB, job_dir
 
 TIMINGS = {"score_seconds", "train_seconds", "eval_seconds", "record_seconds", "total_seconds"}
@@ -148,3 +149,52 @@ def test_a_sweep_config_that_does_not_compose_fails_before_any_job(tmp_path: Pat
     done = cli("study.run", *ARGS, "hydra/launcher=batched", "sim.horizn=5", f"paths.outputs={tmp_path}")
     assert done.returncode != 0 and "horizn" in done.stderr
     assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("experiment", sorted(p.stem for p in (CONF / "experiment").glob("*.yaml")))
+def test_each_defaults_tree_is_composed_once_and_every_job_gets_the_config_hydra_composes(
+    experiment: str,
+) -> None:
+    """Jobs that differ only in plain values (a seed, a rate) are their tree's config with their
+    values applied: the same config, override record and flags as Hydra's own composition."""
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.core.utils import setup_globals
+    from hydra.types import HydraContext, RunMode
+
+    from hydra_plugins.study_batched_launcher.compose import SweepComposer
+    from study.pipeline.config import hydra_session, register
+
+    register()
+    setup_globals()
+    with hydra_session():
+        loader = GlobalHydra.instance().config_loader()
+        cli_overrides = [f"+experiment={experiment}", "paths.outputs=/tmp/never-written"]
+        base = loader.load_configuration("config", overrides=cli_overrides, run_mode=RunMode.MULTIRUN)
+        params = base.hydra.sweeper.params
+        swept = OverridesParser.create(config_loader=loader).parse_overrides(
+            [f"{key}={value}" for key, value in params.items()]
+        )
+        # Two values of each swept key: every key at its first, each in turn at its second, all at it.
+        firsts, seconds = [], []
+        for o in swept:
+            values = list(o.sweep_string_iterator())[:2] if o.is_sweep_override() else [o.get_value_string()]
+            lines = [f"{o.get_key_element()}={v}" for v in values]
+            firsts.append(lines[0])
+            seconds.append(lines[-1])
+        varied = [firsts[:i] + [seconds[i]] + firsts[i + 1 :] for i in range(len(swept))]
+        jobs = [cli_overrides + job for job in (firsts, *varied, seconds)]
+        context = HydraContext(config_loader=loader, callbacks=None)  # type: ignore[arg-type]
+        composer = SweepComposer(context, base)
+        derived = 0
+        for overrides in jobs:
+            trees = len(composer.composed)
+            ours = composer.compose(overrides)
+            if len(composer.composed) > trees:
+                continue  # a tree composed anew: Hydra's composition itself
+            derived += 1
+            hydras = loader.load_sweep_config(base, overrides)
+            assert OmegaConf.to_yaml(ours) == OmegaConf.to_yaml(hydras), overrides
+            assert OmegaConf.is_struct(ours) and not OmegaConf.is_readonly(ours.hydra), overrides
+    plain = [o for o in swept if o.is_sweep_override() and not loader.repository.group_exists(o.key_or_group)]
+    assert derived >= len(plain)  # each swept plain key gave at least one job composed the cheap way

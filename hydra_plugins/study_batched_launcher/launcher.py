@@ -33,6 +33,8 @@ from hydra.plugins.launcher import Launcher
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, OmegaConf, open_dict
 
+from hydra_plugins.study_batched_launcher.compose import SweepComposer
+
 log = logging.getLogger(__name__)
 
 
@@ -213,12 +215,14 @@ class BatchedLauncher(Launcher):
 def compose_jobs(
     jobs: list[tuple[int, list[str]]], context: HydraContext, base: DictConfig, state: dict[Any, Any]
 ) -> list[DictConfig]:
-    """The sweep configs of (index, overrides) pairs, as hydra-joblib-launcher composes them."""
+    """The sweep configs of (index, overrides) pairs, as hydra-joblib-launcher composes them (each
+    defaults tree composed once: `compose.SweepComposer`)."""
     setup_globals()
     Singleton.set_state(state)
+    composer = SweepComposer(context, base)
     configs = []
     for idx, overrides in jobs:
-        cfg = context.config_loader.load_sweep_config(base, overrides)
+        cfg = composer.compose(overrides)
         with open_dict(cfg):
             cfg.hydra.job.id = f"{cfg.hydra.job.name}_{idx}"
             cfg.hydra.job.num = idx

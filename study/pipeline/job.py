@@ -299,9 +299,24 @@ def train_jobs(
     learner = training[0].spec.policy
     if any(job.spec.policy != learner for job in training):
         raise ValueError("jobs trained together must share one policy config")
-    demos = [job.curated.dataset.by_id(job.curated.train_ids) for job in training]
-    outcomes = iter(train_policies(demos, learner, [job.spec.seed for job in training], on_progress))
+    # Jobs whose curation kept the same demos of the same pool in the same order, with the same seed,
+    # train the same policy (a detector that keeps exactly the oracle's set): it is trained once, and
+    # each of them gets what it would get alone, since a policy's numbers do not depend on its stack.
+    keys = [_training_key(job) for job in training]
+    distinct = {key: job for key, job in zip(keys, training, strict=True)}
+    demos = [job.curated.dataset.by_id(job.curated.train_ids) for job in distinct.values()]
+    seeds = [job.spec.seed for job in distinct.values()]
+    trained = dict(zip(distinct, train_policies(demos, learner, seeds, on_progress), strict=True))
+    if on_progress is not None and len(distinct) < len(training):
+        on_progress((len(training) - len(distinct)) * learner.steps)  # the shared ones are done too
+    outcomes = iter(trained[key] for key in keys)
     return [next(outcomes) if job.trains else None for job in jobs]
+
+
+def _training_key(job: PreparedJob) -> tuple[int, tuple[str, ...], int]:
+    """What a job's policy depends on besides the shared learner: its pool (the one object a process
+    holds per pool), the demos it trains on in their order, and its seed."""
+    return id(job.curated.dataset), tuple(job.curated.train_ids), job.spec.seed
 
 
 def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
