@@ -189,10 +189,15 @@ class BatchedLauncher(Launcher):
         jobs = [(initial_job_idx + i, list(overrides)) for i, overrides in enumerate(job_overrides)]
         workers = min(self.n_jobs, len(jobs))
         with _workers(workers) as run:
-            # Composing costs ~0.1 s a job: the workers do it in parallel, and the parent groups.
+            # The workers compose in parallel, each a contiguous share: a sweep's seeds (its innermost
+            # key) then share one worker, which composes their defaults tree once. The parent groups.
+            share = -(-len(jobs) // workers)
             parts = run(
                 compose_jobs,
-                [(jobs[w::workers], self.hydra_context, self.config, state) for w in range(workers)],
+                [
+                    (jobs[w * share : (w + 1) * share], self.hydra_context, self.config, state)
+                    for w in range(workers)
+                ],
             )
             configs = sorted((c for part in parts for c in part), key=lambda c: c.hydra.job.num)
             groups = job_groups(configs, self.group_size, self.n_jobs)
