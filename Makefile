@@ -33,7 +33,7 @@ setup: .venv/.installed  ## create .venv with the pinned dependencies and the sy
 
 TEST_WORKERS ?= 2
 test: setup  ## run the test suite (what CI runs) on $(TEST_WORKERS) workers, each module on one
-	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadscope --no-loadscope-reorder
 
 lint: setup  ## ruff check and ruff format --check
 	.venv/bin/ruff check .

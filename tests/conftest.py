@@ -87,6 +87,32 @@ def run_main(main: Callable[[], Any], *args: str, capture: pytest.CaptureFixture
     return Ran(code, out.out, out.err + (message + "\n" if message else ""))
 
 
+# The slowest modules, slowest first, from a full run's `--junitxml` times (2026-12-18, AMD EPYC, two
+# workers): `make test` runs `--dist loadscope --no-loadscope-reorder`, which hands each worker the
+# next module in collection order, so these start first and the run does not end on one worker
+# alone in a long module (longest-first scheduling). A module not named here runs after them.
+SLOWEST_MODULES = (
+    "test_notebooks",  # ~420 s: the smoke sweeps, the fit and the book (its module-scoped fixtures)
+    "test_run",
+    "test_batched",
+    "test_bad_inputs",
+    "test_layout",
+    "test_audit",
+    "test_launcher",
+    "test_own_metric",
+    "test_readings",
+    "test_policy",
+    "test_fetch",
+    "test_metrics",
+)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The modules of `SLOWEST_MODULES` first, in its order; each module's tests in their own order."""
+    rank = {name: i for i, name in enumerate(SLOWEST_MODULES)}
+    items.sort(key=lambda item: rank.get(item.path.stem, len(rank)))
+
+
 # What each top config needs in Hydra's ConfigStore (its schema, group options) and OmegaConf's resolvers.
 REGISTER = {"config": register_study, "audit": register_audit}
 

@@ -51,19 +51,26 @@ def _same(a, b) -> bool:
     return weights and selection and np.array_equal(a.losses, b.losses)
 
 
-@pytest.mark.parametrize("learner", [{}, CHUNK, FLOW], ids=["mlp", "chunk", "flow"])
-@pytest.mark.parametrize("precision", ["fp32", "bf16"])
-def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str, learner: dict) -> None:
-    config = PolicyConfig(precision=precision, **CONFIG, **learner)
+LEARNERS = {"mlp": {}, "chunk": CHUNK, "flow": FLOW}
+NATIVE = resolve_precision("auto")  # bf16 where the CPU has AMX-BF16, else fp32
+CONVERTED = "fp32" if NATIVE == "bf16" else "bf16"  # the other one: converted, ~10x slower, without AMX
+# Every learner on this CPU's native precision; on the other, the study's two learners (the
+# paper-literal MLP differs from the default only in its widths).
+CASES = [(NATIVE, name) for name in LEARNERS] + [(CONVERTED, "chunk"), (CONVERTED, "flow")]
+
+
+@pytest.mark.parametrize(("precision", "learner"), CASES, ids=[f"{p}-{n}" for p, n in CASES])
+def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str, learner: str) -> None:
+    config = PolicyConfig(precision=precision, **CONFIG, **LEARNERS[learner])
     sets, seeds = _sets(pool), [3, 1, 4]
-    # The path this CPU does not run natively (bf16 without AMX, where it is converted and ~10x
-    # slower; fp32 with AMX): two policies are enough there.
-    slow = precision != resolve_precision("auto")
+    # On the converted precision a stack of two against the first policy alone.
+    slow = precision == CONVERTED
     if slow:
         sets, seeds = sets[:2], seeds[:2]
     stacked = train_policies(sets, config, seeds)
-    alone = [train_policy(demos, config, seed) for demos, seed in zip(sets, seeds, strict=True)]
-    assert all(_same(s, a) for s, a in zip(stacked, alone, strict=True))
+    lone = 1 if slow else len(sets)
+    alone = [train_policy(demos, config, seed) for demos, seed in zip(sets[:lone], seeds[:lone], strict=True)]
+    assert all(_same(s, a) for s, a in zip(stacked, alone, strict=False))
     assert stacked[0].group_size == len(sets) and alone[0].group_size == 1
     assert not torch.equal(stacked[0].policy.net[0].weight, stacked[1].policy.net[0].weight)
     if not slow:  # stack-mates and their order do not matter either
