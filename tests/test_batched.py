@@ -61,10 +61,13 @@ CASES = [(NATIVE, name) for name in LEARNERS] + [(CONVERTED, "chunk"), (CONVERTE
 
 @pytest.mark.parametrize(("precision", "learner"), CASES, ids=[f"{p}-{n}" for p, n in CASES])
 def test_a_stacked_policy_is_the_lone_policy(pool: Dataset, precision: str, learner: str) -> None:
-    config = PolicyConfig(precision=precision, **CONFIG, **LEARNERS[learner])
-    sets, seeds = _sets(pool), [3, 1, 4]
-    # On the converted precision a stack of two against the first policy alone.
     slow = precision == CONVERTED
+    # On the converted precision (no study job trains in it on this CPU) a stack of two against the
+    # first policy alone, on 128-row batches: the production shapes are the native precision's.
+    config = PolicyConfig(
+        precision=precision, **CONFIG, **LEARNERS[learner], **({"batch_size": 128} if slow else {})
+    )
+    sets, seeds = _sets(pool), [3, 1, 4]
     if slow:
         sets, seeds = sets[:2], seeds[:2]
     stacked = train_policies(sets, config, seeds)
