@@ -34,23 +34,19 @@ class SweepComposer:
 
     def compose(self, overrides: Sequence[str]) -> DictConfig:
         parsed = self.parser.parse_overrides([*self.hydra_overrides, *overrides])
-        key = self._tree_key(parsed)
-        template = self.composed.get(key)
-        if template is not None and not self._selects_a_config(template, parsed):
-            return self._with_values(template, parsed)
+        plain = [self._is_plain_value(o) for o in parsed]
+        key = tuple(
+            o.key_or_group if p else ("as is", o.input_line) for o, p in zip(parsed, plain, strict=True)
+        )
+        values = [o for o, p in zip(parsed, plain, strict=True) if p]
+        template = self.composed.get(key)  # equal keys (plain values left out): one defaults tree
+        # A key taken for a plain value may be a group only a user's `hydra.searchpath` holds: the
+        # composed tree records every group it chose from.
+        if template is not None and not any(o.key_or_group in template.hydra.runtime.choices for o in values):
+            return self._with_values(template, parsed, values)
         cfg = self.loader.load_sweep_config(self.base, list(overrides))
         self.composed.setdefault(key, copy.deepcopy(cfg))  # a copy: the caller sets the job's id on its own
         return cfg
-
-    def _selects_a_config(self, template: DictConfig, parsed: list[Override]) -> bool:
-        """Whether a key taken for a plain value is a config group after all (one that only a user's
-        `hydra.searchpath` holds): the composed tree records every group it chose from."""
-        choices = template.hydra.runtime.choices
-        return any(o.key_or_group in choices for o in parsed if self._is_plain_value(o))
-
-    def _tree_key(self, parsed: list[Override]) -> Hashable:
-        """The overrides with the values of plain keys left out: equal keys, one defaults tree."""
-        return tuple(o.key_or_group if self._is_plain_value(o) else ("as is", o.input_line) for o in parsed)
 
     def _is_plain_value(self, override: Override) -> bool:
         """`key=value` of a scalar at a key that names no config group (nor Hydra's own)."""
@@ -63,9 +59,11 @@ class SweepComposer:
             and not self.loader.repository.group_exists(override.key_or_group)
         )
 
-    def _with_values(self, template: DictConfig, parsed: list[Override]) -> DictConfig:
+    def _with_values(
+        self, template: DictConfig, parsed: list[Override], values: list[Override]
+    ) -> DictConfig:
         cfg = copy.deepcopy(template)
-        ConfigLoaderImpl._apply_overrides_to_config([o for o in parsed if self._is_plain_value(o)], cfg)
+        ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
         task = [o for o in parsed if not o.is_hydra_override()]
         dirname = cfg.hydra.job.config.override_dirname
         with open_dict(cfg.hydra):
