@@ -82,15 +82,19 @@ def checked_scores(metric: Metric, views: Sequence[DemoView], demo_ids: Sequence
     """Score `views` and insist on one finite float per demo."""
     if len(views) == 0:
         raise MetricError(f"metric {metric.name!r} was given an empty dataset: nothing to score")
-    scores = np.asarray(metric.score(views), dtype=np.float64)
-    if scores.shape != (len(views),):
-        raise MetricError(
-            f"metric {metric.name!r} returned scores of shape {scores.shape}, expected ({len(views)},)"
-        )
+    return checked(metric.name, metric.score(views), demo_ids)
+
+
+def checked(name: str, scores: object, demo_ids: Sequence[str]) -> np.ndarray:
+    """`scores` as float64, if they are one finite float per demo of `demo_ids`; else the error."""
+    scores = np.asarray(scores, dtype=np.float64)
+    if scores.shape != (len(demo_ids),):
+        shape, expected = scores.shape, (len(demo_ids),)
+        raise MetricError(f"metric {name!r} returned scores of shape {shape}, expected {expected}")
     bad = np.flatnonzero(~np.isfinite(scores))
     if len(bad):
         raise MetricError(
-            f"metric {metric.name!r} returned {scores[bad[0]]} for demo {demo_ids[bad[0]]!r} "
+            f"metric {name!r} returned {scores[bad[0]]} for demo {demo_ids[bad[0]]!r} "
             f"({len(bad)} non-finite scores in all); fix the metric or its parameters"
         )
     return scores

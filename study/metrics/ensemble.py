@@ -100,6 +100,11 @@ class Ensemble:
         except TypeError as err:  # an option the member does not have
             raise ConfigError(f"metric.member_params.{name}: {err}") from err
 
+    @property
+    def member_metrics(self) -> tuple[Metric, ...]:
+        """The members, built with their options (in `members` order)."""
+        return tuple(self._built)
+
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         return self.combined([m.score(views) for m in self._built])
 

@@ -49,11 +49,12 @@ from study.learn.policy import PolicyConfig
 from study.learn.precision import resolve_precision
 from study.learn.train import TrainResult
 from study.metrics import NO_CURATION, ORACLE
-from study.metrics.base import EnvHandle, Metric, check_pool_size, checked_scores, with_env
+from study.metrics.base import EnvHandle, Metric, check_pool_size, with_env
 from study.metrics.detection import auroc, per_defect_auroc
 from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
 from study.pipeline.result import CorruptResult, JobResult
+from study.pipeline.scoring import Scored, scored
 from study.progress import progress
 from study.provenance import config_hash
 from study.recording import RerunConfig
@@ -168,13 +169,18 @@ def load_pool(spec: JobSpec) -> Dataset:
 
 def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:
     """Scores through the metric interface (views only); oracle and none apart."""
+    return scored_pool(spec, dataset).scores
+
+
+def scored_pool(spec: JobSpec, dataset: Dataset) -> Scored:
+    """The scores and what computing them took (a study metric's once per pool: `scoring`)."""
+    started = time.perf_counter()
     if spec.metric_name == ORACLE:
-        return oracle_scores(dataset.ids, dataset.labels)
+        return Scored(oracle_scores(dataset.ids, dataset.labels), time.perf_counter() - started)
     if spec.metric is None:
-        return np.zeros(len(dataset.ids))
+        return Scored(np.zeros(len(dataset.ids)), 0.0)
     # A metric that declares `needs_env` (Demo-SCORE) gets the simulator, never the labels.
-    metric = with_env(spec.metric, EnvHandle.for_job(spec.make_testbed(), spec.seed))
-    return checked_scores(metric, dataset.views(), dataset.ids)  # every metric is order-invariant
+    return scored(with_env(spec.metric, EnvHandle.for_job(spec.make_testbed(), spec.seed)), dataset)
 
 
 def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: float) -> pd.DataFrame:
@@ -226,10 +232,8 @@ class Curated:
 def detection_stage(spec: JobSpec) -> Curated:
     """Pool -> scores -> curation table (rank, kept, defect, trained); no policy involved."""
     dataset = load_pool(spec)
-    t0 = time.perf_counter()
-    scores = score_pool(spec, dataset)
-    score_seconds = time.perf_counter() - t0
-    return Curated(dataset, scores, curate(spec, dataset, scores, spec.keep_fraction), score_seconds)
+    pool = scored_pool(spec, dataset)
+    return Curated(dataset, pool.scores, curate(spec, dataset, pool.scores, spec.keep_fraction), pool.seconds)
 
 
 def _detection_fields(spec: JobSpec, curated: Curated) -> dict[str, Any]:
