@@ -88,7 +88,7 @@ def job_groups(configs: Sequence[DictConfig], size: int, workers: int) -> list[l
     groups = [[train[k] for k in g] for g in balanced_groups(keys, size, workers, [order[i] for i in train])]
     pools: dict[Hashable, list[int]] = {}
     for i in sorted(detect, key=lambda i: order[i]):
-        pools.setdefault(_key(configs[i], POOL_KEYS), []).append(i)
+        pools.setdefault(order[i][1] or object(), []).append(i)  # "": unresolvable, a group of its own
     return sorted([*groups, *pools.values()], key=lambda g: order[g[0]])
 
 
