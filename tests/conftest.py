@@ -3,11 +3,13 @@ compose a config (the study's `conf/` through Hydra's compose API, as the CLIs d
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import os
 import subprocess
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -64,9 +66,25 @@ def run_main(main: Callable[[], Any], *args: str, capture: pytest.CaptureFixture
     `python -m ... <args>` takes: a fresh Hydra, a `SystemExit` turned into the exit status and its
     message into stderr, as the interpreter does. For configs rejected before any work, where a
     fresh process would spend its time importing torch (several seconds a call), not checking."""
-    GlobalHydra.instance().clear()
-    handlers = logging.getLogger().handlers[:]  # Hydra configures logging on the captured streams
     capture.readouterr()
+    code, message = _hydra_main(main, args)
+    out = capture.readouterr()
+    return Ran(code, out.out, out.err + message)
+
+
+def run_captured(main: Callable[[], Any], *args: str) -> Ran:
+    """`run_main` for a fixture wider than one test (no `capsys` there): the output is caught by
+    redirecting `sys.stdout` and `sys.stderr`, where Hydra's logging and the progress bars write."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code, message = _hydra_main(main, args)
+    return Ran(code, out.getvalue(), err.getvalue() + message)
+
+
+def _hydra_main(main: Callable[[], Any], args: Sequence[str]) -> tuple[int, str]:
+    """(exit status, the message a `SystemExit` carries, with its newline) of `main` on `args`."""
+    GlobalHydra.instance().clear()
+    handlers = logging.getLogger().handlers[:]  # Hydra configures logging on the current streams
     code, message = 0, ""
     with (
         patch.object(sys, "argv", [main.__module__, *args]),
@@ -83,8 +101,7 @@ def run_main(main: Callable[[], Any], *args: str, capture: pytest.CaptureFixture
         finally:
             GlobalHydra.instance().clear()
             logging.getLogger().handlers[:] = handlers
-    out = capture.readouterr()
-    return Ran(code, out.out, out.err + (message + "\n" if message else ""))
+    return code, (message + "\n" if message else "")
 
 
 # The slowest modules, slowest first, from a full run's `--junitxml` times (2026-12-18, AMD EPYC, two

@@ -17,11 +17,13 @@ import pandas as pd
 import pytest
 
 from study.pipeline import layout
+from study.pipeline import run as pipeline_run
 from study.pipeline.aggregate import aggregate
 from study.pipeline.config import PROJECT_ROOT
 from study.report import book as paper
 from study.report import browser
 from study.report.landing import BOX_CLASS
+from tests.conftest import Ran, run_captured
 
 pytestmark = pytest.mark.slow
 NOTEBOOKS = PROJECT_ROOT / "notebooks"
@@ -57,13 +59,14 @@ POLICY_CLASS_ANCHOR = ROBUSTNESS_SUBSETS[-1]
 SMOKE_FIT = ("--scale", "smoke", "--fit-seeds", "1000", "--heldout-seeds", "0", "--name", "smoke_fit")
 
 
-def run_experiment(out: Path, experiment: str, *overrides: str) -> subprocess.CompletedProcess:
-    """`python -m study.pipeline.run -m +experiment=...` at smoke scale into `out`."""
-    cmd = [sys.executable, "-m", "study.pipeline.run", "-m", f"+experiment={experiment}", *overrides]
-    # One worker: the suite's other worker has the other core, and at smoke scale a worker's start-up
-    # (torch, Hydra) costs more than its share of the jobs (the paper sweep: 97 CPU s on two, 69 on one).
-    cmd += ["scale=smoke", "rerun=off", f"paths.outputs={out}", "hydra.launcher.n_jobs=1"]
-    return subprocess.run(cmd, cwd=PROJECT_ROOT, env=_env(), capture_output=True, text=True, timeout=600)
+def run_experiment(out: Path, experiment: str, *overrides: str) -> Ran:
+    """`python -m study.pipeline.run -m +experiment=...` at smoke scale into `out`, run in this process:
+    ten fresh processes would spend about 7 s each importing torch and Hydra and setting up torch's
+    optimiser, more than their smoke jobs take. One worker: the suite's other worker has the other
+    core, and at smoke scale a worker's start-up costs more than its share of the jobs."""
+    args = ["-m", f"+experiment={experiment}", *overrides]
+    args += ["scale=smoke", "rerun=off", f"paths.outputs={out}", "hydra.launcher.n_jobs=1"]
+    return run_captured(pipeline_run.main, *args)
 
 
 def smoke_fit(out: Path) -> None:
