@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import torch
 import yaml
-from omegaconf import OmegaConf
+from omegaconf import OmegaConf, open_dict
 
 from hydra_plugins.study_batched_launcher.launcher import balanced_groups
 
@@ -198,3 +198,39 @@ def test_each_defaults_tree_is_composed_once_and_every_job_gets_the_config_hydra
             assert OmegaConf.is_struct(ours) and not OmegaConf.is_readonly(ours.hydra), overrides
     plain = [o for o in swept if o.is_sweep_override() and not loader.repository.group_exists(o.key_or_group)]
     assert derived >= len(plain)  # each swept plain key gave at least one job composed the cheap way
+
+
+def test_the_parent_gets_each_jobs_placement_and_its_config_pickled() -> None:
+    """`compose_jobs` (in a worker) hands the parent bytes that load into the config Hydra composes,
+    beside the placement grouping reads; the parent never rebuilds a config."""
+    import pickle
+
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.singleton import Singleton
+    from hydra.core.utils import setup_globals
+    from hydra.types import HydraContext, RunMode
+
+    from hydra_plugins.study_batched_launcher.launcher import Placement, compose_jobs, job_groups
+    from study.pipeline.config import hydra_session, register
+
+    register()
+    setup_globals()
+    with hydra_session():
+        loader = GlobalHydra.instance().config_loader()
+        cli_overrides = ["+experiment=severity", "paths.outputs=/tmp/never-written"]
+        base = loader.load_configuration("config", overrides=cli_overrides, run_mode=RunMode.MULTIRUN)
+        jobs = [
+            (num, [*cli_overrides, "+severity=tremor_1", f"metric={metric}", f"seed={seed}"])
+            for num, (metric, seed) in enumerate([("knn", 0), ("knn", 1), ("length", 0), ("none", 1)])
+        ]
+        context = HydraContext(config_loader=loader, callbacks=None)  # type: ignore[arg-type]
+        composed = compose_jobs(jobs, context, base, Singleton.get_state())
+        for (num, overrides), job in zip(jobs, composed, strict=True):
+            cfg = pickle.loads(job.config)
+            hydras = loader.load_sweep_config(base, overrides)
+            assert job.num == num == cfg.hydra.job.num and cfg.hydra.job.id == f"{cfg.hydra.job.name}_{num}"
+            with open_dict(hydras):
+                hydras.hydra.job.id, hydras.hydra.job.num = cfg.hydra.job.id, num
+            assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(hydras), overrides
+            assert job.placement == Placement.of(hydras) and job.placement.learner is None  # detect jobs
+    assert job_groups([job.placement for job in composed], size=9, workers=2) == [[0, 2], [1, 3]]  # by pool

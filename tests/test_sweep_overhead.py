@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import pytest
 
 from hydra_plugins.study_batched_launcher import sweeper as sweeper_module
-from hydra_plugins.study_batched_launcher.launcher import BatchedLauncher, job_groups
+from hydra_plugins.study_batched_launcher.launcher import BatchedLauncher, Placement, job_groups
 from study.pipeline import config, job
 from study.pipeline.run import build_spec
 
@@ -55,6 +55,7 @@ def test_the_sweeper_leaves_composing_to_the_batched_launcher(composed) -> None:
 def test_the_variant_baseline_is_composed_once_per_choices(monkeypatch, composed, composed_all) -> None:
     config._composed.cache_clear()
     config._baseline.cache_clear()
+    config.default_choices()  # cached once per process (the first job's `composed()`): not a baseline
     calls = []
     compose_once = config.composed
     monkeypatch.setattr(config, "composed", lambda *a, **k: calls.append(a) or compose_once(*a, **k))
@@ -74,7 +75,7 @@ def test_detect_jobs_are_grouped_by_pool_and_trained_jobs_by_learner(composed_al
         for metric in ("knn", "length")
     ]
     configs = composed_all([*detect_jobs, *[[f"metric={m}", "seed=0"] for m in ("knn", "none")]])
-    groups = job_groups(configs, size=9, workers=2)
+    groups = job_groups([Placement.of(c) for c in configs], size=9, workers=2)
     detect = [g for g in groups if all(configs[i].stage == "detect" for i in g)]
     assert sorted(len(g) for g in detect) == [2, 2, 2, 2]  # one group per (level, seed) pool
     for group in detect:

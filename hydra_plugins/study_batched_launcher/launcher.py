@@ -19,14 +19,17 @@ start-up, and this one stays light.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import logging
+import pickle
 from collections.abc import Callable, Hashable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
+import cloudpickle
 from hydra.core.singleton import Singleton
 from hydra.core.utils import JobReturn, JobStatus, configure_log, filter_overrides, run_job, setup_globals
 from hydra.plugins.launcher import Launcher
@@ -77,14 +80,26 @@ def is_detect(cfg: DictConfig) -> bool:
     return OmegaConf.select(cfg, "stage", default=None) == "detect"
 
 
-def job_groups(configs: Sequence[DictConfig], size: int, workers: int) -> list[list[int]]:
+class Placement(NamedTuple):
+    """What grouping reads of a job: where it runs (`run_order`), what it trains with (`learner_key`;
+    None for a detect job, which trains nothing)."""
+
+    order: tuple[float, str]
+    learner: Hashable | None
+
+    @classmethod
+    def of(cls, cfg: DictConfig) -> Placement:
+        return cls(run_order(cfg), None if is_detect(cfg) else learner_key(cfg))
+
+
+def job_groups(jobs: Sequence[Placement], size: int, workers: int) -> list[list[int]]:
     """Training jobs in balanced stacks of one learner (`balanced_groups`); detect jobs one group per
     pool, whatever its size, so a worker builds or loads the pool once and scores it with every metric.
     Groups in run order (`run_order` of their first job)."""
-    order = [run_order(c) for c in configs]
-    train = [i for i, c in enumerate(configs) if not is_detect(c)]
-    detect = [i for i, c in enumerate(configs) if is_detect(c)]
-    keys = [learner_key(configs[i]) for i in train]
+    order = [job.order for job in jobs]
+    train = [i for i, job in enumerate(jobs) if job.learner is not None]
+    detect = [i for i, job in enumerate(jobs) if job.learner is None]
+    keys = [jobs[i].learner for i in train]
     groups = [[train[k] for k in g] for g in balanced_groups(keys, size, workers, [order[i] for i in train])]
     pools: dict[Hashable, list[int]] = {}
     for i in sorted(detect, key=lambda i: order[i]):
@@ -138,13 +153,20 @@ def _detect(begin_job: Callable[..., Any], end_job: Callable[..., str], cfg: Dic
     return job if isinstance(job, str) else end_job(cfg, job, None)
 
 
-def run_group(configs: list[DictConfig], context: HydraContext, state: dict[Any, Any]) -> list[JobReturn]:
+def _slim(ret: JobReturn) -> JobReturn:
+    """A job's return without its two configs, which its folder's `.hydra/` keeps: the sweeper reads
+    only the status and value, and unpickling 2 configs a job was most of the parent's work."""
+    return dataclasses.replace(ret, cfg=None, hydra_cfg=None)
+
+
+def run_group(pickled: list[bytes], context: HydraContext, state: dict[Any, Any]) -> list[JobReturn]:
     """One group: begin every job, train the prepared ones together, end each (in a worker process).
     A detect job begins and ends in one job context (Hydra copies the whole config for each)."""
     setup_globals()
     Singleton.set_state(state)
     from study.pipeline.run import begin_job, end_job, train_group  # heavy: only where jobs run
 
+    configs: list[DictConfig] = [pickle.loads(p) for p in pickled]
     returns: list[JobReturn | None] = [None] * len(configs)
     prepared = []
     for i, cfg in enumerate(configs):
@@ -160,7 +182,7 @@ def run_group(configs: list[DictConfig], context: HydraContext, state: dict[Any,
         outcomes = train_group([job for _, job in prepared])
         for (i, job), outcome in zip(prepared, outcomes, strict=True):
             returns[i] = _run(context, configs[i], functools.partial(_end, end_job, job, outcome))
-    return returns  # type: ignore[return-value]  # every slot is filled above
+    return [_slim(ret) for ret in returns]  # type: ignore[arg-type]  # every slot is filled above
 
 
 class BatchedLauncher(Launcher):
@@ -199,40 +221,53 @@ class BatchedLauncher(Launcher):
                     for w in range(workers)
                 ],
             )
-            configs = sorted((c for part in parts for c in part), key=lambda c: c.hydra.job.num)
-            groups = job_groups(configs, self.group_size, self.n_jobs)
+            composed = sorted((job for part in parts for job in part), key=lambda job: job.num)
+            groups = job_groups([job.placement for job in composed], self.group_size, self.n_jobs)
             log.info(
                 "Batched launcher: %d jobs in %d group(s) of at most %d, %d worker(s)",
-                len(configs),
+                len(composed),
                 len(groups),
                 self.group_size,
                 min(workers, len(groups)),
             )
-            batches = [[configs[i] for i in group] for group in groups]
+            batches = [[composed[i].config for i in group] for group in groups]
             results = run(run_group, [(batch, self.hydra_context, state) for batch in batches])
-        returns: list[JobReturn | None] = [None] * len(configs)
+        returns: list[JobReturn | None] = [None] * len(composed)
         for group, result in zip(groups, results, strict=True):
             for i, ret in zip(group, result, strict=True):
                 returns[i] = ret
         return returns  # type: ignore[return-value]  # every job is in exactly one group
 
 
+class ComposedJob(NamedTuple):
+    """A composed job as the parent holds it: its number, its placement and its config pickled. The
+    parent groups by placement and forwards the bytes. Unpickling every config in the parent (5.7 ms
+    each, then pickled again for its worker) and holding their millions of objects, which Python's
+    collector rescanned on every full collection, were most of its CPU (51 of 55 s in `make severity`)."""
+
+    num: int
+    placement: Placement
+    config: bytes
+
+
 def compose_jobs(
     jobs: list[tuple[int, list[str]]], context: HydraContext, base: DictConfig, state: dict[Any, Any]
-) -> list[DictConfig]:
+) -> list[ComposedJob]:
     """The sweep configs of (index, overrides) pairs, as hydra-joblib-launcher composes them (each
     defaults tree composed once: `compose.SweepComposer`)."""
     setup_globals()
     Singleton.set_state(state)
     composer = SweepComposer(context, base)
-    configs = []
+    composed = []
     for idx, overrides in jobs:
         cfg = composer.compose(overrides)
         with open_dict(cfg):
             cfg.hydra.job.id = f"{cfg.hydra.job.name}_{idx}"
             cfg.hydra.job.num = idx
-        configs.append(cfg)
-    return configs
+        # cloudpickle: Hydra's plugin scan imports this package anew, so its schema class is not the
+        # one pickle would look up by name (`BatchedLauncherConf`, the `hydra.launcher` node's type)
+        composed.append(ComposedJob(idx, Placement.of(cfg), cloudpickle.dumps(cfg)))
+    return composed
 
 
 @contextmanager
