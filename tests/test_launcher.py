@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import json
 import subprocess
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 import pytest
 import torch
 import yaml
-from omegaconf import OmegaConf, open_dict
+from omegaconf import DictConfig, OmegaConf, open_dict
 
 from hydra_plugins.study_batched_launcher.launcher import balanced_groups
 
@@ -151,18 +154,14 @@ def test_a_sweep_config_that_does_not_compose_fails_before_any_job(tmp_path: Pat
     assert not (tmp_path / "runs").exists()
 
 
-@pytest.mark.parametrize("experiment", sorted(p.stem for p in (CONF / "experiment").glob("*.yaml")))
-def test_each_defaults_tree_is_composed_once_and_every_job_gets_the_config_hydra_composes(
-    experiment: str,
-) -> None:
-    """Jobs that differ only in plain values (a seed, a rate) are their tree's config with their
-    values applied: the same config, override record and flags as Hydra's own composition."""
+@contextmanager
+def sweep_base(experiment: str) -> Iterator[tuple[Any, DictConfig, Any, list[str]]]:
+    """(config loader, the sweep's base config, a Hydra context, the CLI overrides) of
+    `python -m study.run -m +experiment=<experiment>`, inside a Hydra session."""
     from hydra.core.global_hydra import GlobalHydra
-    from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.core.utils import setup_globals
     from hydra.types import HydraContext, RunMode
 
-    from hydra_plugins.study_batched_launcher.compose import SweepComposer
     from study.pipeline.config import hydra_session, register
 
     register()
@@ -171,6 +170,20 @@ def test_each_defaults_tree_is_composed_once_and_every_job_gets_the_config_hydra
         loader = GlobalHydra.instance().config_loader()
         cli_overrides = [f"+experiment={experiment}", "paths.outputs=/tmp/never-written"]
         base = loader.load_configuration("config", overrides=cli_overrides, run_mode=RunMode.MULTIRUN)
+        yield loader, base, HydraContext(config_loader=loader, callbacks=None), cli_overrides  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("experiment", sorted(p.stem for p in (CONF / "experiment").glob("*.yaml")))
+def test_each_defaults_tree_is_composed_once_and_every_job_gets_the_config_hydra_composes(
+    experiment: str,
+) -> None:
+    """Jobs that differ only in plain values (a seed, a rate) are their tree's config with their
+    values applied: the same config, override record and flags as Hydra's own composition."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from hydra_plugins.study_batched_launcher.compose import SweepComposer
+
+    with sweep_base(experiment) as (loader, base, context, cli_overrides):
         params = base.hydra.sweeper.params
         swept = OverridesParser.create(config_loader=loader).parse_overrides(
             [f"{key}={value}" for key, value in params.items()]
@@ -184,7 +197,6 @@ def test_each_defaults_tree_is_composed_once_and_every_job_gets_the_config_hydra
             seconds.append(lines[-1])
         varied = [firsts[:i] + [seconds[i]] + firsts[i + 1 :] for i in range(len(swept))]
         jobs = [cli_overrides + job for job in (firsts, *varied, seconds)]
-        context = HydraContext(config_loader=loader, callbacks=None)  # type: ignore[arg-type]
         composer = SweepComposer(context, base)
         derived = 0
         for overrides in jobs:
@@ -205,25 +217,15 @@ def test_the_parent_gets_each_jobs_placement_and_its_config_pickled() -> None:
     beside the placement grouping reads; the parent never rebuilds a config."""
     import pickle
 
-    from hydra.core.global_hydra import GlobalHydra
     from hydra.core.singleton import Singleton
-    from hydra.core.utils import setup_globals
-    from hydra.types import HydraContext, RunMode
 
     from hydra_plugins.study_batched_launcher.launcher import Placement, compose_jobs, job_groups
-    from study.pipeline.config import hydra_session, register
 
-    register()
-    setup_globals()
-    with hydra_session():
-        loader = GlobalHydra.instance().config_loader()
-        cli_overrides = ["+experiment=severity", "paths.outputs=/tmp/never-written"]
-        base = loader.load_configuration("config", overrides=cli_overrides, run_mode=RunMode.MULTIRUN)
+    with sweep_base("severity") as (loader, base, context, cli_overrides):
         jobs = [
             (num, [*cli_overrides, "+severity=tremor_1", f"metric={metric}", f"seed={seed}"])
             for num, (metric, seed) in enumerate([("knn", 0), ("knn", 1), ("length", 0), ("none", 1)])
         ]
-        context = HydraContext(config_loader=loader, callbacks=None)  # type: ignore[arg-type]
         composed = compose_jobs(jobs, context, base, Singleton.get_state())
         for (num, overrides), job in zip(jobs, composed, strict=True):
             cfg = pickle.loads(job.config)
