@@ -236,3 +236,32 @@ def test_the_parent_gets_each_jobs_placement_and_its_config_pickled() -> None:
             assert OmegaConf.to_yaml(cfg) == OmegaConf.to_yaml(hydras), overrides
             assert job.placement == Placement.of(hydras) and job.placement.learner is None  # detect jobs
     assert job_groups([job.placement for job in composed], size=9, workers=2) == [[0, 2], [1, 3]]  # by pool
+
+
+def test_a_config_whose_schema_class_was_defined_anew_pickles_with_that_class_by_name(monkeypatch) -> None:
+    """Hydra's plugin scan runs a plugin module once more after `Singleton.set_state`, so the class
+    of the `hydra.launcher` node is no longer the one its module holds: plain pickle refuses it,
+    `pickled` names it, and the bytes load into the same config with the module's class."""
+    import importlib.util
+    import pickle
+
+    from hydra.core.config_store import ConfigStore
+
+    from hydra_plugins.study_batched_launcher.launcher import pickled
+
+    name = "hydra_plugins.study_batched_launcher.config"
+    module = importlib.import_module(name)
+    with sweep_base("severity") as (loader, base, _, cli_overrides):
+        cfg = loader.load_sweep_config(base, [*cli_overrides, "+severity=tremor_1", "metric=knn", "seed=0"])
+    assert OmegaConf.get_type(cfg.hydra, "launcher") is module.BatchedLauncherConf
+    with monkeypatch.context() as patch:
+        patch.setattr(ConfigStore, "store", lambda *args, **kwargs: None)  # the scan's run, unregistered
+        spec = importlib.util.find_spec(name)
+        again = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(again)
+    monkeypatch.setattr(module, "BatchedLauncherConf", again.BatchedLauncherConf)
+    with pytest.raises(pickle.PicklingError, match="BatchedLauncherConf"):
+        pickle.dumps(cfg)
+    loaded = pickle.loads(pickled(cfg))
+    assert OmegaConf.to_yaml(loaded) == OmegaConf.to_yaml(cfg)
+    assert OmegaConf.get_type(loaded.hydra, "launcher") is again.BatchedLauncherConf

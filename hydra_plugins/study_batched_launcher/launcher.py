@@ -21,15 +21,17 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib
+import io
 import json
 import logging
 import pickle
+import sys
 from collections.abc import Callable, Hashable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NamedTuple
 
-import cloudpickle
 from hydra.core.singleton import Singleton
 from hydra.core.utils import JobReturn, JobStatus, configure_log, filter_overrides, run_job, setup_globals
 from hydra.plugins.launcher import Launcher
@@ -264,10 +266,45 @@ def compose_jobs(
         with open_dict(cfg):
             cfg.hydra.job.id = f"{cfg.hydra.job.name}_{idx}"
             cfg.hydra.job.num = idx
-        # cloudpickle: Hydra's plugin scan imports this package anew, so its schema class is not the
-        # one pickle would look up by name (`BatchedLauncherConf`, the `hydra.launcher` node's type)
-        composed.append(ComposedJob(idx, Placement.of(cfg), cloudpickle.dumps(cfg)))
+        composed.append(ComposedJob(idx, Placement.of(cfg), pickled(cfg)))
     return composed
+
+
+class _ConfigPickler(pickle.Pickler):
+    """Pickle, with a class that its module now holds under its name, as a twin, by that name.
+
+    Hydra's plugin scan runs each plugin module again after `Singleton.set_state`, so the schema
+    classes of the `hydra.launcher` and `hydra.sweeper` nodes (`BatchedLauncherConf`,
+    `BasicSweeperConf`) are no longer the objects their modules hold: plain pickle refuses them, and
+    cloudpickle pickles them by value, searching every loaded module for each of their methods (7 ms
+    a config in a fresh worker, 250 ms in a process that has imported torch)."""
+
+    def reducer_override(self, obj: Any) -> Any:
+        if isinstance(obj, type) and _named_twin(obj) is not None:
+            return _class_named, (obj.__module__, obj.__qualname__)
+        return NotImplemented
+
+
+def _named_twin(cls: type) -> type | None:
+    """The class now at `cls`'s module and name, if it is another definition of the same class."""
+    module = sys.modules.get(cls.__module__)
+    twin = getattr(module, cls.__qualname__, None) if "." not in cls.__qualname__ else None
+    if twin is cls or not isinstance(twin, type):
+        return None
+    fields = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else None
+    same = fields == ([f.name for f in dataclasses.fields(twin)] if dataclasses.is_dataclass(twin) else None)
+    return twin if same else None
+
+
+def _class_named(module: str, qualname: str) -> type:
+    return getattr(importlib.import_module(module), qualname)
+
+
+def pickled(cfg: DictConfig) -> bytes:
+    """A composed config as bytes that `pickle.loads` turns back into it (in a worker too)."""
+    buffer = io.BytesIO()
+    _ConfigPickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(cfg)
+    return buffer.getvalue()
 
 
 @contextmanager
