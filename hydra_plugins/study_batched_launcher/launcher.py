@@ -271,29 +271,36 @@ def compose_jobs(
 
 
 class _ConfigPickler(pickle.Pickler):
-    """Pickle, with a class that its module now holds under its name, as a twin, by that name.
+    """Pickle, naming a class by its module and name where that module now holds a twin of it.
 
     Hydra's plugin scan runs each plugin module again after `Singleton.set_state`, so the schema
     classes of the `hydra.launcher` and `hydra.sweeper` nodes (`BatchedLauncherConf`,
     `BasicSweeperConf`) are no longer the objects their modules hold: plain pickle refuses them, and
     cloudpickle pickles them by value, searching every loaded module for each of their methods (7 ms
-    a config in a fresh worker, 250 ms in a process that has imported torch)."""
+    a config in a fresh worker, 240 ms in a process that has imported torch; this: 3 ms)."""
 
     def reducer_override(self, obj: Any) -> Any:
-        if isinstance(obj, type) and _named_twin(obj) is not None:
+        if isinstance(obj, type) and _has_twin(obj):
             return _class_named, (obj.__module__, obj.__qualname__)
         return NotImplemented
 
 
-def _named_twin(cls: type) -> type | None:
-    """The class now at `cls`'s module and name, if it is another definition of the same class."""
-    module = sys.modules.get(cls.__module__)
-    twin = getattr(module, cls.__qualname__, None) if "." not in cls.__qualname__ else None
-    if twin is cls or not isinstance(twin, type):
-        return None
-    fields = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else None
-    same = fields == ([f.name for f in dataclasses.fields(twin)] if dataclasses.is_dataclass(twin) else None)
-    return twin if same else None
+def _has_twin(cls: type) -> bool:
+    """Whether `cls`'s module holds, under its name, another definition of it (same dataclass fields)."""
+    if "." in cls.__qualname__:
+        return False
+    twin = getattr(sys.modules.get(cls.__module__), cls.__qualname__, None)
+    if (
+        twin is cls
+        or not isinstance(twin, type)
+        or dataclasses.is_dataclass(twin) != dataclasses.is_dataclass(cls)
+    ):
+        return False
+    return not dataclasses.is_dataclass(cls) or _field_names(cls) == _field_names(twin)
+
+
+def _field_names(cls: type) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
 
 
 def _class_named(module: str, qualname: str) -> type:
