@@ -102,11 +102,13 @@ def test_batched_jobs_have_the_folders_and_numbers_of_single_jobs(sweeps) -> Non
 
 
 def test_a_batched_rerun_skips_finished_jobs(sweeps) -> None:
+    """On two workers: each config is composed and pickled in one worker process and read in another
+    (where Hydra's plugin scan has defined the launcher's schema class anew), and still finds its job."""
     batched, _, _ = sweeps
     result = job_dir(batched, "structural", "knn") / "result.json"
     before = result.stat().st_mtime_ns
     again = cli(
-        "study.run", *ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=1", f"paths.outputs={batched}"
+        "study.run", *ARGS, "hydra/launcher=batched", "hydra.launcher.n_jobs=2", f"paths.outputs={batched}"
     )
     assert again.returncode == 0, again.stderr
     assert (again.stdout + again.stderr).count("already finished with this config, skipped") == 6
