@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib
 import io
 import json
 import logging
@@ -36,6 +35,7 @@ from hydra.core.singleton import Singleton
 from hydra.core.utils import JobReturn, JobStatus, configure_log, filter_overrides, run_job, setup_globals
 from hydra.plugins.launcher import Launcher
 from hydra.types import HydraContext, TaskFunction
+from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf, open_dict
 
 from hydra_plugins.study_batched_launcher.compose import SweepComposer
@@ -281,30 +281,18 @@ class _ConfigPickler(pickle.Pickler):
 
     def reducer_override(self, obj: Any) -> Any:
         if isinstance(obj, type) and _has_twin(obj):
-            return _class_named, (obj.__module__, obj.__qualname__)
+            return get_class, (f"{obj.__module__}.{obj.__qualname__}",)
         return NotImplemented
 
 
 def _has_twin(cls: type) -> bool:
     """Whether `cls`'s module holds, under its name, another definition of it (same dataclass fields)."""
-    if "." in cls.__qualname__:
-        return False
     twin = getattr(sys.modules.get(cls.__module__), cls.__qualname__, None)
-    if (
-        twin is cls
-        or not isinstance(twin, type)
-        or dataclasses.is_dataclass(twin) != dataclasses.is_dataclass(cls)
-    ):
-        return False
-    return not dataclasses.is_dataclass(cls) or _field_names(cls) == _field_names(twin)
+    return isinstance(twin, type) and twin is not cls and _fields(twin) == _fields(cls)
 
 
-def _field_names(cls: type) -> list[str]:
-    return [f.name for f in dataclasses.fields(cls)]
-
-
-def _class_named(module: str, qualname: str) -> type:
-    return getattr(importlib.import_module(module), qualname)
+def _fields(cls: type) -> tuple[str, ...] | None:
+    return tuple(f.name for f in dataclasses.fields(cls)) if dataclasses.is_dataclass(cls) else None
 
 
 def pickled(cfg: DictConfig) -> bytes:
