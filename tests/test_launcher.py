@@ -15,7 +15,7 @@ import torch
 import yaml
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from hydra_plugins.study_batched_launcher.launcher import balanced_groups
+from hydra_plugins.study_batched_launcher.launcher import BatchedLauncher, balanced_groups
 
 from .conftest import CONF, cli
 from .test_run import ONE_FAILING_JOB, job_dir
@@ -175,7 +175,18 @@ def sweep_base(experiment: str) -> Iterator[tuple[Any, DictConfig, Any, list[str
         yield loader, base, HydraContext(config_loader=loader, callbacks=None), cli_overrides  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("experiment", sorted(p.stem for p in (CONF / "experiment").glob("*.yaml")))
+EXPERIMENTS = sorted(p.stem for p in (CONF / "experiment").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_every_experiment_sweeps_under_the_batched_launcher(experiment: str) -> None:
+    """Each study sweep composes once and stacks its policies; hydra-joblib-launcher composed every
+    job twice (the sweeper's check, then its own), most of a policy-aware smoke sweep's time."""
+    with sweep_base(experiment) as (_, base, _, _):
+        assert base.hydra.launcher._target_ == f"{BatchedLauncher.__module__}.{BatchedLauncher.__name__}"
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_each_defaults_tree_is_composed_once_and_every_job_gets_the_config_hydra_composes(
     experiment: str,
 ) -> None:

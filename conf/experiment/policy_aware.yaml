@@ -4,7 +4,7 @@
 # (oracle and none are then found finished and skipped); conf/experiment/paper.yaml is unchanged.
 #   python -m study.run -m +experiment=policy_aware [seed='range(0,20)']
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: batched   # stacks of policies that share a learner: conf/hydra/launcher/batched.yaml
 
 hydra:
   sweeper:
