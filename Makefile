@@ -54,7 +54,7 @@ aggregate: setup  ## gather results into $(OUT)/results.parquet
 
 notebooks: setup  ## execute the notebooks on $(OUT) and build the book; prints its index.html
 	@echo "== [3/3] notebooks -> the book in $(OUT)/paper/html"
-	$(PY) -m study.report.book --outputs $(abspath $(OUT))
+	$(PY) -m study.report.book --outputs $(abspath $(OUT)) --jobs $(JOBS)
 
 paper: sweep  ## set up, run the paper grid, aggregate, build the book (the last line: its index.html)
 	@echo "== [2/3] aggregate"

@@ -286,6 +286,40 @@ def test_a_failing_notebook_is_named_and_exits_non_zero(
     assert captured.out.strip().splitlines()[-1] == str(layout.book_index(outputs))
 
 
+SIDE_BY_SIDE = """# %%
+import os, time
+started = time.time()
+time.sleep(3)
+print(os.getpid(), started, time.time())
+"""
+
+
+def test_two_jobs_execute_two_notebooks_side_by_side_and_keep_their_order(tmp_path: Path) -> None:
+    folder = tmp_path / "nbs"
+    folder.mkdir()
+    for stem in ("00_first", "01_second"):
+        (folder / f"{stem}.py").write_text(SIDE_BY_SIDE)
+    outputs = tmp_path / "out"
+    outputs.mkdir()
+    chapters = paper.run_notebooks(outputs, folder, jobs=2)
+    assert [c.stem for c in chapters] == ["00_first", "01_second"] and not any(c.error for c in chapters)
+    runs = []
+    for chapter in chapters:
+        nb = nbformat.read(layout.book_source_dir(outputs) / f"{chapter.stem}.ipynb", as_version=4)
+        pid, started, ended = _outputs_text(nb).split()
+        runs.append((int(pid), float(started), float(ended)))
+    (pid_a, start_a, end_a), (pid_b, start_b, end_b) = runs
+    assert pid_a != pid_b  # a kernel each
+    assert start_b < end_a and start_a < end_b  # their runs overlap: one did not wait for the other
+
+
+def test_a_book_asked_for_no_jobs_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        paper.main(["--outputs", str(tmp_path), "--jobs", "0"])
+    assert exit_.value.code == 2 and "--jobs 0 is out of range" in capsys.readouterr().err
+    assert not layout.book_source_dir(tmp_path).exists()  # nothing executed, nothing written
+
+
 def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_resume(sweep: Path) -> None:
     from study import report
     from study.report import dose as dose_study

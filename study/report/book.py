@@ -15,12 +15,14 @@ that failed (the book is still built, showing the error where it happened).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import shutil
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import jupytext
@@ -63,13 +65,17 @@ def write_kernelspec(folder: Path, outputs: Path) -> Path:
     return folder
 
 
-def execute_one(source: Path, spec_root: Path) -> tuple[nbformat.NotebookNode, float, str | None]:
-    """Execute one notebook, keeping whatever ran before a failure; (notebook, seconds, error)."""
+def execute_one(source: Path, spec_root: Path) -> tuple[nbformat.NotebookNode, Chapter]:
+    """Execute one notebook, keeping whatever ran before a failure: (the notebook, its chapter). Its
+    kernel's sockets are its own (`ip` is a path per notebook), so kernels may run side by side."""
     nb = jupytext.read(source)
     nb.metadata["kernelspec"] = {"name": KERNEL_NAME, "display_name": "demo-audit", "language": "python"}
     specs = KernelSpecManager(kernel_dirs=[str(spec_root)])
     km = KernelManager(
-        kernel_name=KERNEL_NAME, kernel_spec_manager=specs, transport="ipc", ip=str(spec_root / "kernel")
+        kernel_name=KERNEL_NAME,
+        kernel_spec_manager=specs,
+        transport="ipc",
+        ip=str(spec_root / f"kernel-{source.stem}"),
     )
     client = NotebookClient(
         nb,
@@ -78,18 +84,24 @@ def execute_one(source: Path, spec_root: Path) -> tuple[nbformat.NotebookNode, f
         kernel_name=KERNEL_NAME,
         resources={"metadata": {"path": str(source.parent)}},
     )
-    started, error = time.perf_counter(), None
+    when, started, error = time.strftime("%Y-%m-%d %H:%M"), time.perf_counter(), None
     try:
         client.execute(cleanup_kc=True)  # the client does not own `km`: ask it to stop the kernel
     except CellExecutionError as exc:
         error = str(exc).strip().splitlines()[-1] if str(exc).strip() else repr(exc)
     except Exception as exc:  # noqa: BLE001 - a dead kernel or a timeout is reported, not raised
         error = f"{type(exc).__name__}: {exc}"
-    return nb, time.perf_counter() - started, error
+    seconds = time.perf_counter() - started
+    return nb, Chapter(source.stem, title_of(nb) or source.stem, seconds, error, source, when)
 
 
-def run_notebooks(outputs: Path, notebooks: Path, only: list[str] | None = None) -> list[Chapter]:
-    """Execute every notebook into the book's source folder, each with its provenance box."""
+def run_notebooks(
+    outputs: Path, notebooks: Path, only: list[str] | None = None, jobs: int = 1
+) -> list[Chapter]:
+    """Execute every notebook into the book's source folder, each with its provenance box, `jobs`
+    kernels at a time (each notebook reads the sweep, never another notebook's output)."""
+    if jobs < 1:
+        raise ValueError(f"jobs={jobs} is out of range: allowed integers >= 1")
     sources = notebook_sources(notebooks, only)
     if not sources:
         raise FileNotFoundError(f"no notebooks NN_*.py under {notebooks}")
@@ -98,17 +110,15 @@ def run_notebooks(outputs: Path, notebooks: Path, only: list[str] | None = None)
     out_dir.mkdir(parents=True)
     facts = sweep_facts(outputs, paper_grid(load_results(outputs)))
     chapters = []
-    with tempfile.TemporaryDirectory(prefix="demo-audit-kernel-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="demo-audit-kernel-") as tmp, ThreadPoolExecutor(jobs) as pool:
         spec_root = write_kernelspec(Path(tmp), outputs)
-        for i, source in enumerate(sources, 1):
-            when = time.strftime("%Y-%m-%d %H:%M")
-            nb, seconds, error = execute_one(source, spec_root)
-            chapter = Chapter(source.stem, title_of(nb) or source.stem, seconds, error, source, when)
+        runs = pool.map(functools.partial(execute_one, spec_root=spec_root), sources)  # in source order
+        for i, (nb, chapter) in enumerate(runs, 1):
             box = provenance_box(facts, chapter_facts(chapter))
-            nbformat.write(prepare(nb, source.stem, box), out_dir / f"{source.stem}.ipynb")
+            nbformat.write(prepare(nb, chapter.stem, box), out_dir / f"{chapter.stem}.ipynb")
             chapters.append(chapter)
-            state = f"FAILED: {error}" if error else "ok"
-            print(f"[{i}/{len(sources)}] {source.stem}: {state} ({seconds:.1f} s)", flush=True)
+            state = f"FAILED: {chapter.error}" if chapter.error else "ok"
+            print(f"[{i}/{len(sources)}] {chapter.stem}: {state} ({chapter.seconds:.1f} s)", flush=True)
     return chapters
 
 
@@ -125,13 +135,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--outputs", default="outputs", help="sweep folder (relative: from the project root)")
     parser.add_argument("--notebooks", default=str(PROJECT_ROOT / "notebooks"), help="folder of NN_*.py")
     parser.add_argument("--only", nargs="*", help="run only notebooks whose name starts with these prefixes")
+    parser.add_argument(
+        "--jobs", type=int, default=2, help="notebooks executed at a time (default 2: two cores)"
+    )
     args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs {args.jobs} is out of range: allowed integers >= 1")
     outputs = Path(project_path(args.outputs)).resolve()
     if not outputs.is_dir():
         print(f"error: outputs folder {outputs} does not exist; run a sweep first", file=sys.stderr)
         return 2
     started = time.perf_counter()
-    chapters = run_notebooks(outputs, Path(args.notebooks).resolve(), args.only)
+    chapters = run_notebooks(outputs, Path(args.notebooks).resolve(), args.only, args.jobs)
     book = build_book(outputs, chapters)
     for warning in book.warnings:
         print(f"book warning: {warning}", file=sys.stderr)
