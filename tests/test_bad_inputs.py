@@ -72,9 +72,11 @@ def test_a_result_missing_a_required_key_is_not_a_result(tmp_path: Path) -> None
         JobResult.load(path)
 
 
-def test_a_result_of_the_wrong_types_is_redone_and_never_leaves_the_table_stale(tmp_path: Path) -> None:
+def test_a_result_of_the_wrong_types_is_redone_and_never_leaves_the_table_stale(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     sweep = ["-m", "metric=none,oracle", *SMOKE, f"paths.outputs={tmp_path}"]
-    assert cli("study.run", *sweep).returncode == 0
+    assert run_main(main, *sweep, capture=capsys).returncode == 0  # the finished sweep; then as a user would
     tampered = layout.job_dir(tmp_path, "smoke", "subtle", "oracle", 42) / layout.RESULT
     tampered.write_text(json.dumps(json.loads(tampered.read_text()) | {"success_rate": "x"}))
     table = layout.results_path(tmp_path)
@@ -143,9 +145,10 @@ def test_a_rejected_config_fails_in_a_fresh_process_with_a_message_and_makes_no_
     ],
 )
 def test_a_pool_too_small_for_the_metric_is_refused_before_any_work(
-    tmp_path: Path, overrides: list[str], message: str
+    tmp_path: Path, overrides: list[str], message: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    done = cli("study.run", *overrides, *SMOKE, f"paths.outputs={tmp_path / 'out'}")
+    """In this process, as the rejections above (the fresh-process path is tested there)."""
+    done = run_main(main, *overrides, *SMOKE, f"paths.outputs={tmp_path / 'out'}", capture=capsys)
     assert done.returncode != 0
     assert f"config rejected: {message}" in done.stderr
     assert "Traceback" not in done.stderr

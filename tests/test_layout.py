@@ -118,9 +118,11 @@ def test_a_rejected_config_never_touches_a_finished_result(
     (folder / layout.TRACEBACK).unlink(missing_ok=True)
 
 
-def test_a_corrupt_result_is_an_unfinished_job_and_the_rest_aggregate(tmp_path: Path) -> None:
+def test_a_corrupt_result_is_an_unfinished_job_and_the_rest_aggregate(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     args = ["-m", "metric=none,oracle", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}"]
-    assert cli("study.run", *args).returncode == 0
+    assert run_main(main, *args, capture=capsys).returncode == 0  # the finished sweep; then as a user would
     corrupt = layout.job_dir(tmp_path, "smoke", "subtle", "oracle", 42) / layout.RESULT
     corrupt.write_text('{"regime": "subtle", "metric": ')
     done = cli("study.run", "-m", "metric=none", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
@@ -149,8 +151,9 @@ def test_a_config_error_in_a_sweep_is_recorded_and_the_sweep_exits_non_zero(tmp_
     assert "rerun.max_demos=-1" in json.loads(failures[0].read_text())["error"]
 
 
-def test_no_curation_rejects_a_keep_fraction_it_would_ignore(tmp_path: Path) -> None:
-    done = cli(
-        "study.run", "metric=none", "curation.keep_fraction=5", "scale=smoke", f"paths.outputs={tmp_path}"
-    )
+def test_no_curation_rejects_a_keep_fraction_it_would_ignore(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ("metric=none", "curation.keep_fraction=5", "scale=smoke", f"paths.outputs={tmp_path}")
+    done = run_main(main, *args, capture=capsys)  # rejected before any work: no fresh process needed
     assert done.returncode != 0 and "curation.keep_fraction=5.0 is out of range" in done.stderr

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -35,12 +33,13 @@ from study.metrics import (
 from study.metrics.deminf import ksg_per_sample, pca_embedding
 from study.metrics.demo_score import DemoScore
 from study.pipeline import job as job_module
-from study.pipeline.config import PROJECT_ROOT, ScaleConfig, experiment_grid
+from study.pipeline.config import ScaleConfig, experiment_grid
 from study.pipeline.job import JobSpec, run_job
+from study.pipeline.run import main
 from study.recording import RerunConfig
 from study.sim.env import SimConfig
 
-from .conftest import STRUCTURAL
+from .conftest import STRUCTURAL, run_main
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 POLICY_AWARE = sorted(POLICY_AWARE_METRICS)
@@ -272,10 +271,12 @@ def test_a_pool_smaller_than_the_folds_is_refused_with_the_config(tmp_path: Path
     assert not (tmp_path / "job").exists()
 
 
-def test_a_zero_rollout_budget_fails_on_the_command_line_and_leaves_nothing(tmp_path: Path) -> None:
-    cmd = [sys.executable, "-m", "study.pipeline.run", "metric=demo_score", "metric.n_rollouts=0"]
-    cmd += ["scale=smoke", "rerun=off", f"paths.outputs={tmp_path}"]
-    done = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)
+def test_a_zero_rollout_budget_fails_on_the_command_line_and_leaves_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["metric=demo_score", "metric.n_rollouts=0", "scale=smoke", "rerun=off"]
+    args.append(f"paths.outputs={tmp_path}")
+    done = run_main(main, *args, capture=capsys)  # the CLI's arguments, in this process: refused before work
     assert done.returncode != 0
     assert "metric.n_rollouts=0" in done.stderr
     assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").rglob("*.json"))

@@ -212,12 +212,12 @@ def test_bad_overrides_fail_clearly_and_leave_no_job_folder(
     assert not (tmp_path / "runs").exists(), "nothing made, not even an empty runs/"
 
 
-def test_help_and_cfg_job_work() -> None:
-    helped = cli("study.run", "--help")
+def test_help_and_cfg_job_work(capsys: pytest.CaptureFixture[str]) -> None:
+    helped = run_main(main, "--help", capture=capsys)
     assert helped.returncode == 0
     regimes = next(line for line in helped.stdout.splitlines() if line.startswith("regime: "))
     assert {"structural", "subtle", "early_release"} <= set(regimes.removeprefix("regime: ").split(", "))
-    shown = cli("study.run", "--cfg", "job", "metric=knn", "regime=structural")
+    shown = run_main(main, "--cfg", "job", "metric=knn", "regime=structural", capture=capsys)
     assert shown.returncode == 0
     cfg = OmegaConf.create(shown.stdout)
     assert cfg.metric.name == "knn" and cfg.regime.injectors == ["early_release"]
