@@ -159,8 +159,11 @@ def test_a_pool_too_small_for_the_metric_is_refused_before_any_work(
 
 
 @pytest.mark.parametrize("degenerate", ["metric.n_rollouts=1", "metric.n_neighbours=100000"])
-def test_a_demo_score_whose_rollouts_all_fail_is_a_failed_job(tmp_path: Path, degenerate: str) -> None:
-    done = cli("study.run", "metric=demo_score", degenerate, *SMOKE, f"paths.outputs={tmp_path}")
+def test_a_demo_score_whose_rollouts_all_fail_is_a_failed_job(
+    tmp_path: Path, degenerate: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ("metric=demo_score", degenerate, *SMOKE, f"paths.outputs={tmp_path}")
+    done = run_main(main, *args, capture=capsys)  # a job that fails in its work, in this process
     assert done.returncode != 0
     (folder,) = {p.parent for p in tmp_path.rglob(layout.CONFIG)}
     assert not (folder / layout.RESULT).exists(), "no result that curates by demo id"
