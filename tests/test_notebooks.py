@@ -313,6 +313,29 @@ def test_two_jobs_execute_two_notebooks_side_by_side_and_keep_their_order(tmp_pa
     assert start_b < end_a and start_a < end_b  # their runs overlap: one did not wait for the other
 
 
+def test_an_interrupted_book_starts_no_further_notebook(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C as a chapter is written: the notebook running then may finish; the queued never start."""
+    folder, ran = tmp_path / "nbs", tmp_path / "ran"
+    folder.mkdir()
+    ran.mkdir()
+    stems = ["00_a", "01_b", "02_c", "03_d"]
+    for stem in stems:
+        (folder / f"{stem}.py").write_text(f"# %%\nopen({str(ran / stem)!r}, 'w').close()\n")
+    outputs = tmp_path / "out"
+    outputs.mkdir()
+
+    def interrupted(*_: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(paper, "provenance_box", interrupted)  # as the first chapter is written
+    with pytest.raises(KeyboardInterrupt):
+        paper.run_notebooks(outputs, folder, jobs=1)
+    started = sorted(p.name for p in ran.iterdir())
+    assert started[0] == "00_a" and len(started) <= 2, started  # the first, at most the one running then
+
+
 def test_a_book_asked_for_no_jobs_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exit_:
         paper.main(["--outputs", str(tmp_path), "--jobs", "0"])

@@ -110,15 +110,19 @@ def run_notebooks(
     out_dir.mkdir(parents=True)
     facts = sweep_facts(outputs, paper_grid(load_results(outputs)))
     chapters = []
-    with tempfile.TemporaryDirectory(prefix="demo-audit-kernel-") as tmp, ThreadPoolExecutor(jobs) as pool:
+    with tempfile.TemporaryDirectory(prefix="demo-audit-kernel-") as tmp:
         spec_root = write_kernelspec(Path(tmp), outputs)
-        runs = pool.map(functools.partial(execute_one, spec_root=spec_root), sources)  # in source order
-        for i, (nb, chapter) in enumerate(runs, 1):
-            box = provenance_box(facts, chapter_facts(chapter))
-            nbformat.write(prepare(nb, chapter.stem, box), out_dir / f"{chapter.stem}.ipynb")
-            chapters.append(chapter)
-            state = f"FAILED: {chapter.error}" if chapter.error else "ok"
-            print(f"[{i}/{len(sources)}] {chapter.stem}: {state} ({chapter.seconds:.1f} s)", flush=True)
+        pool = ThreadPoolExecutor(jobs)
+        try:
+            runs = pool.map(functools.partial(execute_one, spec_root=spec_root), sources)  # in source order
+            for i, (nb, chapter) in enumerate(runs, 1):
+                box = provenance_box(facts, chapter_facts(chapter))
+                nbformat.write(prepare(nb, chapter.stem, box), out_dir / f"{chapter.stem}.ipynb")
+                chapters.append(chapter)
+                state = f"FAILED: {chapter.error}" if chapter.error else "ok"
+                print(f"[{i}/{len(sources)}] {chapter.stem}: {state} ({chapter.seconds:.1f} s)", flush=True)
+        finally:
+            pool.shutdown(cancel_futures=True)  # after Ctrl-C, the notebooks not yet started never start
     return chapters
 
 
