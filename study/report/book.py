@@ -1,11 +1,13 @@
 """Execute the executable paper's notebooks on one sweep and build them into one book.
 
-    python -m study.report.book --outputs DIR [--notebooks notebooks] [--only 01_detection]
+    python -m study.report.book --outputs DIR [--notebooks notebooks] [--only 01_detection] [--jobs 2]
 
 Each `notebooks/NN_*.py` (jupytext py:percent, the source of truth) is turned into a
 notebook, executed by a kernel running *this* interpreter (a throwaway kernelspec in a
 temporary folder, so nothing is registered globally and no other Python is picked up),
-with $DEMO_AUDIT_OUTPUTS pointing at DIR. The executed notebooks land in DIR/paper/source/;
+with $DEMO_AUDIT_OUTPUTS pointing at DIR, `--jobs` kernels at a time (each notebook reads
+the sweep alone, so their order of execution changes nothing). The executed notebooks land in
+DIR/paper/source/;
 `study.report.site` builds them, after a landing page computed from the sweep, into the
 book DIR/paper/html/ (Sphinx + myst-nb + sphinx-book-theme, offline), in file-name order.
 The last line printed is the path of the book's index.html. Exits 1 naming every notebook
