@@ -42,7 +42,7 @@ if fit is None:
 # %% [markdown]
 # ## Tables I-II beside each reading, entry by entry
 # Held-out mean ± sd over seeds, the residual (ours minus the paper's) with its 95% bootstrap CI,
-# and ✓ where the residual is within ±0.05 ({numref}`tab-readings-entries`).
+# and ✓ where the residual is within ±0.05 (the table below, once `make fit` has run).
 
 # %%
 if fit is not None:
@@ -64,8 +64,7 @@ if fit is not None:
 
 # %% [markdown]
 # ## What each choice moves
-# Each option alone, every other choice at ours, on the fit seeds: the entries it moves most
-# ({numref}`tab-readings-moves`).
+# Each option alone, every other choice at ours, on the fit seeds: the entries it moves most.
 
 # %%
 if fit is not None:
@@ -81,8 +80,7 @@ if fit is not None:
 # %% [markdown]
 # ## What no reading reaches, and what no single reading satisfies
 # An entry is **unreachable** if no option of the search space brings its fit-seed mean within
-# ±0.05; two entries **conflict** if each is reachable but never under one reading
-# ({numref}`tab-readings-unreachable`, {numref}`tab-readings-conflicts`).
+# ±0.05; two entries **conflict** if each is reachable but never under one reading.
 
 # %%
 if fit is not None:

@@ -246,13 +246,14 @@ def test_claims_table_of_the_sweep_has_ten_rows(sweep: Path) -> None:
 
 def test_a_notebook_reports_missing_jobs_instead_of_failing(sweep: Path, tmp_path: Path) -> None:
     partial = tmp_path / "partial"
-    shutil.copytree(sweep, partial, ignore=shutil.ignore_patterns("paper", "figures", "policy.pt"))
+    # no fit either (`make paper` alone makes none): the readings page says so and cites no missing table
+    shutil.copytree(sweep, partial, ignore=shutil.ignore_patterns("paper", "figures", "policy.pt", "fit"))
     gone = ["structural/knn/seed=0", "subtle/oracle/seed=42", "structural/none/seed=7"]
     for job in gone:
         shutil.rmtree(partial / "runs" / "smoke" / job, ignore_errors=True)
     shutil.rmtree(partial / "runs" / "smoke" / "structural" / "alignment", ignore_errors=True)  # a metric
     aggregate(partial)
-    chapters = paper.run_notebooks(partial, NOTEBOOKS, only=["01", "03", "05"])
+    chapters = paper.run_notebooks(partial, NOTEBOOKS, only=["01", "03", "05", "09"])
     assert [c.stem for c in chapters if c.error] == []
     text = _outputs_text(nbformat.read(layout.book_source_dir(partial) / "05_claims.ipynb", as_version=4))
     assert "job(s) missing" in text
@@ -260,6 +261,9 @@ def test_a_notebook_reports_missing_jobs_instead_of_failing(sweep: Path, tmp_pat
         assert job in text
     assert "structural/alignment/seed=42" in text
     built = paper.build_book(partial, chapters)  # a partial sweep still gives a book
+    readings = layout.book_source_dir(partial) / "09_readings.ipynb"
+    assert "No fit in" in _outputs_text(nbformat.read(readings, as_version=4))  # and names `make fit`
+    assert [w for w in built.warnings if readings.name in w] == []  # it cites no table it did not draw
     from study import report
 
     results = report.paper_grid(report.load_results(partial))
