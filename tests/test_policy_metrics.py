@@ -274,8 +274,13 @@ def test_a_pool_smaller_than_the_folds_is_refused_with_the_config(tmp_path: Path
 def test_a_zero_rollout_budget_fails_on_the_command_line_and_leaves_nothing(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    args = ["metric=demo_score", "metric.n_rollouts=0", "scale=smoke", "rerun=off"]
-    args.append(f"paths.outputs={tmp_path}")
+    args = (
+        "metric=demo_score",
+        "metric.n_rollouts=0",
+        "scale=smoke",
+        "rerun=off",
+        f"paths.outputs={tmp_path}",
+    )
     done = run_main(main, *args, capture=capsys)  # the CLI's arguments, in this process: refused before work
     assert done.returncode != 0
     assert "metric.n_rollouts=0" in done.stderr
