@@ -130,6 +130,30 @@ def test_the_stack_computes_each_policys_network() -> None:
     torch.testing.assert_close(stack.forward(stack.flat, x)[1], nets[1](x[1]), rtol=1e-5, atol=1e-6)
 
 
+@pytest.mark.parametrize("requires_grad", [False, True], ids=["input", "input-with-grad"])
+def test_the_stack_leaves_its_input_alone_and_backpropagates_as_its_modules(requires_grad: bool) -> None:
+    """The in-place ReLU after a stacked Linear: never on the caller's input (here a ReLU comes
+    first), and the gradients are autograd's through the modules themselves."""
+    torch.manual_seed(0)
+    nets = [nn.Sequential(nn.ReLU(), nn.Linear(5, 8), nn.ReLU(), nn.Linear(8, 3)) for _ in range(3)]
+    stack = StackedNet(nets)
+    x = torch.randn(3, 16, 5, requires_grad=requires_grad)
+    given = x.detach().clone()
+    flat = stack.flat.requires_grad_()
+    stack.forward(flat, x).square().sum().backward()
+    assert torch.equal(x.detach(), given)
+    grads = stack.views(flat.grad)
+    for k, net in enumerate(nets):
+        xk = given[k].clone().requires_grad_(requires_grad)
+        net(xk).square().sum().backward()
+        linears = [m for m in net if isinstance(m, nn.Linear)]
+        for i, linear in enumerate(linears):
+            torch.testing.assert_close(grads[2 * i][k], linear.weight.grad.T, rtol=1e-5, atol=1e-6)
+            torch.testing.assert_close(grads[2 * i + 1][k, 0], linear.bias.grad, rtol=1e-5, atol=1e-6)
+        if requires_grad:
+            torch.testing.assert_close(x.grad[k], xk.grad, rtol=1e-5, atol=1e-6)
+
+
 def test_layers_the_stack_cannot_batch_are_named() -> None:
     with pytest.raises(ValueError, match="LayerNorm"):
         StackedNet([nn.Sequential(nn.Linear(4, 4), nn.LayerNorm(4))])
