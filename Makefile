@@ -4,6 +4,8 @@ PY := .venv/bin/python
 OUT ?= outputs
 SEEDS ?= 10
 JOBS ?= 2
+# Training precision of every sweep: auto (bf16 where this CPU measured it >= 1.5x faster, else fp32), fp32, bf16
+PRECISION ?= auto
 export RERUN_ANALYTICS := 0
 export PYTHONHASHSEED := 0
 
@@ -47,7 +49,7 @@ validate: setup  ## instrument check: each gripper model x learner, clean and ea
 
 sweep: setup  ## the paper grid with the batched launcher, seeds 0..9 (SEEDS=3 -> the paper's 42,0,7)
 	@echo "== [1/3] paper grid: 2 regimes x 9 conditions x seeds $(SEED_LIST) -> $(OUT)/runs"
-	$(PY) -m study.run -m +experiment=paper 'seed=$(SEED_LIST)' paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	$(PY) -m study.run -m +experiment=paper 'seed=$(SEED_LIST)' paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 
 aggregate: setup  ## gather results into $(OUT)/results.parquet
 	$(PY) -m study.aggregate --outputs $(abspath $(OUT))
@@ -74,28 +76,28 @@ robustness: claims-map severity dose  ## the robustness study (docs/decisions.md
 
 claims-map: setup  ## the paper grid at 10 seeds under each instrument variant (360 jobs)
 	@echo "== claims map: 2 instruments x 2 regimes x 9 conditions x seeds 0..9 -> $(OUT)/runs"
-	time $(PY) -m study.run -m +experiment=robustness paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=robustness paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 
 severity: setup  ## detection only: 5 injectors x 5 severities x 7 metrics x seeds 0..9 (1750 jobs)
 	@echo "== severity: stage=detect -> $(OUT)/runs"
-	time $(PY) -m study.run -m +experiment=severity paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=severity paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 
 dose: setup  ## none: 6 regimes x 6 contamination rates x seeds 0..9; the oracle once per rate; the clean anchor (440 jobs)
 	@echo "== dose: the clean anchor, the contaminated rates, the oracle's curve -> $(OUT)/runs"
-	time $(PY) -m study.run -m +experiment=dose regime=clean regime.contamination=0 metric=none,oracle paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
-	time $(PY) -m study.run -m +experiment=dose paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
-	time $(PY) -m study.run -m +experiment=dose regime=any_defect metric=oracle paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=dose regime=clean regime.contamination=0 metric=none,oracle paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=dose paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=dose regime=any_defect metric=oracle paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 
 policy-class: setup  ## behaviour cloning beside policy=diffusion: dose (early release, action noise) and the diffusion grid, seeds 0..9 (320 jobs)
 	@echo "== policy classes: the clean anchor, 2 classes x 2 regimes x 3 rates, the paper grid under policy=diffusion -> $(OUT)/runs"
-	time $(PY) -m study.run -m +experiment=policy_class regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
-	time $(PY) -m study.run -m +experiment=policy_class paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
-	time $(PY) -m study.run -m +experiment=paper 'seed=range(0,10)' policy=diffusion paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=policy_class regime=clean regime.contamination=0 paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=policy_class paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=paper 'seed=range(0,10)' policy=diffusion paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 
 fetch: setup  ## the paper grid on MuJoCo's Fetch pick-and-place at seeds 0..9 and its clean-pool check (190 jobs)
 	@echo "== Fetch: the clean-pool check, then 2 regimes x 9 conditions x seeds 0..9 under testbed=fetch -> $(OUT)/runs"
-	time $(PY) -m study.run -m +experiment=fetch regime=clean metric=none paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
-	time $(PY) -m study.run -m +experiment=fetch paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=fetch regime=clean metric=none paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=fetch paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 
 fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))
@@ -104,7 +106,7 @@ fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit see
 readings: fit  ## the claims map under readings ours, author_code, paper_fit at 10 seeds; a job two readings share runs once (400 jobs)
 	@echo "== readings: 3 readings x 2 regimes x 9 conditions x seeds 0..9, less the jobs a reading shares -> $(OUT)/runs"
 	$(PY) -m study.fit.shared --outputs $(abspath $(OUT)) > $(OUT)/fit/readings_sweeps.txt
-	while read -r sweep; do time $(PY) -m study.run -m +experiment=readings $$sweep paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS) || exit 1; done < $(OUT)/fit/readings_sweeps.txt
+	while read -r sweep; do time $(PY) -m study.run -m +experiment=readings $$sweep paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS) || exit 1; done < $(OUT)/fit/readings_sweeps.txt
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

@@ -52,8 +52,8 @@ def _same(a, b) -> bool:
 
 
 LEARNERS = {"mlp": {}, "chunk": CHUNK, "flow": FLOW}
-NATIVE = resolve_precision("auto")  # bf16 where the CPU has AMX-BF16, else fp32
-CONVERTED = "fp32" if NATIVE == "bf16" else "bf16"  # the other one: converted, ~10x slower, without AMX
+NATIVE = resolve_precision("auto")  # what auto measured fastest on this CPU
+CONVERTED = "fp32" if NATIVE == "bf16" else "bf16"  # the other one (bf16 converted: ~11x slower on AVX2)
 # Every learner on this CPU's native precision; on the other, the study's two learners (the
 # paper-literal MLP differs from the default only in its widths).
 CASES = [(NATIVE, name) for name in LEARNERS] + [(CONVERTED, "chunk"), (CONVERTED, "flow")]

@@ -7,13 +7,14 @@ import pytest
 import torch
 
 from study.bench import training
+from study.learn import precision
 from study.learn.policy import PolicyConfig
 
 
 def test_stack_matmuls_do_the_products_of_a_training_step(monkeypatch: pytest.MonkeyPatch) -> None:
     config = PolicyConfig(hidden=16, chunk=3, batch_size=8)
     net = training.policy_net(config)
-    widths = [11, 16, 16, 21]
+    widths = (11, 16, 16, 21)
     products: list[tuple[int, ...]] = []
     real_bmm = torch.bmm
 
@@ -21,7 +22,7 @@ def test_stack_matmuls_do_the_products_of_a_training_step(monkeypatch: pytest.Mo
         products.append((a.shape[0], a.shape[1], a.shape[2], b.shape[2]))
         return real_bmm(a, b)
 
-    step = training.stack_matmuls(widths, k=4, batch=8, dtype=torch.float32)
+    step = precision.stack_matmuls(widths, k=4, batch=8, dtype=torch.float32)
     monkeypatch.setattr(torch, "bmm", counting_bmm)
     step()
     flops = sum(2 * k * m * n * p for k, m, n, p in products)
@@ -33,7 +34,7 @@ def test_stack_matmuls_do_the_products_of_a_training_step(monkeypatch: pytest.Mo
 
 
 def test_matmul_ceiling_is_a_positive_time_per_policy_step() -> None:
-    seconds = training.matmul_ceiling([11, 16, 16, 7], k=2, batch=8, steps=3, dtype=torch.float32)
+    seconds = training.matmul_ceiling((11, 16, 16, 7), k=2, batch=8, steps=3, dtype=torch.float32)
     assert np.isfinite(seconds) and seconds > 0
 
 

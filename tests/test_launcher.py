@@ -278,3 +278,63 @@ def test_a_config_whose_schema_class_was_defined_anew_pickles_with_that_class_by
     loaded = pickle.loads(pickled(cfg))
     assert OmegaConf.to_yaml(loaded) == OmegaConf.to_yaml(cfg)
     assert OmegaConf.get_type(loaded.hydra, "launcher") is again.BatchedLauncherConf
+
+
+def _kill_first_group(outputs: Path, sweep: subprocess.Popen[str], timeout_s: float = 120) -> bool:
+    """SIGKILL the task of the first submitit group to start (its controller's pid names its files in
+    `.submitit/`, its one child is the group's process), as a node failure or the OOM killer would."""
+    import os
+    import signal
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and sweep.poll() is None:
+        for submitted in sorted((outputs / ".submitit").glob("*_submitted.pkl")):
+            pid = submitted.name.split("_")[0]
+            children = Path(f"/proc/{pid}/task/{pid}/children")
+            pids = children.read_text().split() if children.exists() else []
+            if pids:
+                os.kill(int(pids[0]), signal.SIGKILL)
+                return True
+        time.sleep(0.02)
+    return False
+
+
+def test_submitit_groups_give_the_local_launchers_results_and_a_killed_group_resumes(
+    sweeps, tmp_path: Path
+) -> None:
+    """`hydra.launcher.executor=submitit_local`: each group a real process (its config pickled by
+    submitit), one killed mid-sweep; the sweep fails naming the fix, the same command resumes it,
+    and the table equals the loky launcher's."""
+    import sys
+
+    from .conftest import ENV, PROJECT_ROOT
+
+    batched, _, _ = sweeps
+    command = [sys.executable, "-m", "study.run", *ARGS, "hydra/launcher=batched"]
+    command += ["hydra.launcher.executor=submitit_local", f"paths.outputs={tmp_path}"]
+    sweep = subprocess.Popen(
+        command, cwd=PROJECT_ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    killed = _kill_first_group(tmp_path, sweep)
+    output, _ = sweep.communicate(timeout=600)
+    assert killed and sweep.returncode != 0, output
+    assert "1 of 3 job group(s) did not finish" in output and "run the same command again" in output
+    finished = {p: p.stat().st_mtime_ns for p in (tmp_path / "runs").rglob("result.json")}
+    assert len(finished) < 6
+    again = subprocess.run(command, cwd=PROJECT_ROOT, env=ENV, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert all(p.stat().st_mtime_ns == mtime for p, mtime in finished.items())  # finished jobs skipped
+    assert len(list((tmp_path / "runs").rglob("result.json"))) == 6
+    ours, theirs = (pd.read_parquet(o / "results.parquet").sort_values("path") for o in (tmp_path, batched))
+    columns = [c for c in theirs.columns if c not in EXECUTION]
+    pd.testing.assert_frame_equal(
+        ours[columns].reset_index(drop=True), theirs[columns].reset_index(drop=True)
+    )
+
+
+def test_an_unknown_executor_is_refused_with_the_choices() -> None:
+    with pytest.raises(
+        ValueError, match="hydra.launcher.executor='ray' is out of range: allowed loky, submitit_local"
+    ):
+        BatchedLauncher(executor="ray")

@@ -1,7 +1,10 @@
-"""policy.precision: detection of AMX-BF16, the auto rule, and the fp32 fallback path."""
+"""policy.precision: the measured auto rule per CPU class, its cache and lock, and the fp32 path."""
 
 from __future__ import annotations
 
+import json
+import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -28,12 +31,70 @@ def test_flags_come_from_cpuinfo(tmp_path: Path) -> None:
     assert precision.cpu_flags(tmp_path / "missing") == set()
 
 
-def test_auto_is_bf16_only_with_amx() -> None:
-    assert precision.resolve_precision("auto", amx=True) == "bf16"
-    assert precision.resolve_precision("auto", amx=False) == "fp32"
+# Probe timings (CPU s of the learner's stacked matmuls, fp32 then bf16) of each CPU class, as measured:
+# a Xeon with AMX-BF16 (~6x), a Zen 5 EPYC with AVX512_BF16 (4.7x, docs/performance.md), a Zen 3
+# EPYC with AVX2 only (bf16 converted, ~11x slower).
+CLASSES = {
+    "AMX-BF16": (precision.Probe(0.030, 0.005), "bf16"),
+    "AVX512_BF16": (precision.Probe(0.033, 0.007), "bf16"),
+    "AVX2-only": (precision.Probe(0.045, 0.50), "fp32"),
+    "just under the bar": (precision.Probe(0.0149, 0.010), "fp32"),
+    "at the bar": (precision.Probe(0.015, 0.010), "bf16"),
+}
+
+
+@pytest.mark.parametrize("name", list(CLASSES))
+def test_auto_takes_bf16_where_it_multiplies_at_least_1_5x_faster(name: str) -> None:
+    probe, expected = CLASSES[name]
+    assert precision.decide(probe) == expected
+    assert precision.resolve_precision("auto", auto=lambda: precision.decide(probe)) == expected
     for choice in ("fp32", "bf16"):  # an explicit choice is kept on any CPU
-        assert precision.resolve_precision(choice, amx=False) == choice
-    assert precision.compute_dtype("auto", amx=False) is torch.float32
+        assert precision.resolve_precision(choice, auto=lambda: precision.decide(probe)) == choice
+
+
+def test_the_cpu_class_is_read_from_the_flags() -> None:
+    assert precision.cpu_class({"avx2", "avx512_bf16", "amx_bf16"}) == "AMX-BF16"
+    assert precision.cpu_class({"avx2", "avx512f", "avx512_bf16"}) == "AVX512_BF16"
+    assert precision.cpu_class({"avx2", "avx512f"}) == "AVX2-only"
+
+
+def test_the_decision_is_measured_once_per_machine_and_cached(tmp_path: Path, monkeypatch) -> None:
+    calls: list[int] = []
+
+    def probe() -> precision.Probe:
+        calls.append(1)
+        return CLASSES["AVX512_BF16"][0]
+
+    first = precision.decided(probe, cache=tmp_path)
+    assert first["precision"] == "bf16" and first["speedup"] == pytest.approx(0.033 / 0.007, abs=1e-3)
+    assert precision.decided(probe, cache=tmp_path) == first and len(calls) == 1  # read back, not measured
+    monkeypatch.setattr(precision.metadata, "version", lambda name: "9.9.9")  # another torch: measured anew
+    assert precision.decided(lambda: CLASSES["AVX2-only"][0], cache=tmp_path)["precision"] == "fp32"
+    assert len(json.loads((tmp_path / "precision.json").read_text())) == 2  # both machines kept
+    (tmp_path / "precision.json").write_text("{not json")  # a corrupt cache is measured again and rewritten
+    assert precision.decided(probe, cache=tmp_path)["precision"] == "bf16" and len(calls) == 2
+    assert json.loads((tmp_path / "precision.json").read_text())
+
+
+def test_processes_that_ask_at_once_share_one_probe(tmp_path: Path) -> None:
+    """A lock on the cache: the first caller measures, the others wait and read its decision."""
+    calls: list[int] = []
+
+    def slow_probe() -> precision.Probe:
+        calls.append(1)
+        time.sleep(0.3)
+        return CLASSES["AMX-BF16"][0]
+
+    with ThreadPoolExecutor(4) as pool:
+        records = list(pool.map(lambda _: precision.decided(slow_probe, cache=tmp_path), range(4)))
+    answers = [record["precision"] for record in records]
+    assert answers == ["bf16"] * 4 and len(calls) == 1
+
+
+def test_the_probe_times_both_dtypes_on_one_thread() -> None:
+    threads = torch.get_num_threads()
+    probe = precision.measure(rounds=1)
+    assert probe.fp32_s > 0 and probe.bf16_s > 0 and torch.get_num_threads() == threads
 
 
 def test_a_bad_precision_is_rejected_with_the_key() -> None:
@@ -43,10 +104,10 @@ def test_a_bad_precision_is_rejected_with_the_key() -> None:
         precision.resolve_precision("half")
 
 
-def test_auto_on_a_cpu_without_amx_trains_in_fp32(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_auto_where_bf16_is_slow_trains_in_fp32(monkeypatch: pytest.MonkeyPatch) -> None:
     pool = make_dataset(SUBTLE, DefectParams(), SimConfig(), 30, seed=5)
     demos = pool.by_id(pool.ids[:10])
-    monkeypatch.setattr(precision, "has_amx_bf16", lambda: False)
+    monkeypatch.setattr(precision, "auto_precision", lambda: "fp32")
     auto = train_policies([demos], PolicyConfig(precision="auto", **SHORT), [0])[0]
     fp32 = train_policies([demos], PolicyConfig(precision="fp32", **SHORT), [0])[0]
     bf16 = train_policies([demos], PolicyConfig(precision="bf16", **SHORT), [0])[0]

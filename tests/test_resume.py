@@ -67,9 +67,9 @@ def test_a_target_that_does_not_import_is_named(fresh_digests, composed) -> None
 
 def test_the_hash_keeps_the_precision_auto_resolves_to(monkeypatch, composed) -> None:
     cfg = composed("policy.precision=auto")
-    monkeypatch.setattr(precision, "has_amx_bf16", lambda: True)
-    on_amx = job_hash(cfg)
-    assert on_amx == job_hash(composed("policy.precision=bf16"))
-    monkeypatch.setattr(precision, "has_amx_bf16", lambda: False)
-    without = job_hash(cfg)
-    assert without == job_hash(composed("policy.precision=fp32")) != on_amx
+    monkeypatch.setattr(precision, "auto_precision", lambda: "bf16")
+    fast_bf16 = job_hash(cfg)
+    assert fast_bf16 == job_hash(composed("policy.precision=bf16"))
+    monkeypatch.setattr(precision, "auto_precision", lambda: "fp32")
+    slow_bf16 = job_hash(cfg)
+    assert slow_bf16 == job_hash(composed("policy.precision=fp32")) != fast_bf16

@@ -26,6 +26,7 @@ import json
 import logging
 import pickle
 import sys
+import time
 from collections.abc import Callable, Hashable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -187,14 +188,24 @@ def run_group(pickled: list[bytes], context: HydraContext, state: dict[Any, Any]
     return [_slim(ret) for ret in returns]  # type: ignore[arg-type]  # every slot is filled above
 
 
+EXECUTORS = ("loky", "submitit_local", "submitit_slurm")  # where a sweep's groups run
+
+
 class BatchedLauncher(Launcher):
     composes_before_running = True  # `compose_jobs` runs for the whole batch first (see sweeper.py)
 
-    def __init__(self, n_jobs: int = 2, group_size: int = 9) -> None:
+    def __init__(
+        self, n_jobs: int = 2, group_size: int = 9, executor: str = "loky", submitit: Any = None
+    ) -> None:
         for key, value in {"n_jobs": n_jobs, "group_size": group_size}.items():
-            if not isinstance(value, int) or value < 1:
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"hydra.launcher.{key}={value!r} is out of range: allowed integers >= 1")
-        self.n_jobs, self.group_size = n_jobs, group_size
+        if executor not in EXECUTORS:
+            raise ValueError(
+                f"hydra.launcher.executor={executor!r} is out of range: allowed {', '.join(EXECUTORS)}"
+            )
+        self.n_jobs, self.group_size, self.executor = n_jobs, group_size, executor
+        self.submitit = dict(submitit or {})
         self.config: DictConfig | None = None
         self.hydra_context: HydraContext | None = None
         self.task_function: TaskFunction | None = None
@@ -232,13 +243,80 @@ class BatchedLauncher(Launcher):
                 self.group_size,
                 min(workers, len(groups)),
             )
-            batches = [[composed[i].config for i in group] for group in groups]
-            results = run(run_group, [(batch, self.hydra_context, state) for batch in batches])
+            calls = [([composed[i].config for i in group], self.hydra_context, state) for group in groups]
+            decide_precision()
+            if self.executor == "loky":
+                results = run(run_group, calls)
+        if self.executor != "loky":
+            folder = Path(str(self.config.hydra.sweep.dir)) / ".submitit"
+            results = submit_groups(self.executor, calls, folder, self.submitit, self.n_jobs)
         returns: list[JobReturn | None] = [None] * len(composed)
         for group, result in zip(groups, results, strict=True):
             for i, ret in zip(group, result, strict=True):
                 returns[i] = ret
         return returns  # type: ignore[return-value]  # every job is in exactly one group
+
+
+def decide_precision() -> None:
+    """Measure what `policy.precision=auto` means on this machine here, in the parent, before any
+    group runs: the workers then read the cached decision instead of probing side by side."""
+    from study.learn.precision import auto_precision
+
+    auto_precision()
+
+
+def submit_groups(
+    executor: str, calls: list[tuple], folder: Path, params: dict[str, Any], n_jobs: int
+) -> list[list[JobReturn]]:
+    """`run_group` of each call through submitit: on Slurm one array (at most `array_parallelism`
+    running), locally at most `n_jobs` processes at a time. A group that dies (killed, timed out) is
+    named with its log, the others finish, and the sweep then fails: the same command resumes it,
+    every finished job skipped by its own result check."""
+    import submitit
+
+    pool = submitit.AutoExecutor(folder=folder, cluster="local" if executor == "submitit_local" else "slurm")
+    pool.update_parameters(
+        name="demo-audit",
+        timeout_min=params.get("timeout_min", 60),
+        cpus_per_task=params.get("cpus_per_task", 1),
+        mem_gb=params.get("mem_gb", 4),
+        slurm_partition=params.get("partition"),
+        slurm_account=params.get("account"),
+        slurm_array_parallelism=params.get("array_parallelism", 64),
+    )
+    if executor == "submitit_slurm":
+        jobs = pool.map_array(run_group, *zip(*calls, strict=True))
+    else:
+        jobs = _windowed(pool, calls, n_jobs)
+    return _checked([_outcome(job) for job in jobs], folder)
+
+
+def _windowed(pool: Any, calls: list[tuple], n_jobs: int, poll_s: float = 0.2) -> list[Any]:
+    """Submit `run_group` of each call, at most `n_jobs` unfinished at a time; the jobs in call order."""
+    jobs: list[Any] = []
+    for call in calls:
+        while sum(not job.done() for job in jobs) >= n_jobs:
+            time.sleep(poll_s)
+        jobs.append(pool.submit(run_group, *call))
+    return jobs
+
+
+def _outcome(job: Any) -> list[JobReturn] | BaseException:
+    try:
+        return job.result()
+    except Exception as error:  # a killed or failed group: the others' outcomes are still collected
+        log.error("job group %s failed: %s (its log: %s)", job.job_id, error, job.paths.stderr)
+        return error
+
+
+def _checked(outcomes: list[Any], folder: Path) -> list[list[JobReturn]]:
+    failed = sum(isinstance(o, BaseException) for o in outcomes)
+    if failed:
+        raise RuntimeError(
+            f"{failed} of {len(outcomes)} job group(s) did not finish (their logs are in {folder}); every "
+            "other job is complete: run the same command again to resume the sweep"
+        )
+    return outcomes
 
 
 class ComposedJob(NamedTuple):

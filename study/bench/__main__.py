@@ -26,9 +26,11 @@ from study.bench.audit import bench as bench_audit
 from study.bench.fetch import bench as bench_fetch
 from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
 from study.bench.metrics import bench as bench_metrics
+from study.bench.performance import PAGE, write_page
 from study.bench.policy_class import bench_policy_classes
-from study.bench.training import bench_group, bench_spec, bench_training, grid_estimates
+from study.bench.training import bench_group, bench_spec, bench_training, grid_estimates, profile_step
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
+from study.learn import precision
 from study.metrics import PAPER_DETECTORS, POLICY_AWARE_METRICS
 from study.pipeline.config import project_path
 from study.pipeline.job import run_job
@@ -108,6 +110,20 @@ def run_audit_bench(outputs: Path, n_episodes: int) -> dict[str, object]:
     }
 
 
+def bench_precision() -> dict[str, object]:
+    """This CPU's class, the cached `auto` decision and a fresh probe beside it."""
+    decision = precision.decided()
+    probe = precision.measure()
+    return {
+        "cpu": decision["cpu"],
+        "cpu_class": decision["cpu_class"],
+        "auto": decision["precision"],
+        "speedup": decision["speedup"],
+        "threshold": precision.BF16_SPEEDUP,
+        "probe_now_speedup": probe.speedup,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -116,13 +132,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--quick", action="store_true", help="skip the 100k-demo metric pool")
     parser.add_argument("--audit-episodes", type=int, default=10_000, help="episodes of the audited dataset")
+    parser.add_argument("--page", default=str(PAGE), help="the performance page to update ('' to skip)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     os.environ.setdefault("RERUN_ANALYTICS", "0")
     outputs = Path(project_path(args.outputs))
     outputs.mkdir(parents=True, exist_ok=True)
 
-    report: dict[str, object] = {}
+    report: dict[str, object] = {"load": round(os.getloadavg()[0], 2)}
+    print("== precision: this CPU's class and what policy.precision=auto chose (measured once, cached)")
+    report["precision"] = bench_precision()
+    print(json.dumps(report["precision"], indent=2))
     print("== simulator (target: dataset < 1 s, batch speed-up >= 50x)")
     report["sim"] = bench_sim(args.repeats)
     print(json.dumps(report["sim"], indent=2))
@@ -150,11 +170,17 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(training["peaks"], indent=2))
     rows = pd.DataFrame(training["rows"]).T.rename_axis("precision x stack")
     print(rows.round(3).to_string())
-    print(f"best matmul peak {training['best_peak_gflops']:.0f} GFLOP/s (CPU time, one thread)")
+    peaks = ", ".join(f"{name} {gflops:.0f}" for name, gflops in training["peak_gflops"].items())
+    print(f"best matmul peaks (GFLOP/s, CPU time, one thread): {peaks}; ratio_to_peak: against its own")
     print(
         "matmul_*: the same step's matmuls alone; ceiling_ratio: training's ratio were every other "
         "operation free"
     )
+    steps = {name: f"{row['ms_per_policy_step']:.2f} ms" for name, row in training["rows"].items()}
+    print(f"auto chose {training['auto']} on this {report['precision']['cpu_class']} CPU; steps: {steps}")
+    print(f"== where the {training['auto']} x9 step goes (torch profiler, self CPU time)")
+    report["profile"] = profile_step(training["auto"])
+    print(json.dumps(report["profile"], indent=2))
     print("== paper-scale job (targets: train + eval <= 15 s, recording < 25 MB and < 10% of the job)")
     report["job"] = bench_job(outputs, max(1, args.repeats // 2))
     print(json.dumps(report["job"], indent=2))
@@ -175,6 +201,8 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(report["audit"], indent=2))
     (outputs / "bench.json").write_text(json.dumps(report, indent=2))
     print(f"written {outputs / 'bench.json'}")
+    if args.page:
+        print(f"written {write_page(report, Path(args.page))}")
     return 0
 
 

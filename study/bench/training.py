@@ -22,7 +22,7 @@ from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_d
 from study.learn.batched import train_policies
 from study.learn.curation import CurationConfig
 from study.learn.policy import MLPPolicy, PolicyConfig
-from study.learn.precision import has_amx_bf16
+from study.learn.precision import DTYPES, auto_precision, stack_matmuls
 from study.metrics import DETECTORS, PAPER_CONDITIONS, metric_named
 from study.pipeline.config import ScaleConfig, default_choices
 from study.pipeline.job import JobSpec, finish_job, prepare_job, train_jobs
@@ -52,8 +52,8 @@ def cpu_seconds(fn: Callable[[], object]) -> float:
 
 
 def matmul_peaks(sizes: tuple[int, ...] = (1024, 2048), repeats: int = 5) -> dict[str, float]:
-    """Best GFLOP/s of an n x n matmul per dtype and size; bf16 only where the CPU has AMX-BF16."""
-    dtypes = {"fp32": torch.float32} | ({"bf16": torch.bfloat16} if has_amx_bf16() else {})
+    """Best GFLOP/s of an n x n matmul per dtype and size."""
+    dtypes = {"fp32": torch.float32, "bf16": torch.bfloat16}
     peaks = {}
     for name, dtype in dtypes.items():
         for n in sizes:
@@ -67,35 +67,18 @@ def matmul_peaks(sizes: tuple[int, ...] = (1024, 2048), repeats: int = 5) -> dic
     return peaks
 
 
-def stack_matmuls(widths: list[int], k: int, batch: int, dtype: torch.dtype) -> Callable[[], None]:
-    """The matmuls of one training step of a stack of k MLPs (layer widths `widths`) and nothing
-    else: per layer the forward product and the weight gradient, and the input gradient for every
-    layer but the first, with the transposed operands autograd hands to `bmm`."""
-    acts = [torch.randn(k, batch, w).to(dtype) for w in widths]
-    weights = [torch.randn(k, a, b).to(dtype) for a, b in zip(widths, widths[1:], strict=False)]
-
-    def step() -> None:
-        for i, w in enumerate(weights):
-            torch.bmm(acts[i], w)  # forward
-            torch.bmm(acts[i].transpose(1, 2), acts[i + 1])  # weight gradient
-            if i:
-                torch.bmm(acts[i + 1], w.transpose(1, 2))  # input gradient
-
-    return step
-
-
 def policy_net(learner: PolicyConfig) -> MLPPolicy:
     """A policy of `learner` for the study's 11-D observation and 7-D action (history and chunk set
     its in/out sizes): what the FLOP count and the matmul shapes are read from."""
     return MLPPolicy(np.zeros((2, 11)), np.zeros((2, 7)), learner)
 
 
-def layer_widths(net: MLPPolicy) -> list[int]:
+def layer_widths(net: MLPPolicy) -> tuple[int, ...]:
     linears = [m for m in net.net if isinstance(m, torch.nn.Linear)]
-    return [linears[0].in_features] + [m.out_features for m in linears]
+    return (linears[0].in_features, *(m.out_features for m in linears))
 
 
-def matmul_ceiling(widths: list[int], k: int, batch: int, steps: int, dtype: torch.dtype) -> float:
+def matmul_ceiling(widths: tuple[int, ...], k: int, batch: int, steps: int, dtype: torch.dtype) -> float:
     """CPU seconds per policy-step of a step's matmuls alone: what training would take were every
     other operation (casts, ReLU, bias, loss, gather, optimiser) free."""
     step = stack_matmuls(widths, k, batch, dtype)
@@ -115,25 +98,30 @@ def clean_sets(k: int, sim: SimConfig, seed: int = 42) -> list:
 def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
     """CPU ms per policy-step of each (precision, stack size), as GFLOP/s and as a share of the best peak.
 
-    The learner is the default one (conf/config.yaml's sim and policy)."""
+    The learner is the default one (conf/config.yaml's sim and policy). Both precisions are timed;
+    the one `auto` rejects on this CPU (bf16 converted on AVX2, ~11x slower) trains `steps // 8`."""
     sim, learner = composed_defaults()
     sets = clean_sets(STACK, sim)
-    rows = [r for r in ROWS if r[0] == "fp32" or has_amx_bf16()]
+    chosen = auto_precision()
     net = policy_net(learner)
     widths = layer_widths(net)
-    times: dict[tuple[str, int], list[float]] = {row: [] for row in rows}
-    ceilings: dict[tuple[str, int], list[float]] = {row: [] for row in rows}
+    times: dict[tuple[str, int], list[float]] = {row: [] for row in ROWS}
+    ceilings: dict[tuple[str, int], list[float]] = {row: [] for row in ROWS}
     peaks: list[dict[str, float]] = []
     for _ in range(repeats):
         peaks.append(matmul_peaks(repeats=2))
-        for precision, k in rows:
-            config = dataclasses.replace(learner, steps=steps, precision=precision)
+        for precision, k in ROWS:
+            n = steps if precision == chosen else max(steps // 8, 10)
+            config = dataclasses.replace(learner, steps=n, precision=precision)
             seconds = cpu_seconds(lambda c=config, k=k: train_policies(sets[:k], c, list(range(k))))
-            times[(precision, k)].append(seconds / (steps * k))
+            times[(precision, k)].append(seconds / (n * k))
             dtype = torch.bfloat16 if precision == "bf16" else torch.float32
-            ceilings[(precision, k)].append(matmul_ceiling(widths, k, learner.batch_size, steps // 4, dtype))
+            ceilings[(precision, k)].append(matmul_ceiling(widths, k, learner.batch_size, n // 4, dtype))
     peak_values = {key: max(p[key] for p in peaks) for key in peaks[0]}
-    best_peak = max(peak_values.values())
+    # Each precision against its own best matmul peak: a bf16 step is judged by what bf16 can reach.
+    best_peak = {
+        name: max(v for key, v in peak_values.items() if key.startswith(f"matmul_{name}_")) for name in DTYPES
+    }
     flops = 3 * net.flops_per_sample() * learner.batch_size
     table = {}
     before = statistics.median(times[BEFORE])
@@ -143,13 +131,19 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
         table[f"{precision} x{k}"] = {
             "ms_per_policy_step": 1e3 * step,
             "gflops": flops / step / 1e9,
-            "ratio_to_best_peak": flops / step / 1e9 / best_peak,
+            "ratio_to_peak": flops / step / 1e9 / best_peak[precision],
             "speedup_vs_before": before / step,
             "matmul_ms_per_policy_step": 1e3 * matmuls,
             "matmul_share_of_step": matmuls / step,
-            "ceiling_ratio_to_best_peak": flops / matmuls / 1e9 / best_peak,
+            "ceiling_ratio_to_peak": flops / matmuls / 1e9 / best_peak[precision],
         }
-    return {"peaks": peak_values, "best_peak_gflops": best_peak, "rows": table, "seconds_per_step": times}
+    return {
+        "peaks": peak_values,
+        "peak_gflops": best_peak,
+        "rows": table,
+        "seconds_per_step": times,
+        "auto": chosen,
+    }
 
 
 def bench_spec(name: str, seed: int, out_dir: Path, cache: Path, tag: str) -> JobSpec:
@@ -212,9 +206,9 @@ def grid_minutes(seconds_per_job: float) -> float:
 def grid_estimates(
     training: dict[str, object], group: dict[str, float], steps: int = 3000
 ) -> dict[str, float]:
-    """Before: every job trains alone in fp32; after: stacks of 9 at the run's precision (bf16 on AMX)."""
+    """Before: every job trains alone in fp32; after: stacks of 9 at the precision `auto` chose here."""
     per_step = training["seconds_per_step"]
-    after_key = ("bf16", STACK) if ("bf16", STACK) in per_step else ("fp32", STACK)
+    after_key = (training["auto"], STACK)
     before_job = group["other_cpu_s_per_job"] + steps * statistics.median(per_step[BEFORE])
     after_job = group["job_cpu_s"]
     return {
@@ -225,3 +219,18 @@ def grid_estimates(
         "grid_minutes_2_cores_after": grid_minutes(after_job),
         "grid_after_over_before": after_job / before_job,
     }
+
+
+def profile_step(precision: str, k: int = STACK, steps: int = 100, top: int = 8) -> dict[str, float]:
+    """Where a stacked step's CPU time goes: the `top` ops by self CPU time, as shares of the whole
+    (the torch profiler over `steps` steps of the default learner; the rest summed as `other`)."""
+    sim, learner = composed_defaults()
+    sets = clean_sets(k, sim)
+    config = dataclasses.replace(learner, steps=steps, precision=precision)
+    train_policies(sets, dataclasses.replace(config, steps=5), list(range(k)))  # warm-up
+    with torch.profiler.profile(activities=[torch.profiler.ProfilerActivity.CPU]) as prof:
+        train_policies(sets, config, list(range(k)))
+    ops = sorted(prof.key_averages(), key=lambda e: e.self_cpu_time_total, reverse=True)
+    total = sum(e.self_cpu_time_total for e in ops)
+    shares = {e.key: e.self_cpu_time_total / total for e in ops[:top]}
+    return shares | {"other": 1.0 - sum(shares.values())}

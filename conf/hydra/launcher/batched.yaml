@@ -3,5 +3,6 @@
 defaults:
   - study_batched
 
-n_jobs: 2        # worker processes: this machine has 2 cores and every job runs on one thread
-group_size: 9    # policies per stack: the 9 conditions of a (regime, seed); 3 to 9 train at the same speed
+n_jobs: 2          # worker processes: this machine has 2 cores and every job runs on one thread
+group_size: 9      # policies per stack: the 9 conditions of a (regime, seed); 3 to 9 train at the same speed
+executor: loky     # where each group runs: loky (local workers), submitit_local, submitit_slurm (batched_slurm)
