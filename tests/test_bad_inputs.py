@@ -191,6 +191,31 @@ def test_a_job_folder_is_locked_by_one_process_at_a_time(tmp_path: Path) -> None
     lock.unlock(tmp_path)
 
 
+def test_a_file_system_that_refuses_flock_runs_jobs_unlocked_with_one_warning(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Some NFS mounts answer flock with ENOLCK: the job then runs (its result check and code hash
+    still guard the resume), and the refusal is said once per folder of jobs."""
+    import errno
+    import fcntl
+
+    def refuse(fd: int, operation: int) -> None:
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", refuse)
+    jobs = [tmp_path / f"seed={seed}" for seed in range(2)]
+    for job in jobs:
+        job.mkdir()
+    with caplog.at_level("WARNING"):
+        assert all(lock.try_lock(job) for job in jobs)
+    assert caplog.text.count("refuses flock") == 1 and str(tmp_path) in caplog.text
+    for job in jobs:
+        lock.unlock(job)
+    monkeypatch.setattr(fcntl, "flock", lambda fd, op: (_ for _ in ()).throw(OSError(errno.EIO, "I/O error")))
+    with pytest.raises(OSError, match="I/O error"):  # any other failure is not taken for "no flock"
+        lock.try_lock(jobs[0])
+
+
 def test_two_identical_sweeps_compute_each_job_once(tmp_path: Path) -> None:
     sweep = [sys.executable, "-m", "study.run", "-m", "metric=none,oracle", *SMOKE, "policy.steps=300"]
     sweep.append(f"paths.outputs={tmp_path}")

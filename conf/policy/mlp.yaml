@@ -15,4 +15,4 @@ tanh: false         # unbounded linear outputs, as the paper
 ema_decay: 0.0      # the last weights are the policy
 holdout: 0.0        # every one of the N demos trains; the step count is fixed
 eval_every: 100     # unused without a held-out split
-precision: auto     # bf16 matmuls where the CPU has AMX-BF16 (training ~3x faster here), fp32 elsewhere (docs/decisions.md, mixed precision)
+precision: auto     # bf16 matmuls where this CPU measures them >= 1.5x faster than fp32 (AMX, AVX512_BF16), else fp32 (docs/decisions.md, mixed precision)

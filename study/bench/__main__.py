@@ -13,6 +13,7 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import tempfile
 import time
 from collections.abc import Callable
@@ -139,7 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     outputs = Path(project_path(args.outputs))
     outputs.mkdir(parents=True, exist_ok=True)
 
-    report: dict[str, object] = {"load": round(os.getloadavg()[0], 2)}
+    command = "python -m study.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    report: dict[str, object] = {"load": round(os.getloadavg()[0], 2), "command": command.strip()}
     print("== precision: this CPU's class and what policy.precision=auto chose (measured once, cached)")
     report["precision"] = bench_precision()
     print(json.dumps(report["precision"], indent=2))

@@ -63,7 +63,8 @@ def section(report: Mapping[str, Any], revision: str, day: str) -> str:
         f"<!-- cpu-class: {precision['cpu_class']} -->",
         f"## {precision['cpu_class']}: {precision['cpu']}",
         "",
-        f"Measured {day} at commit `{revision}`, load average {report.get('load', 'unknown')} at the start.",
+        f"Measured {day} at commit `{revision}` by `{report.get('command', 'make bench')}`, load average "
+        f"{report.get('load', 'unknown')} at the start.",
         "",
         f"- `policy.precision=auto` chose **{precision['auto']}** here: the probe's stacked matmuls ran "
         f"{precision['speedup']:.2f}x faster in bf16 (bf16 is chosen at >= {precision['threshold']:g}x).",

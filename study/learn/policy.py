@@ -42,7 +42,7 @@ class PolicyConfig:
     ema_decay: float = 0.0  # EMA of the weights (0: off); the EMA weights are the policy
     holdout: float = 0.0  # share of the training demos held out to pick the checkpoint (0: off)
     eval_every: int = 100  # steps between held-out evaluations
-    precision: str = "auto"  # matmul precision: auto (bf16 on AMX, else fp32), fp32, bf16; see precision.py
+    precision: str = "auto"  # matmul precision: auto (bf16 where measured >= 1.5x faster), fp32, bf16
     objective: str = REGRESSION  # regression: the MLP's MSE; flow: a flow-matching policy (study.learn.flow)
     action_steps: int = 0  # 0: query every step and ensemble; n: execute n actions of each chunk open loop
     denoise_steps: int = 10  # flow only: Euler steps from noise to an action chunk at inference

@@ -57,7 +57,7 @@ class JobResult:
     failure_modes: dict[str, float] = field(default_factory=dict)  # share of them per failure mode
     selected_step: int | None = None  # training step whose weights are the policy (held-out choice)
     status: str = "ok"
-    precision: str | None = None  # what policy.precision resolved to on this machine (auto: bf16 on AMX)
+    precision: str | None = None  # what policy.precision resolved to on this machine (auto: measured)
     train_group_size: int = 0  # policies trained in one stack with this one (0: detect, none trained)
     reading: str = "ours"  # the conf/reading option its metric, injector and simulator choices come from
     # The mechanism (study.evaluate.signature), on the large evaluation: the share of its episodes that

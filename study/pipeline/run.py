@@ -78,7 +78,7 @@ def job_hash(cfg: DictConfig) -> str:
     """Hash of every config value and source file that can change a job's numbers.
 
     `policy.precision: auto` counts as what it resolves to on this CPU: a bf16 result made
-    where AMX multiplies bf16 is not a finished fp32 job on a CPU without it."""
+    where bf16 is fast is not a finished fp32 job on a CPU where auto chose fp32."""
     values = OmegaConf.to_container(cfg, resolve=True)
     for key in ("paths", "rerun", "threads"):
         values.pop(key, None)
