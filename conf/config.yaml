@@ -23,6 +23,10 @@ paths:
 evaluation:
   seed_offset: 1000003   # episode i draws from stream (seed, 1000003, i): apart from the demos', so none replays a demo
 
+detection:
+  length_control: none   # whole demos, as the paper scores them; truncate: only the first truncate_t steps (docs/decisions.md, episode length)
+  truncate_t: null       # steps a truncating metric sees (>= 2): set it with length_control=truncate
+
 hydra:
   # A job's folder is derived from every choice that changes its result (study/pipeline/variant.py):
   #   runs/<scale>/<regime>/<metric>/[<variant>/]seed=<seed>, so different jobs never share one.

@@ -66,3 +66,12 @@ def test_the_honest_ceiling_counts_changes_inside_the_window() -> None:
     assert confound.honest_ceiling(np.ones(5, bool)) == (1.0, 1.0)
     with pytest.raises(ValueError, match="at least one defective demo"):
         confound.honest_ceiling(np.array([], bool))
+
+
+def test_a_shared_horizon_is_a_stratum_apart_from_the_shorter_demos() -> None:
+    lengths = np.r_[np.full(70, 100), np.linspace(30, 90, 30).round()]  # a horizon and some cut short
+    strata = confound.length_strata(lengths)
+    assert len(set(strata[:70])) == 1 and not set(strata[:70]) & set(strata[70:])
+    is_clean = np.r_[np.arange(70) % 2 == 0, np.zeros(30, bool)]  # the short ones all defective
+    matched = confound.length_matched_auroc(lengths + 0.0, is_clean, lengths)
+    assert matched.value == pytest.approx(0.5)  # length separates nothing among equal lengths

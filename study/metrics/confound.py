@@ -8,7 +8,7 @@ LIBERO). Three checks, each returning a value or, where it is undefined, None an
   labels); `confound_severity` names its size by the bands of haptal-curate's
   `detect_length_confound` (|r| >= 0.3 mild, 0.5 moderate, 0.7 severe), except that equal lengths
   give no correlation (None), never "severe".
-- `length_matched_auroc`: the AUROC within strata of similar length (the quintiles of length),
+- `length_matched_auroc`: the AUROC within strata of similar length (cut at the quintiles),
   averaged over the strata that hold both classes, weighted by their clean x defective pairs. A
   metric that only measures length falls to 0.5 there.
 - `honest_ceiling`: where every metric sees only the first steps of each demo, a defect injected
@@ -21,7 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 from scipy import stats
 from sklearn import metrics
 
@@ -60,11 +59,12 @@ def confound_severity(spearman: Diagnostic) -> str | None:
 
 
 def length_strata(lengths: np.ndarray, n: int = LENGTH_STRATA) -> np.ndarray:
-    """Each demo's length stratum: the quantiles of length, equal lengths never split."""
+    """Each demo's length stratum: cut at the `n`-quantiles of length, a length at a cut starting
+    the stratum above it. Equal lengths are never split, and a length most demos share (a fixed
+    horizon) is a stratum of its own, apart from the shorter ones."""
     lengths = np.asarray(lengths, dtype=np.float64)
-    if np.ptp(lengths) == 0:
-        return np.zeros(len(lengths), dtype=np.int64)  # one stratum: qcut has no bins to cut
-    return pd.qcut(lengths, q=n, labels=False, duplicates="drop").astype(np.int64)
+    cuts = np.unique(np.quantile(lengths, np.arange(1, n) / n))
+    return np.searchsorted(cuts, lengths, side="right")
 
 
 def length_matched_auroc(

@@ -35,6 +35,7 @@ from study.learn.curation import CurationConfig
 from study.learn.policy import PolicyConfig
 from study.metrics import sweep_list
 from study.pipeline import layout
+from study.pipeline.detection import DetectionConfig
 from study.pipeline.reading import ReadingConfig
 from study.pipeline.variant import choices_of, differences, variant_name
 from study.recording.stream import RerunConfig
@@ -88,6 +89,7 @@ class StudyConfig:
     curation: CurationConfig = field(default_factory=CurationConfig)
     rerun: RerunConfig = field(default_factory=RerunConfig)
     evaluation: EvalConfig = field(default_factory=EvalConfig)
+    detection: DetectionConfig = field(default_factory=DetectionConfig)  # length control of the metrics
 
     def __post_init__(self) -> None:
         require_int("seed", self.seed, 0, MAX_SEED)

@@ -30,6 +30,7 @@ import torch
 from threadpoolctl import threadpool_limits
 
 from study.atomic import atomic_path, write_text
+from study.checks import ConfigError
 from study.data.cache import cached_dataset
 from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
@@ -52,6 +53,7 @@ from study.metrics import NO_CURATION, ORACLE
 from study.metrics.base import EnvHandle, Metric, check_pool_size, with_env
 from study.metrics.detection import auroc, per_defect_auroc
 from study.pipeline.config import DETECT, FULL, ScaleConfig
+from study.pipeline.detection import DetectionConfig, length_fields, shown_pool
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
 from study.pipeline.result import CorruptResult, JobResult
 from study.pipeline.scoring import Scored, scored
@@ -90,6 +92,7 @@ class JobSpec:
     reading: str = "ours"  # the conf/reading option: whose reading of the paper's open choices
     evaluation: EvalConfig = field(default_factory=EvalConfig)  # where the evaluation episodes come from
     testbed: TestbedConfig = field(default_factory=TestbedConfig)  # which world; `sim` is the NumPy one's
+    detection: DetectionConfig = field(default_factory=DetectionConfig)  # what the metric sees of lengths
 
     def __post_init__(self) -> None:
         """Reject a pool too small for its metric or for N before any work is done."""
@@ -101,6 +104,12 @@ class JobSpec:
                 f"scale.n_train={self.scale.n_train} is larger than the kept pool ({n_keep} of "
                 f"scale.pool_size={self.scale.pool_size} demos at keep fraction {self.keep_fraction:g}); "
                 "raise scale.pool_size or curation.keep_fraction, or lower scale.n_train"
+            )
+        window = self.detection.window
+        if window is not None and window > (horizon := self.make_testbed().horizon):
+            raise ConfigError(
+                f"detection.truncate_t={window} is longer than every demo ({horizon}-step episodes): "
+                f"choose at most {horizon}"
             )
 
     def make_testbed(self) -> Testbed:
@@ -180,7 +189,8 @@ def scored_pool(spec: JobSpec, dataset: Dataset) -> Scored:
     if spec.metric is None:
         return Scored(np.zeros(len(dataset.ids)), 0.0)
     # A metric that declares `needs_env` (Demo-SCORE) gets the simulator, never the labels.
-    return scored(with_env(spec.metric, EnvHandle.for_job(spec.make_testbed(), spec.seed)), dataset)
+    metric = with_env(spec.metric, EnvHandle.for_job(spec.make_testbed(), spec.seed))
+    return scored(metric, shown_pool(dataset, spec.detection))
 
 
 def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: float) -> pd.DataFrame:
@@ -190,6 +200,8 @@ def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: f
     kept = list(table.loc[table["kept"], "demo_id"])
     rng = np.random.default_rng(np.random.SeedSequence([spec.seed, CURATION_SEED_TAG]))
     table["trained"] = table["demo_id"].isin(sample_training(kept, spec.scale.n_train, rng))
+    lengths = {d.demo_id: d.length for d in dataset.demos}
+    table["length"] = [lengths[i] for i in table["demo_id"]]  # the whole demo's, whatever the metric saw
     return table
 
 
@@ -264,6 +276,7 @@ def _detection_fields(spec: JobSpec, curated: Curated) -> dict[str, Any]:
         "train_defect_share": float(np.mean([not dataset.labels[i].is_clean for i in train_ids])),
         "kept_defect_share": float(1 - is_clean[np.isin(dataset.ids, kept)].mean()),
         "score_seconds": curated.score_seconds,
+        **length_fields(curated.scores, dataset, spec.detection, bool(detect)),
     }
 
 

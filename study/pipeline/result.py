@@ -67,6 +67,17 @@ class JobResult:
     release_signature_share: float | None = None
     carry_gripper_command: float | None = None
     release_region_command: float | None = None
+    # Episode length (study.pipeline.detection): the AUROC within length strata, the Spearman of score
+    # with length and its severity (none|mild|moderate|severe), the window a truncating metric saw, the
+    # share of defective demos changed inside it and the AUROC bound that share allows; None where
+    # undefined, with the reason in length_notes.
+    auroc_length_matched: float | None = None
+    length_spearman: float | None = None
+    length_confound: str | None = None
+    truncate_t: int | None = None
+    defects_in_window: float | None = None
+    honest_ceiling: float | None = None
+    length_notes: dict[str, str] = field(default_factory=dict)
 
     def save(self, path: Path) -> None:
         write_text(path, json.dumps(asdict(self), indent=2))

@@ -33,6 +33,7 @@ SECTIONS = (
     "scale",
     "reading",
     "evaluation",
+    "detection",
 )
 TOP_LEVEL = ("stage",)  # top-level values that shape them too
 IN_PATH = {"regime.name", "metric.name", "scale.name", "reading.name", "testbed.name"}  # or named
