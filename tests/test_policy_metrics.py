@@ -78,9 +78,11 @@ def sim_views(pool: Dataset, n: int) -> list[DemoView]:
 
 
 def test_the_policy_aware_family_is_registered_beside_the_papers_seven() -> None:
-    assert FAMILIES == ("action-only", "state-aware", "policy-aware")
+    assert FAMILIES == ("action-only", "state-aware", "policy-aware", "structural-aware")
     assert family("policy-aware") == tuple(POLICY_AWARE_METRICS) and len(POLICY_AWARE_METRICS) == 4
-    assert len(PAPER_DETECTORS) == 7 and DETECTORS == (*PAPER_DETECTORS, *family("policy-aware"))
+    assert family("structural-aware") == ("gripper_timing",)
+    assert len(PAPER_DETECTORS) == 7
+    assert DETECTORS == (*PAPER_DETECTORS, *family("policy-aware"), *family("structural-aware"))
     assert {family_of(m) for m in PAPER_DETECTORS} == {"action-only", "state-aware"}
     assert family_of("oracle") == family_of("none") == "reference"
 

@@ -52,9 +52,9 @@ def test_the_metric_yamls_are_the_registrys_conditions(compose) -> None:
             assert get_class(metric._target_) is METRICS[name]
 
 
-def test_the_registry_lists_the_papers_seven_in_its_order_then_the_policy_aware_ones() -> None:
+def test_the_registry_lists_the_papers_seven_in_its_order_then_the_others() -> None:
     assert DETECTORS[: len(PAPER_DETECTORS)] == PAPER_DETECTORS and len(PAPER_DETECTORS) == 7
-    assert DETECTORS[len(PAPER_DETECTORS) :] == tuple(POLICY_AWARE_METRICS)
+    assert DETECTORS[len(PAPER_DETECTORS) :] == (*POLICY_AWARE_METRICS, "gripper_timing")
     assert [e.order for e in registered()] == sorted(e.order for e in registered())
     assert {cls.family for cls in METRICS.values()} == set(FAMILIES)
     assert all(cls.family != "policy-aware" for cls in map(METRICS.get, PAPER_DETECTORS))

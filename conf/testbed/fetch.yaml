@@ -16,6 +16,11 @@ testbed:
     hover: 0.05         # the expert hovers 5 cm above the block before descending (the block is 5 cm tall)
     tolerance: 0.01     # a reach is done within 1 cm, a fifth of the goal's 5 cm threshold
     grasp_steps: 3      # the fingers close for 3 steps (0.12 s): enough to stop on the 5 cm block
+  gripper:              # where its demos record the fingers (checked against the testbed's layout)
+    state_column: 3     # the finger closure, 0 open .. 1 closed
+    action_column: 3    # the fingers' command
+    action_open: 1.0    # +1 opens
+    action_closed: -1.0 # -1 closes
 defects:
   release_x: 0.3        # goals differ per episode, so the release point is a share of the carry: 30%
   release_jitter: 0.05  # +-5% of the carry, so release points cluster rather than coincide

@@ -2,3 +2,8 @@
 # Its physics are the `sim` group's (conf/sim/); nothing here changes a number.
 name: numpy   # study/testbed/numpy_sim.py
 dt: ${sim.dt}  # its control period is the simulator's
+gripper:        # where its demos record the fingers (checked against the testbed's layout)
+  state_column: 6   # the finger closure, 0 open .. 1 closed
+  action_column: 6  # the commanded closure
+  action_open: 0.0
+  action_closed: 1.0

@@ -1,10 +1,10 @@
 """Stage 3, the curation metrics: one scorer per file, each registered on its class (`registry`).
 
 The name lists are read from the registry, never typed: `DETECTORS` (every audited metric: the
-paper's seven in its order, then the policy-aware ones), `PAPER_DETECTORS` (the seven the paper's
-tables and claims are about), `CONDITIONS` and `PAPER_CONDITIONS` (those plus `oracle` and
-`none`, which read labels or skip curation and are handled by the runner), each metric's display
-label and family. Importing a metric's module registers it, so every metric is imported here.
+paper's seven in its order, then the policy-aware ones and gripper timing), `PAPER_DETECTORS`
+(the seven the paper's tables and claims are about), `CONDITIONS` and `PAPER_CONDITIONS` (those
+plus `oracle` and `none`, which read labels or skip curation and are handled by the runner), each
+metric's display label and family. Importing a metric's module registers it, so every metric is imported here.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from study.metrics.demo_score import DemoScore
 from study.metrics.detection import auroc, per_defect_auroc, roc_curve
 from study.metrics.ensemble import Ensemble
 from study.metrics.entropy import Entropy
+from study.metrics.gripper_timing import GripperTiming
 from study.metrics.iforest import IForest
 from study.metrics.knn import KNN
 from study.metrics.length import Length
@@ -80,6 +81,7 @@ __all__ = [
     "CONDITIONS",
     "DETECTORS",
     "FAMILIES",
+    "GripperTiming",
     "KNN",
     "LABELS",
     "METRICS",

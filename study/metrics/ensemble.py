@@ -8,7 +8,9 @@ with rank_m the average-tie rank (1 = lowest) of demo i under member m and
 w_m = 1 / |M| unless `weights` are given. Ranks and z-scores make each member
 count equally whatever its units; raw values (the seed paper's public code,
 0.5 smoothness + 0.3 length + 0.2 entropy) let the member of largest spread
-decide. Default members are the metrics that judge a demo's own motion
+decide. Members may be any registered metric that scores views alone (the follow-up's timing
+ensemble: `members=[smoothness,gripper_timing] weights=[0.5,0.5] combine=weighted_raw`).
+Default members are the metrics that judge a demo's own motion
 (smoothness, entropy, length, iforest), not the pool-geometry ones (knn,
 alignment) the ensemble is compared against; `member_params` sets a member's
 own options (a reading's entropy without the gripper column, say). The ensemble
@@ -29,13 +31,24 @@ from study.checks import ConfigError
 from study.data.demos import DemoView
 from study.metrics.base import Metric, require, require_int
 from study.metrics.entropy import Entropy
+from study.metrics.gripper_timing import default_columns
 from study.metrics.iforest import IForest
 from study.metrics.length import Length
-from study.metrics.registry import register_metric
+from study.metrics.registry import register_metric, registered
 from study.metrics.smoothness import Smoothness
 
-MEMBERS: dict[str, type] = {cls.name: cls for cls in (Smoothness, Entropy, Length, IForest)}
+DEFAULT_MEMBERS = tuple(cls.name for cls in (Smoothness, Entropy, Length, IForest))
 COMBINES = ("rank_mean", "zscore_mean", "weighted_raw")
+
+
+def member_classes() -> dict[str, type]:
+    """The metrics an ensemble may combine: every registered one that scores views alone (not an
+    ensemble, not one that rolls policies out in the simulator)."""
+    return {
+        entry.name: entry.cls
+        for entry in registered()
+        if entry.cls is not Ensemble and not getattr(entry.cls, "needs_env", False)
+    }
 
 
 def zscore(scores: np.ndarray) -> np.ndarray:
@@ -59,23 +72,26 @@ class Ensemble:
     name: str = "ensemble"
     label: ClassVar[str] = "ensemble"
     family: ClassVar[str] = "action-only"
-    members: Sequence[str] = ("smoothness", "entropy", "length", "iforest")
+    members: Sequence[str] = DEFAULT_MEMBERS
     rate_hz: float = 20.0
     seed: int = 0
     combine: str = "rank_mean"
     weights: Sequence[float] | None = None
     member_params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    gripper_columns: Mapping[str, Any] = field(default_factory=default_columns)  # to a gripper_timing member
 
     def __post_init__(self) -> None:
         self.members = tuple(str(m) for m in self.members)
+        choices = member_classes()
         require(
             len(self.members) >= 1
-            and set(self.members) <= set(MEMBERS)
+            and set(self.members) <= set(choices)
             and len(set(self.members)) == len(self.members),
             "members",
             list(self.members),
-            f"a non-empty list of distinct names from {sorted(MEMBERS)}",
+            f"a non-empty list of distinct names from {sorted(choices)}",
         )
+        self.gripper_columns = dict(self.gripper_columns)
         require(self.rate_hz > 0, "rate_hz", self.rate_hz, "> 0")
         self.seed = require_int("seed", self.seed, 0)
         require(self.combine in COMBINES, "combine", self.combine, " | ".join(COMBINES))
@@ -94,9 +110,13 @@ class Ensemble:
         self._built = [self._member(m) for m in self.members]  # bad member options fail here, early
 
     def _member(self, name: str) -> Metric:
-        shared = {"smoothness": {"rate_hz": self.rate_hz}, "iforest": {"seed": self.seed}}.get(name, {})
+        shared = {
+            "smoothness": {"rate_hz": self.rate_hz},
+            "iforest": {"seed": self.seed},
+            "gripper_timing": self.gripper_columns,
+        }.get(name, {})
         try:
-            return MEMBERS[name](**(shared | self.member_params.get(name, {})))
+            return member_classes()[name](**(shared | self.member_params.get(name, {})))
         except TypeError as err:  # an option the member does not have
             raise ConfigError(f"metric.member_params.{name}: {err}") from err
 

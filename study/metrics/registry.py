@@ -21,7 +21,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
-FAMILIES: tuple[str, ...] = ("action-only", "state-aware", "policy-aware")
+# structural-aware: a score of the task's structure (when the gripper lets go), not of motion statistics.
+FAMILIES: tuple[str, ...] = ("action-only", "state-aware", "policy-aware", "structural-aware")
 
 T = TypeVar("T", bound=type)
 

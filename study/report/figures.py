@@ -69,7 +69,13 @@ def note_figure(ax, text: str) -> None:  # noqa: ANN001 - a matplotlib Axes
     ax.set_yticks([])
 
 
-FAMILY_MARKERS = {"action-only": "o", "state-aware": "s", "policy-aware": "^", "reference": "D"}
+FAMILY_MARKERS = {
+    "action-only": "o",
+    "state-aware": "s",
+    "policy-aware": "^",
+    "structural-aware": "v",
+    "reference": "D",
+}
 
 
 def mark_families(ax, keys: list[str]) -> None:  # noqa: ANN001 - a matplotlib Axes

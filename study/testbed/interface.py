@@ -30,6 +30,7 @@ class Layout:
     goal: slice | None  # state columns of the goal where it changes per episode, else None
     gripper_target: int  # action column of the finger command
     gripper_open: float  # the command value that opens the fingers
+    gripper_closed: float  # the command value that closes them
     translation: slice  # action columns of the end effector's position deltas
     rotation: slice | None  # action columns of the wrist's orientation deltas, if it has them
     translation_unit: float  # metres the end effector is commanded to move per unit of translation action

@@ -33,6 +33,7 @@ LAYOUT = Layout(
     goal=None,  # one fixed goal for every episode (SimConfig.goal)
     gripper_target=GRIPPER_TARGET,
     gripper_open=0.0,
+    gripper_closed=1.0,
     translation=slice(0, 3),
     rotation=EE_ORIENTATION,
     translation_unit=1.0,  # actions are metres per step

@@ -3,13 +3,25 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from study.checks import ConfigError, require
 from study.sim.env import PickPlaceEnv, SimConfig
 from study.testbed.fetch import FetchConfig, FetchTestbed
 from study.testbed.interface import Testbed
 from study.testbed.numpy_sim import NumpyTestbed
+
+
+@dataclass
+class GripperColumns:
+    """Where a testbed's demos record the fingers, for metrics that read them (gripper timing):
+    the state column of the closure (0 open .. 1 closed), the command's action column and the
+    command values that open and close. `make_testbed` checks them against the testbed's layout."""
+
+    state_column: int = 6
+    action_column: int = 6
+    action_open: float = 0.0
+    action_closed: float = 1.0
 
 
 @dataclass
@@ -22,6 +34,7 @@ class TestbedConfig:
     name: str = "numpy"
     dt: float = 0.05  # seconds per control step: the sample period of the demos (metrics read a rate)
     fetch: FetchConfig | None = None
+    gripper: GripperColumns = field(default_factory=GripperColumns)
 
     def __post_init__(self) -> None:
         require(self.name in TESTBEDS, "testbed.name", self.name, " | ".join(TESTBEDS))
@@ -47,6 +60,13 @@ def make_testbed(config: TestbedConfig, sim: SimConfig) -> Testbed:
         raise ConfigError(
             f"testbed.dt={config.dt} but the {config.name} testbed steps every {testbed.dt} s; "
             f"set testbed.dt={testbed.dt}"
+        )
+    layout = testbed.layout
+    actual = GripperColumns(layout.gripper, layout.gripper_target, layout.gripper_open, layout.gripper_closed)
+    if config.gripper != actual:
+        raise ConfigError(
+            f"testbed.gripper={config.gripper} does not match the {config.name} testbed's layout; "
+            f"set testbed.gripper to {actual}"
         )
     return testbed
 

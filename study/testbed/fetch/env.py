@@ -32,6 +32,7 @@ LAYOUT = Layout(
     goal=slice(7, 10),
     gripper_target=3,
     gripper_open=1.0,
+    gripper_closed=-1.0,
     translation=slice(0, 3),
     rotation=None,  # the env holds the wrist's orientation fixed
     translation_unit=0.05,  # the env scales a position action by 5 cm
