@@ -30,6 +30,10 @@ dataset:
     csv: null
     positive: [better, clean]     # good demos: "better" operators (robomimic MH), "clean" (study exports)
 
+detection:
+  length_control: none   # whole episodes; truncate: every metric scores only the first truncate_t steps of each
+  truncate_t: null       # steps with length_control=truncate: the shortest good episode's length removes length as a cue
+
 sim:
   dt: ${reciprocal:${dataset.fps}}   # metrics read a sample rate as 1 / sim.dt: here the dataset's frame period
 

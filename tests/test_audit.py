@@ -424,3 +424,61 @@ def test_output_folder_names_and_reruns_reproduce(exported: dict[str, Path], tmp
         run_audit(spec, load_dataset(spec.dataset))
         tables.append((tmp_path / run / SCORES).read_text())
     assert tables[0] == tables[1], "same config and seed: the same scores, byte for byte"
+
+
+# ------------------------------------------------------------ episode length in an audit
+
+
+@pytest.mark.parametrize("fmt", ["lerobot", "robomimic"])
+def test_an_audit_reports_each_metrics_length_confound_and_truncates_on_request(
+    exported: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str], fmt: str
+) -> None:
+    common = (f"dataset.format={fmt}", f"dataset.path={exported[fmt]}", "rerun=off", "export.robomimic=off")
+    whole = run_main(audit_main, *common, "metric=all", f"paths.outputs={tmp_path / 'a'}", capture=capsys)
+    assert whole.returncode == 0, whole.stderr
+    result = json.loads(next((tmp_path / "a").rglob(AUDIT_RESULT)).read_text())
+    length = result["per_metric"]["length"]
+    assert length["length_spearman"] == pytest.approx(1.0) and length["length_confound"] == "severe"
+    assert "length: Spearman r 1.00 with episode length (severe)" in whole.stdout + whole.stderr
+    severities = {m["length_confound"] for m in result["per_metric"].values()}
+    assert severities <= {"none", "mild", "moderate", "severe"}
+    assert result["truncate_t"] is None and "gripper_timing" in result["metrics"]
+    cut = ("detection.length_control=truncate", "detection.truncate_t=30", "metric=knn")
+    done = run_main(audit_main, *common, *cut, f"paths.outputs={tmp_path / 'b'}", capture=capsys)
+    assert done.returncode == 0, done.stderr
+    truncated = json.loads(next((tmp_path / "b").rglob(AUDIT_RESULT)).read_text())
+    assert truncated["truncate_t"] == 30
+    scores = [pd.read_csv(next(p.rglob(SCORES))) for p in (tmp_path / "a", tmp_path / "b")]
+    assert not np.allclose(scores[0]["knn"], scores[1]["score"])  # it scored other steps
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["detection.length_control=truncate", "detection.truncate_t=1000"], "longer than every demo"),
+        (["detection.length_control=truncate", "detection.truncate_t=1"], "allowed integers >= 2"),
+        (["detection.truncate_t=30"], "add detection.length_control=truncate"),
+    ],
+)
+def test_a_bad_truncation_is_refused_before_anything_is_written(
+    exported: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str], options, message
+) -> None:
+    args = ("dataset.format=lerobot", f"dataset.path={exported['lerobot']}", "metric=knn", *options)
+    done = run_main(audit_main, *args, f"paths.outputs={tmp_path / 'out'}", capture=capsys)
+    assert done.returncode != 0 and message in done.stderr and "Traceback" not in done.stderr
+    assert not list((tmp_path / "out").rglob(AUDIT_RESULT))
+
+
+def test_a_severe_length_confound_warns_with_the_fix(caplog: pytest.LogCaptureFixture) -> None:
+    from study.audit.app import _report_length
+
+    severe = {"length_spearman": -0.9, "length_confound": "severe", "length_note": None}
+    with caplog.at_level("INFO"):
+        _report_length("smoothness", severe, None)
+        _report_length("length", severe | {"length_spearman": 1.0}, None)  # length is length: no warning
+        undefined = {"length_spearman": None, "length_confound": None, "length_note": "same length"}
+        _report_length("knn", undefined, None)
+    warnings = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert len(warnings) == 1 and "smoothness ranks episodes almost as their length" in warnings[0]
+    assert "detection.length_control=truncate detection.truncate_t=" in warnings[0]
+    assert "length: same length" in caplog.text

@@ -107,6 +107,7 @@ def audit(cfg: DictConfig, out_dir: Path) -> dict:
         out_dir=out_dir,
         threads=int(cfg.threads),
         config_yaml=OmegaConf.to_yaml(cfg),
+        detection=OmegaConf.to_object(cfg.detection),
     )
     return run_audit(spec, episodes)
 
@@ -153,6 +154,7 @@ def report(result: dict, out_dir: Path) -> None:
         if r["detection"] is not None:
             d = r["detection"]
             log.info("  detection AUROC %.3f against %d labelled episodes", d["auroc"], d["n_labelled"])
+        _report_length(name, r, result.get("truncate_t"))
     if "rank_correlation" in result:
         log.info("rank correlations between the metrics:\n%s", _correlation_text(result["rank_correlation"]))
         log.info("episodes every metric drops: %s", ", ".join(result["dropped_by_every_metric"]) or "none")
@@ -171,6 +173,22 @@ def report(result: dict, out_dir: Path) -> None:
         else:
             print("drop the other episodes with (lerobot >= 0.5.0):")
             print(exports["lerobot_command"])
+
+
+def _report_length(name: str, r: dict, truncate_t: int | None) -> None:
+    """Each metric's Spearman with episode length and its severity; a severe one is a warning."""
+    if r["length_spearman"] is None:
+        log.info("  length: %s", r["length_note"])
+        return
+    log.info("  length: Spearman r %.2f with episode length (%s)", r["length_spearman"], r["length_confound"])
+    if r["length_confound"] == "severe" and name != "length":
+        fix = (
+            "score the first steps only: detection.length_control=truncate detection.truncate_t=<the "
+            "shortest good episode's length>"
+            if truncate_t is None
+            else f"it persists within the first {truncate_t} steps: compare with metric=length"
+        )
+        log.warning("%s ranks episodes almost as their length does (|r| >= 0.7): %s", name, fix)
 
 
 def _correlation_text(table: dict[str, dict[str, float]]) -> str:

@@ -19,6 +19,7 @@ from study.data.formats import FORMATS
 from study.metrics import METRICS
 from study.pipeline.config import PathsConfig
 from study.pipeline.config import register as register_study
+from study.pipeline.detection import DetectionConfig
 from study.recording.stream import RerunConfig
 
 LABEL_SOURCES = ("none", "filter_keys", "csv")
@@ -125,6 +126,7 @@ class AuditConfig:
     sim: FramePeriod = field(default_factory=FramePeriod)
     export: ExportConfig = field(default_factory=ExportConfig)
     rerun: RerunConfig = field(default_factory=RerunConfig)
+    detection: DetectionConfig = field(default_factory=DetectionConfig)  # what the metrics see of lengths
 
     def __post_init__(self) -> None:
         require_int("seed", self.seed, 0)

@@ -29,7 +29,9 @@ from study.audit.exports import check_writable, lerobot_command, write_drop_list
 from study.audit.labels import EpisodeLabels, detection, read_labels
 from study.audit.table import consensus_table, rank_correlations, score_table, wide_table
 from study.data.formats import Episodes, dataset_error, read_episodes
+from study.metrics import confound
 from study.metrics.base import Metric, checked_scores
+from study.pipeline.detection import DetectionConfig, truncated_views
 from study.pipeline.layout import (
     AUDIT_RESULT,
     CONFIG,
@@ -44,6 +46,7 @@ from study.recording.audit import write_audit_recording
 from study.recording.stream import RerunConfig
 
 log = logging.getLogger(__name__)
+LENGTH_KEYS = ("length_spearman", "length_confound", "length_note")  # how each metric follows length
 
 __all__ = ["AuditSpec", "load_dataset", "run_audit", "score_table"]
 
@@ -61,6 +64,7 @@ class AuditSpec:
     threads: int = 1
     config_yaml: str = ""  # the composed config, saved beside the results
     members: dict[str, Metric] = field(default_factory=dict)  # metric=all: every offline metric, by name
+    detection: DetectionConfig = field(default_factory=DetectionConfig)  # what the metrics see of lengths
 
     @property
     def name(self) -> str:
@@ -176,10 +180,12 @@ def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
         result |= _table_result(per_metric, correlations, wide)
     else:
         one = per_metric[spec.metric_name]
-        result |= {k: one[k] for k in ("metric_params", "reads", "n_kept", "n_dropped", "detection")}
+        single = ("metric_params", "reads", "n_kept", "n_dropped", "detection", *LENGTH_KEYS)
+        result |= {k: one[k] for k in single}
         result["score_seconds"] = one["score_seconds"]
     result |= {
         "keep_fraction": spec.dataset.keep_fraction,
+        "truncate_t": spec.detection.window,
         "warnings": notes,
         "exports": exports,
         "total_seconds": time.perf_counter() - started,
@@ -191,7 +197,8 @@ def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
 def _scores(spec: AuditSpec, name: str, metric: Metric, episodes: Episodes) -> np.ndarray:
     """One metric's scores; under metric=all an error names the member and where its options live."""
     try:
-        return checked_scores(metric, episodes.views(), list(episodes.ids))
+        views = truncated_views(episodes.views(), spec.detection.window)
+        return checked_scores(metric, views, list(episodes.ids))
     except ValueError as err:
         if not spec.members:
             raise
@@ -211,7 +218,11 @@ def _metric_result(
     kept_ids = set(table.loc[table["kept"], "episode_id"])
     kept = [i for i in episodes.ids if i in kept_ids]  # episode order
     dropped = [n for n, i in zip(episodes.indices, episodes.ids, strict=True) if i not in kept_ids]
+    spearman = confound.length_spearman(scores, np.array([len(s) for s in episodes.states]))
     return {
+        "length_spearman": spearman.value,
+        "length_confound": confound.confound_severity(spearman),
+        "length_note": spearman.reason,
         "metric_params": _params(metric),
         "reads": columns.reads(metric, episodes),
         "kept": kept,
@@ -272,6 +283,7 @@ def _dataset_block(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
 def _table_result(per_metric: dict[str, dict], correlations: Any, wide: Any) -> dict[str, Any]:
     """audit.json of metric=all: per metric what a single audit records, the correlations, the drops."""
     keys = ("metric_params", "reads", "n_kept", "n_dropped", "dropped", "detection", "score_seconds")
+    keys += LENGTH_KEYS
     return {
         "metrics": list(per_metric),
         "per_metric": {m: {k: r[k] for k in keys} for m, r in per_metric.items()},

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from study.checks import ConfigError
-from study.data.demos import Dataset, Demo
+from study.data.demos import Dataset, Demo, DemoView
 from study.metrics import confound
 
 LENGTH_CONTROLS = ("none", "truncate")
@@ -39,6 +39,11 @@ class DetectionConfig:
         t = self.truncate_t
         if t is not None and (isinstance(t, bool) or not isinstance(t, int) or t < 2):
             raise ConfigError(f"detection.truncate_t={t!r} is out of range: allowed integers >= 2 (steps)")
+        if self.length_control == "none" and t is not None:
+            raise ConfigError(
+                f"detection.truncate_t={t} has no effect under detection.length_control=none: add "
+                "detection.length_control=truncate, or drop detection.truncate_t"
+            )
         if self.length_control == "truncate" and t is None:
             raise ConfigError(
                 "detection.length_control=truncate needs detection.truncate_t=<steps>, for example "
@@ -51,14 +56,26 @@ class DetectionConfig:
         return self.truncate_t if self.length_control == "truncate" else None
 
 
-def truncated_demos(demos: list[Demo] | tuple[Demo, ...], t: int) -> list[Demo]:
-    """Each demo's first `t` steps (a shorter one whole); refuses a `t` longer than every demo."""
-    longest = max(d.length for d in demos)
+def check_window(t: int, longest: int) -> None:
+    """Refuse a window longer than every demo: truncating would then change nothing."""
     if t > longest:
         raise ConfigError(
             f"detection.truncate_t={t} is longer than every demo (the longest has {longest} steps): "
             f"choose at most {longest}"
         )
+
+
+def truncated_views(views: list[DemoView], t: int | None) -> list[DemoView]:
+    """Each view's first `t` steps (a shorter one whole); the views themselves for t = None."""
+    if t is None:
+        return views
+    check_window(t, max(v.length for v in views))
+    return [v if v.length <= t else DemoView(v.states[:t], v.actions[:t]) for v in views]
+
+
+def truncated_demos(demos: list[Demo] | tuple[Demo, ...], t: int) -> list[Demo]:
+    """Each demo's first `t` steps (a shorter one whole); refuses a `t` longer than every demo."""
+    check_window(t, max(d.length for d in demos))
     return [
         demo
         if demo.length <= t
