@@ -4,6 +4,8 @@
 testbed:
   name: fetch
   dt: 0.04        # the env's control period (20 MuJoCo substeps of 2 ms): the metrics' sample rate is 25 Hz
+  episode_end: horizon  # every demo runs the 60-step horizon; success: stops end_margin steps after the goal is reached
+  end_margin: 5         # with episode_end=success: 0.2 s recorded after the block reaches the goal
   fetch:
     env_id: FetchPickAndPlace-v4  # gymnasium-robotics 1.4.2's newest Fetch pick-and-place: 50 steps of 40 ms
     horizon: 60         # the env's 50-step limit + 10: the expert's slowest clean demo ends ~step 47, a detour

@@ -2,6 +2,8 @@
 # Its physics are the `sim` group's (conf/sim/); nothing here changes a number.
 name: numpy   # study/testbed/numpy_sim.py
 dt: ${sim.dt}  # its control period is the simulator's
+episode_end: horizon  # every demo runs the 100-step horizon, as the paper's; success: stops end_margin steps after placing
+end_margin: 5         # with episode_end=success: 0.25 s recorded after the block rests in the goal
 gripper:        # where its demos record the fingers (checked against the testbed's layout)
   state_column: 6   # the finger closure, 0 open .. 1 closed
   action_column: 6  # the commanded closure

@@ -28,10 +28,11 @@ from study.audit.config import DatasetConfig, ExportConfig, dataset_name
 from study.audit.exports import check_writable, lerobot_command, write_drop_list, write_filter_keys
 from study.audit.labels import EpisodeLabels, detection, read_labels
 from study.audit.table import consensus_table, rank_correlations, score_table, wide_table
+from study.checks import ConfigError
 from study.data.formats import Episodes, dataset_error, read_episodes
 from study.metrics import confound
 from study.metrics.base import Metric, checked_scores
-from study.pipeline.detection import DetectionConfig, truncated_views
+from study.pipeline.detection import AUTO, DetectionConfig, truncated_views
 from study.pipeline.layout import (
     AUDIT_RESULT,
     CONFIG,
@@ -185,7 +186,7 @@ def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
         result["score_seconds"] = one["score_seconds"]
     result |= {
         "keep_fraction": spec.dataset.keep_fraction,
-        "truncate_t": spec.detection.window,
+        "truncate_t": audit_window(spec.detection),
         "warnings": notes,
         "exports": exports,
         "total_seconds": time.perf_counter() - started,
@@ -194,10 +195,20 @@ def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
     return result
 
 
+def audit_window(config: DetectionConfig) -> int | None:
+    """The steps an audit's metrics see: a recorded dataset carries no success test, so no `auto`."""
+    if config.window == AUTO:
+        raise ConfigError(
+            f"detection.truncate_t={AUTO} needs each episode's success test, which a recorded dataset "
+            "does not carry: give the steps, detection.truncate_t=<the shortest good episode's length>"
+        )
+    return config.window  # type: ignore[return-value]  # an int or None here
+
+
 def _scores(spec: AuditSpec, name: str, metric: Metric, episodes: Episodes) -> np.ndarray:
     """One metric's scores; under metric=all an error names the member and where its options live."""
     try:
-        views = truncated_views(episodes.views(), spec.detection.window)
+        views = truncated_views(episodes.views(), audit_window(spec.detection))
         return checked_scores(metric, views, list(episodes.ids))
     except ValueError as err:
         if not spec.members:

@@ -22,7 +22,7 @@ import numpy as np
 from study.checks import require
 from study.data.demos import CLEAN, Dataset, DefectLabel, Demo, LabelTable
 from study.sim.env import ACTION_DIM, PickPlaceEnv, SimConfig
-from study.testbed import Layout, Testbed, as_testbed
+from study.testbed import EpisodeEnd, Layout, Testbed, as_testbed
 
 INJECTORS = ("action_noise", "tremor", "truncation", "detour", "early_release")
 # The paper's two regimes: which injectors each one mixes (conf/regime/*.yaml compose them).
@@ -32,6 +32,7 @@ PAPER_REGIMES: dict[str, tuple[str, ...]] = {
 }
 MAX_CLEAN_RETRIES = 20
 INJECTIONS = ("closed_loop", "recorded")
+HORIZON_END = EpisodeEnd()  # every demo runs the horizon: the paper's and the default
 
 
 @dataclass
@@ -119,6 +120,7 @@ class Episodes:
     success: np.ndarray  # (B,)
     detour_step: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     release_step: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    first_success: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # state index; -1 never
 
 
 def run_expert(world: Testbed | PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episodes:
@@ -137,9 +139,11 @@ def run_expert(world: Testbed | PickPlaceEnv, rng: np.random.Generator, plan: Pl
     motion, gripper = layout.motion, layout.gripper_target
     detour_step = np.full(batch, -1)
     release_step = np.full(batch, -1)
+    first_success = np.full(batch, -1)
     rows = np.arange(batch)
     for t in range(horizon):
         states[:, t] = state.physical()
+        first_success[(first_success < 0) & env.success(state)] = t
         obs[:, t] = env.observe(state, noise[:, t])
         action = expert.act(state) + plan.offsets[:, t]
         progress = expert.carry_progress(state)
@@ -163,7 +167,7 @@ def run_expert(world: Testbed | PickPlaceEnv, rng: np.random.Generator, plan: Pl
 
         actions[:, t] = env.clip_action(action)
         state = env.step(state, actions[:, t])
-    return Episodes(states, obs, actions, env.success(state), detour_step, release_step)
+    return Episodes(states, obs, actions, env.success(state), detour_step, release_step, first_success)
 
 
 def make_plan(
@@ -226,10 +230,15 @@ def assign_defects(regime: RegimeConfig, pool_size: int, rng: np.random.Generato
 
 
 def make_dataset(
-    regime: RegimeConfig, params: DefectParams, world: Testbed | SimConfig, pool_size: int, seed: int
+    regime: RegimeConfig,
+    params: DefectParams,
+    world: Testbed | SimConfig,
+    pool_size: int,
+    seed: int,
+    end: EpisodeEnd = HORIZON_END,
 ) -> Dataset:
     """The contaminated pool of one (regime, seed) on a testbed (a `SimConfig`: the NumPy one);
-    bit-identical for a seed."""
+    bit-identical for a seed. `end`: where each recorded demo stops (the horizon by default)."""
     assign_rng, plan_rng, sim_rng, cut_rng, id_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)
     )
@@ -249,27 +258,31 @@ def make_dataset(
         episodes.actions = testbed.env().clip_action(corrupted).reshape(episodes.actions.shape)
 
     ids = [f"demo-{i:04d}" for i in id_rng.permutation(pool_size)]
+    lengths = end.lengths(episodes.first_success, horizon)
     demos, labels = [], {}
     for b, demo_id in enumerate(ids):
-        stop, label = horizon, DefectLabel(CLEAN)
+        own = int(lengths[b])  # the demo's recorded length: the horizon, or just after its success
+        stop, label = own, DefectLabel(CLEAN)
         name = str(injector[b])
-        if name == "truncation":
+        if name == "truncation":  # keeps its share of the demo's own length
             lo, hi = params.truncation_keep
-            stop = int(round(horizon * cut_rng.uniform(lo, hi)))
-            label = DefectLabel(name, stop, horizon, {"keep": stop / horizon})
+            stop = int(round(own * cut_rng.uniform(lo, hi)))
+            label = DefectLabel(name, stop, own, {"keep": stop / own})
         elif name == "detour":
             s = int(episodes.detour_step[b])
             label = DefectLabel(name, s, s + params.detour_steps, record[b])
         elif name == "early_release":
-            label = DefectLabel(name, int(episodes.release_step[b]), horizon, record[b])
+            label = DefectLabel(name, int(episodes.release_step[b]), own, record[b])
         elif name != CLEAN:
-            label = DefectLabel(name, 0, horizon, record[b])
+            label = DefectLabel(name, 0, own, record[b])
+        first = int(episodes.first_success[b])
         demos.append(
             Demo(
                 demo_id,
                 episodes.states[b, :stop],
                 episodes.observations[b, :stop],
                 episodes.actions[b, :stop],
+                succeeded=0 <= first < stop,
             )
         )
         labels[demo_id] = label
@@ -287,6 +300,6 @@ def _rerun_failed_clean(
             return
         clean = Plan.clean(len(failed), testbed.horizon, action_dim=testbed.layout.action_dim)
         redo = run_expert(testbed, rng, clean)
-        for name in ("states", "observations", "actions", "success"):
+        for name in ("states", "observations", "actions", "success", "first_success"):
             getattr(episodes, name)[failed] = getattr(redo, name)
     raise RuntimeError(f"the scripted expert kept failing after {MAX_CLEAN_RETRIES} redraws")

@@ -72,6 +72,7 @@ class Demo:
     states: np.ndarray  # (T, STATE_DIM) physical configuration
     observations: np.ndarray  # (T, OBS_DIM) policy inputs, noisy object estimate
     actions: np.ndarray  # (T, ACTION_DIM) executed actions
+    succeeded: bool | None = None  # the task's success test passed within the recording (None: unknown)
 
     @property
     def length(self) -> int:
@@ -162,6 +163,7 @@ class Dataset:
                 start=np.array([lab.start for lab in labels]),
                 stop=np.array([lab.stop for lab in labels]),
                 params=np.array([repr(dict(lab.params)) for lab in labels]),
+                succeeded=np.array([-1 if d.succeeded is None else int(d.succeeded) for d in self.demos]),
             )
 
     @classmethod
@@ -170,9 +172,11 @@ class Dataset:
             ids = [str(i) for i in f["ids"]]
             bounds = np.concatenate([[0], np.cumsum(f["lengths"])])
             states, obs, actions = f["states"], f["observations"], f["actions"]
+            older = np.full(len(ids), -1)  # a pool saved before success was recorded: unknown
+            known = f["succeeded"] if "succeeded" in f.files else older
             demos = tuple(
-                Demo(i, states[a:b], obs[a:b], actions[a:b])
-                for i, a, b in zip(ids, bounds[:-1], bounds[1:], strict=True)
+                Demo(i, states[a:b], obs[a:b], actions[a:b], None if k < 0 else bool(k))
+                for i, a, b, k in zip(ids, bounds[:-1], bounds[1:], known, strict=True)
             )
             labels = {
                 i: DefectLabel(str(d), int(s), int(e), _parse_params(str(p)))

@@ -21,6 +21,7 @@ from study.data.demos import Dataset, Demo, DemoView
 from study.metrics import confound
 
 LENGTH_CONTROLS = ("none", "truncate")
+AUTO = "auto"  # truncate_t: the shortest demo that passed its success test
 
 
 @dataclass
@@ -28,7 +29,7 @@ class DetectionConfig:
     """`detection` in conf/config.yaml: what a metric is shown of each demo's length."""
 
     length_control: str = "none"  # none: whole demos; truncate: the first truncate_t steps of each
-    truncate_t: int | None = None  # steps a truncating metric sees (>= 2); required with truncate
+    truncate_t: int | str | None = None  # steps a truncating metric sees (>= 2), or auto; with truncate
 
     def __post_init__(self) -> None:
         if self.length_control not in LENGTH_CONTROLS:
@@ -37,8 +38,12 @@ class DetectionConfig:
                 f"{' | '.join(LENGTH_CONTROLS)}"
             )
         t = self.truncate_t
-        if t is not None and (isinstance(t, bool) or not isinstance(t, int) or t < 2):
-            raise ConfigError(f"detection.truncate_t={t!r} is out of range: allowed integers >= 2 (steps)")
+        steps = isinstance(t, int) and not isinstance(t, bool) and t >= 2
+        if not (t is None or t == AUTO or steps):
+            raise ConfigError(
+                f"detection.truncate_t={t!r} is out of range: allowed integers >= 2 (steps), or {AUTO} "
+                "(the shortest demo that passed its success test)"
+            )
         if self.length_control == "none" and t is not None:
             raise ConfigError(
                 f"detection.truncate_t={t} has no effect under detection.length_control=none: add "
@@ -51,9 +56,27 @@ class DetectionConfig:
             )
 
     @property
-    def window(self) -> int | None:
-        """The steps each metric sees, or None for whole demos."""
+    def window(self) -> int | str | None:
+        """The steps each metric sees (`auto` until a pool resolves it), or None for whole demos."""
         return self.truncate_t if self.length_control == "truncate" else None
+
+    def steps(self, demos: tuple[Demo, ...] | list[Demo]) -> int | None:
+        """The window in steps for this pool: `auto` is the shortest demo whose recording passed the
+        testbed's success test (no defect label read), None for whole demos."""
+        if self.window != AUTO:
+            return self.window  # type: ignore[return-value]  # an int or None here
+        if any(d.succeeded is None for d in demos):
+            raise ConfigError(
+                f"detection.truncate_t={AUTO} needs to know which demos passed their success test, and "
+                "these demos do not record it: give the steps, detection.truncate_t=<steps>"
+            )
+        passed = [d.length for d in demos if d.succeeded]
+        if not passed:
+            raise ConfigError(
+                f"detection.truncate_t={AUTO}: no demo of the pool passed its success test: give the "
+                "steps, detection.truncate_t=<steps>"
+            )
+        return max(2, min(passed))
 
 
 def check_window(t: int, longest: int) -> None:
@@ -92,7 +115,7 @@ _truncated: dict[tuple[int, int], tuple[weakref.ref[Dataset], Dataset]] = {}
 def shown_pool(dataset: Dataset, config: DetectionConfig) -> Dataset:
     """The pool as the metric sees it: itself, or its demos truncated (one object per pool and
     window in a process, so a pool's metrics share the scoring memo as they do untruncated)."""
-    t = config.window
+    t = config.steps(dataset.demos)
     if t is None:
         return dataset
     held = _truncated.get((id(dataset), t))
@@ -120,16 +143,17 @@ def length_fields(
     for key, diagnostic in (("length_spearman", spearman), ("auroc_length_matched", matched)):
         if diagnostic.value is None:
             notes[key] = diagnostic.reason or "nothing to detect (one class, or a metric that scores none)"
+    window = config.steps(dataset.demos)
     fields: dict[str, Any] = {
         "auroc_length_matched": matched.value,
         "length_spearman": spearman.value,
         "length_confound": confound.confound_severity(spearman),
-        "truncate_t": config.window,
+        "truncate_t": window,
         "defects_in_window": None,
         "honest_ceiling": None,
     }
-    if config.window is not None and labelled:
+    if window is not None and labelled:
         defective = [dataset.labels[i] for i in dataset.ids if not dataset.labels[i].is_clean]
-        p, ceiling = confound.honest_ceiling(np.array([label.start < config.window for label in defective]))
+        p, ceiling = confound.honest_ceiling(np.array([label.start < window for label in defective]))
         fields |= {"defects_in_window": p, "honest_ceiling": ceiling}
     return fields | {"length_notes": notes}

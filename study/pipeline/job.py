@@ -32,7 +32,7 @@ from threadpoolctl import threadpool_limits
 from study.atomic import atomic_path, write_text
 from study.checks import ConfigError
 from study.data.cache import cached_dataset
-from study.data.defects import DefectParams, RegimeConfig, make_dataset
+from study.data.defects import HORIZON_END, DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
 from study.evaluate import EvalConfig, controller, eval_episodes, evaluate, mechanism_fields
 from study.evaluate.signature import UNMEASURED
@@ -62,7 +62,7 @@ from study.provenance import config_hash
 from study.recording import RerunConfig
 from study.recording.stream import write_recording
 from study.sim.env import SimConfig
-from study.testbed import Testbed, TestbedConfig, as_testbed, make_testbed
+from study.testbed import EpisodeEnd, Testbed, TestbedConfig, as_testbed, make_testbed
 
 log = logging.getLogger(__name__)
 CURATION_SEED_TAG = 7_919  # separates the N-sample stream from the data and eval streams
@@ -106,7 +106,7 @@ class JobSpec:
                 "raise scale.pool_size or curation.keep_fraction, or lower scale.n_train"
             )
         window = self.detection.window
-        if window is not None and window > (horizon := self.make_testbed().horizon):
+        if isinstance(window, int) and window > (horizon := self.make_testbed().horizon):
             raise ConfigError(
                 f"detection.truncate_t={window} is longer than every demo ({horizon}-step episodes): "
                 f"choose at most {horizon}"
@@ -123,13 +123,19 @@ class JobSpec:
 
 
 def pool_key(
-    regime: RegimeConfig, defects: DefectParams, world: Testbed | SimConfig, pool_size: int, seed: int
+    regime: RegimeConfig,
+    defects: DefectParams,
+    world: Testbed | SimConfig,
+    pool_size: int,
+    seed: int,
+    end: EpisodeEnd = HORIZON_END,
 ) -> dict[str, Any]:
     """Everything a contaminated pool depends on: its cache key (a NumPy pool's as before testbeds)."""
     return {
         "regime": asdict(regime),
         "defects": asdict(defects),
         **as_testbed(world).key(),
+        **end.key(),
         "pool_size": pool_size,
         "seed": seed,
     }
@@ -146,18 +152,19 @@ def cached_pool(
     pool_size: int,
     seed: int,
     cache_dir: Path,
+    end: EpisodeEnd = HORIZON_END,
 ) -> Dataset:
     """The pool of one (regime, seed) on a testbed: built, or loaded from `cache_dir`, once per
     process for consecutive uses of it."""
     testbed = as_testbed(world)
-    key = pool_key(regime, defects, testbed, pool_size, seed)
+    key = pool_key(regime, defects, testbed, pool_size, seed, end)
     memo = config_hash({"cache_dir": str(cache_dir), **key})
     if memo in _recent_pools:
         _recent_pools.move_to_end(memo)
         return _recent_pools[memo]
 
     def build() -> Dataset:
-        return make_dataset(regime, defects, testbed, pool_size, seed)
+        return make_dataset(regime, defects, testbed, pool_size, seed, end)
 
     # The file name's digest of `key` tells testbeds apart.
     dataset = cached_dataset(cache_dir, f"{regime.name}-seed{seed}", key, build)
@@ -168,12 +175,13 @@ def cached_pool(
 
 
 def dataset_key(spec: JobSpec) -> dict[str, Any]:
-    return pool_key(spec.regime, spec.defects, spec.make_testbed(), spec.scale.pool_size, spec.seed)
+    testbed, end = spec.make_testbed(), spec.testbed.end
+    return pool_key(spec.regime, spec.defects, testbed, spec.scale.pool_size, spec.seed, end)
 
 
 def load_pool(spec: JobSpec) -> Dataset:
-    testbed = spec.make_testbed()
-    return cached_pool(spec.regime, spec.defects, testbed, spec.scale.pool_size, spec.seed, spec.cache_dir)
+    size, testbed, end = spec.scale.pool_size, spec.make_testbed(), spec.testbed.end
+    return cached_pool(spec.regime, spec.defects, testbed, size, spec.seed, spec.cache_dir, end)
 
 
 def score_pool(spec: JobSpec, dataset: Dataset) -> np.ndarray:

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from study.checks import ConfigError, require
 from study.sim.env import PickPlaceEnv, SimConfig
+from study.testbed.episode_end import EpisodeEnd
 from study.testbed.fetch import FetchConfig, FetchTestbed
 from study.testbed.interface import Testbed
 from study.testbed.numpy_sim import NumpyTestbed
@@ -35,10 +36,18 @@ class TestbedConfig:
     dt: float = 0.05  # seconds per control step: the sample period of the demos (metrics read a rate)
     fetch: FetchConfig | None = None
     gripper: GripperColumns = field(default_factory=GripperColumns)
+    episode_end: str = "horizon"  # where recorded demos stop: horizon, or success (+ end_margin steps)
+    end_margin: int = 5  # steps recorded after the success test first passes (episode_end=success)
 
     def __post_init__(self) -> None:
         require(self.name in TESTBEDS, "testbed.name", self.name, " | ".join(TESTBEDS))
         require(self.dt > 0, "testbed.dt", self.dt, "> 0")
+        self.end  # noqa: B018  (its range checks, at composition)
+
+    @property
+    def end(self) -> EpisodeEnd:
+        """Where this testbed's recorded demos stop."""
+        return EpisodeEnd(self.episode_end, self.end_margin)
 
 
 def _fetch(config: TestbedConfig, sim: SimConfig) -> Testbed:
