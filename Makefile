@@ -17,7 +17,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch fit readings clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch length fit readings clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
@@ -98,6 +98,13 @@ fetch: setup  ## the paper grid on MuJoCo's Fetch pick-and-place at seeds 0..9 a
 	@echo "== Fetch: the clean-pool check, then 2 regimes x 9 conditions x seeds 0..9 under testbed=fetch -> $(OUT)/runs"
 	time $(PY) -m study.run -m +experiment=fetch regime=clean metric=none paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=fetch paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+
+length: setup  ## episode length: detection on success-ended demos, whole and truncated, NumPy 10 seeds and Fetch 5 (320 detect jobs)
+	@echo "== length: early release, episodes ending on success, whole and truncated -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=length paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=length detection.length_control=truncate detection.truncate_t=auto paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=length testbed=fetch 'seed=range(0,5)' paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=length testbed=fetch 'seed=range(0,5)' detection.length_control=truncate detection.truncate_t=auto paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 
 fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))

@@ -10,6 +10,7 @@ import pytest
 from hydra_plugins.study_batched_launcher import sweeper as sweeper_module
 from hydra_plugins.study_batched_launcher.launcher import BatchedLauncher, Placement, job_groups
 from study.pipeline import config, job
+from study.pipeline import pools as pools_module
 from study.pipeline.run import build_spec
 
 
@@ -93,9 +94,9 @@ def test_a_process_builds_or_loads_a_pool_once_for_its_jobs(
     tmp_path: Path, monkeypatch, composed_all
 ) -> None:
     calls = []
-    cached = job.cached_dataset
-    monkeypatch.setattr(job, "cached_dataset", lambda *a: calls.append(a[1]) or cached(*a))
-    job._recent_pools.clear()
+    cached = pools_module.cached_dataset
+    monkeypatch.setattr(pools_module, "cached_dataset", lambda *a: calls.append(a[1]) or cached(*a))
+    pools_module._recent_pools.clear()
     jobs = [["stage=detect", f"metric={m}", f"paths.outputs={tmp_path}"] for m in ("knn", "length", "none")]
     *same, seed3 = composed_all([*jobs, ["stage=detect", "seed=3", f"paths.outputs={tmp_path}"]])
     specs = [build_spec(cfg, tmp_path / str(k)) for k, cfg in enumerate(same)]
@@ -103,7 +104,7 @@ def test_a_process_builds_or_loads_a_pool_once_for_its_jobs(
     assert len(calls) == 1 and pools[0] is pools[1] is pools[2]
     other = build_spec(seed3, tmp_path / "s3")
     assert job.load_pool(other) is not pools[0] and len(calls) == 2
-    job._recent_pools.clear()
+    pools_module._recent_pools.clear()
     fresh = job.load_pool(specs[0])  # loaded from the cache file: the same demos as the one built
     assert fresh is not pools[0] and [d.demo_id for d in fresh.demos] == [d.demo_id for d in pools[0].demos]
     assert all((a.actions == b.actions).all() for a, b in zip(fresh.demos, pools[0].demos, strict=True))
@@ -112,4 +113,4 @@ def test_a_process_builds_or_loads_a_pool_once_for_its_jobs(
 @pytest.fixture(autouse=True)
 def _clean_caches():
     yield
-    job._recent_pools.clear()
+    pools_module._recent_pools.clear()

@@ -18,7 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 from study.data.demos import Dataset
 from study.metrics import DETECTORS
 from study.metrics.base import Metric
-from study.pipeline.job import cached_pool
+from study.pipeline.pools import cached_pool
 from study.pipeline.reading import metric_config
 
 

@@ -17,10 +17,9 @@ from __future__ import annotations
 
 import logging
 import time
-from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -31,8 +30,7 @@ from threadpoolctl import threadpool_limits
 
 from study.atomic import atomic_path, write_text
 from study.checks import ConfigError
-from study.data.cache import cached_dataset
-from study.data.defects import HORIZON_END, DefectParams, RegimeConfig, make_dataset
+from study.data.defects import DefectParams, RegimeConfig
 from study.data.demos import Dataset
 from study.evaluate import EvalConfig, controller, eval_episodes, evaluate, mechanism_fields
 from study.evaluate.signature import UNMEASURED
@@ -55,14 +53,14 @@ from study.metrics.detection import auroc, per_defect_auroc
 from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.detection import DetectionConfig, length_fields, shown_pool
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
+from study.pipeline.pools import cached_pool, pool_key
 from study.pipeline.result import CorruptResult, JobResult
 from study.pipeline.scoring import Scored, scored
 from study.progress import progress
-from study.provenance import config_hash
 from study.recording import RerunConfig
 from study.recording.stream import write_recording
 from study.sim.env import SimConfig
-from study.testbed import EpisodeEnd, Testbed, TestbedConfig, as_testbed, make_testbed
+from study.testbed import Testbed, TestbedConfig, make_testbed
 
 log = logging.getLogger(__name__)
 CURATION_SEED_TAG = 7_919  # separates the N-sample stream from the data and eval streams
@@ -120,58 +118,6 @@ class JobSpec:
         if self.metric_name == NO_CURATION:
             return 1.0
         return resolve_keep_fraction(self.curation.keep_fraction, self.regime.contamination)
-
-
-def pool_key(
-    regime: RegimeConfig,
-    defects: DefectParams,
-    world: Testbed | SimConfig,
-    pool_size: int,
-    seed: int,
-    end: EpisodeEnd = HORIZON_END,
-) -> dict[str, Any]:
-    """Everything a contaminated pool depends on: its cache key (a NumPy pool's as before testbeds)."""
-    return {
-        "regime": asdict(regime),
-        "defects": asdict(defects),
-        **as_testbed(world).key(),
-        **end.key(),
-        "pool_size": pool_size,
-        "seed": seed,
-    }
-
-
-RECENT_POOLS = 2  # pools a process keeps: a launcher runs one pool's jobs side by side
-_recent_pools: OrderedDict[str, Dataset] = OrderedDict()
-
-
-def cached_pool(
-    regime: RegimeConfig,
-    defects: DefectParams,
-    world: Testbed | SimConfig,
-    pool_size: int,
-    seed: int,
-    cache_dir: Path,
-    end: EpisodeEnd = HORIZON_END,
-) -> Dataset:
-    """The pool of one (regime, seed) on a testbed: built, or loaded from `cache_dir`, once per
-    process for consecutive uses of it."""
-    testbed = as_testbed(world)
-    key = pool_key(regime, defects, testbed, pool_size, seed, end)
-    memo = config_hash({"cache_dir": str(cache_dir), **key})
-    if memo in _recent_pools:
-        _recent_pools.move_to_end(memo)
-        return _recent_pools[memo]
-
-    def build() -> Dataset:
-        return make_dataset(regime, defects, testbed, pool_size, seed, end)
-
-    # The file name's digest of `key` tells testbeds apart.
-    dataset = cached_dataset(cache_dir, f"{regime.name}-seed{seed}", key, build)
-    _recent_pools[memo] = dataset
-    while len(_recent_pools) > RECENT_POOLS:
-        _recent_pools.popitem(last=False)
-    return dataset
 
 
 def dataset_key(spec: JobSpec) -> dict[str, Any]:
