@@ -152,3 +152,11 @@ def test_a_fetch_smoke_sweep_runs_end_to_end(tmp_path: Path) -> None:
     assert np.asarray(path).shape == (60, 3) and np.asarray(goal).size == 3
     assert np.asarray(path)[:, 0].mean() > 1.0  # in the Fetch world's frame (the table at x ~ 1.3 m)
     assert "scene/goal" not in chunks and "scene/table" in chunks  # goals are per demo on Fetch
+
+
+def test_building_the_env_prints_no_third_party_notice() -> None:
+    """gymnasium-robotics prints a notice about its Adroit envs on import: the testbed keeps it out."""
+    probe = "from study.testbed.fetch.env import fetch_env; fetch_env('FetchPickAndPlace-v4')"
+    done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "Adroit" not in done.stderr and "gymnasium-robotics" not in done.stderr

@@ -13,6 +13,9 @@ t / horizon. Action (4): the env's own, dx, dy, dz in [-1, 1] (5 cm per unit) an
 
 from __future__ import annotations
 
+import contextlib
+import io
+import sys
 from dataclasses import dataclass
 from functools import cache
 from typing import Any
@@ -43,13 +46,21 @@ FINGER_JOINTS = ("robot0:l_gripper_finger_joint", "robot0:r_gripper_finger_joint
 SEED_HIGH = 2**32  # a reset seed is drawn in [0, 2^32)
 
 
+def _quiet_import_of_gymnasium_robotics() -> Any:
+    """gymnasium_robotics, imported without the notice it prints about its Adroit envs' rewards
+    (envs this study never uses, and nothing a user can act on); any other output passes through."""
+    with contextlib.redirect_stderr(io.StringIO()) as caught:
+        import gymnasium_robotics
+    sys.stderr.write("".join(line for line in caught.getvalue().splitlines(True) if "Adroit" not in line))
+    return gymnasium_robotics
+
+
 @cache
 def fetch_env(env_id: str) -> Any:
     """The unwrapped env of `env_id`, built once per process (rendering off: no display needed)."""
     import gymnasium as gym
-    import gymnasium_robotics
 
-    gym.register_envs(gymnasium_robotics)
+    gym.register_envs(_quiet_import_of_gymnasium_robotics())
     try:
         wrapped = gym.make(env_id)
     except gym.error.Error as err:
