@@ -157,6 +157,7 @@ def test_a_fetch_smoke_sweep_runs_end_to_end(tmp_path: Path) -> None:
 def test_building_the_env_prints_no_third_party_notice() -> None:
     """gymnasium-robotics prints a notice about its Adroit envs on import: the testbed keeps it out."""
     probe = "from study.testbed.fetch.env import fetch_env; fetch_env('FetchPickAndPlace-v4')"
-    done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    command = [sys.executable, "-c", probe]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert "Adroit" not in done.stderr and "gymnasium-robotics" not in done.stderr
