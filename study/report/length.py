@@ -1,0 +1,120 @@
+"""Episode length as a confound, from saved results: each metric's AUROC whole and truncated with CIs
+over seeds, its Spearman with length, and the verdicts of C11 and C12 by the rules of
+`docs/decisions.md` (episode length), written before `make length` ran.
+
+    python -m study.report.length --outputs outputs
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pandas as pd
+
+from study.metrics import PAPER_DETECTORS
+from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
+
+REACH, LOSS = 0.95, 0.1  # C11's AUROC bar, C12's least loss under truncation
+HOLD_AT, FAIL_AT = 5, 3  # C11: five metrics reaching hold it, three missing fail it
+
+
+def length_jobs(results: pd.DataFrame) -> pd.DataFrame:
+    """The length study's detect jobs (success-ended demos), with `testbed` and `control` columns."""
+    variant = results["variant"].fillna("")
+    jobs = results[variant.str.contains("episode_end=success") & (results["stage"] == "detect")].copy()
+    # a testbed other than the default is a variant key of its own (`testbed=fetch`)
+    testbed = jobs["testbed"] if "testbed" in jobs else pd.Series("numpy", index=jobs.index, dtype=object)
+    jobs["testbed"] = testbed.fillna("numpy").astype(str)
+    jobs["control"] = np.where(jobs["variant"].str.contains("length_control=truncate"), "truncated", "whole")
+    return jobs
+
+
+def auroc_table(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
+    """Per (testbed, control, metric): seeds, mean AUROC and its CI, mean matched AUROC, Spearman, window."""
+    rows = []
+    for (testbed, control, metric), cell in jobs.groupby(["testbed", "control", "metric"]):
+        mean, low, high = mean_ci(cell["auroc"].to_numpy(dtype=float), n_boot, seed)
+        rows.append(
+            {
+                "testbed": testbed,
+                "control": control,
+                "metric": metric,
+                "seeds": len(cell),
+                "auroc": mean,
+                "ci_low": low,
+                "ci_high": high,
+                "auroc_length_matched": cell["auroc_length_matched"].astype(float).mean(),
+                "length_spearman": cell["length_spearman"].astype(float).mean(),
+                "truncate_t": cell["truncate_t"].astype(float).mean(),
+                "honest_ceiling": cell["honest_ceiling"].astype(float).mean(),
+            }
+        )
+    return pd.DataFrame(rows).set_index(["testbed", "control", "metric"])
+
+
+def reaches(row: pd.Series) -> str:
+    """C11 per metric: yes if its CI's lower end reaches the bar, no if its upper end misses it."""
+    if row["ci_low"] >= REACH:
+        return "yes"
+    return "no" if row["ci_high"] < REACH else "inconclusive"
+
+
+def c11(table: pd.DataFrame, testbed: str) -> dict[str, object]:
+    """C11 on one testbed: which of the paper's seven reach AUROC >= 0.95 on whole success-ended demos."""
+    whole = table.loc[(testbed, "whole")]
+    per_metric = {m: reaches(whole.loc[m]) for m in PAPER_DETECTORS if m in whole.index}
+    yes = [m for m, v in per_metric.items() if v == "yes"]
+    no = [m for m, v in per_metric.items() if v == "no"]
+    verdict = "yes" if len(yes) >= HOLD_AT else "no" if len(no) >= FAIL_AT else "inconclusive"
+    far = [m for m in per_metric if abs(whole.loc[m, "auroc"] - 0.5) >= REACH - 0.5]  # the added view
+    return {
+        "verdict": verdict,
+        "reaching": yes,
+        "missing": no,
+        "per_metric": per_metric,
+        "far_from_chance": far,
+    }
+
+
+def c12(jobs: pd.DataFrame, counted: list[str], testbed: str, n_boot: int = N_BOOT) -> dict[str, object]:
+    """C12 on one testbed: each metric C11 counted loses >= 0.1 AUROC under truncation (paired by seed)."""
+    if not counted:
+        return {"verdict": "not applicable", "per_metric": {}}
+    mine = jobs[jobs["testbed"] == testbed]
+    wide = mine.pivot_table(index=["metric", "seed"], columns="control", values="auroc")
+    per_metric = {}
+    for metric in counted:
+        loss = (wide.loc[metric, "whole"] - wide.loc[metric, "truncated"]).dropna().to_numpy()
+        mean, low, high = mean_ci(loss, n_boot)
+        per_metric[metric] = {"loss": mean, "ci": (low, high), "loses": bool(low >= LOSS)}
+    verdict = "yes" if all(v["loses"] for v in per_metric.values()) else "no"
+    return {"verdict": verdict, "per_metric": per_metric}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--outputs", default="outputs")
+    args = parser.parse_args(argv)
+    jobs = length_jobs(pd.read_parquet(f"{args.outputs}/results.parquet"))
+    if jobs.empty:
+        raise SystemExit(
+            f"no length-study jobs in {args.outputs}/results.parquet: run `make length OUT={args.outputs}`"
+        )
+    table = auroc_table(jobs)
+    print(table.round(3).to_string())
+    for testbed in sorted(jobs["testbed"].unique()):
+        first = c11(table, testbed)
+        print(
+            f"{testbed}: C11 {first['verdict']}: reaching {first['reaching']}, missing {first['missing']}, "
+            f"|AUROC - 0.5| >= 0.45: {first['far_from_chance']}"
+        )
+        second = c12(jobs, first["reaching"], testbed)
+        print(f"{testbed}: C12 {second['verdict']}: {second['per_metric']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

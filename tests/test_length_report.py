@@ -1,0 +1,50 @@
+"""The length study's verdicts (C11, C12) from a results table whose AUROCs are constructed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from study.metrics import PAPER_DETECTORS
+from study.report import length
+
+WHOLE = "stage=detect,testbed.episode_end=success"
+CUT = WHOLE + ",detection.length_control=truncate,detection.truncate_t=auto"
+
+
+def _results(whole: dict[str, float], cut: dict[str, float], seeds: int = 10) -> pd.DataFrame:
+    rng = np.random.default_rng(0)
+    rows = []
+    for variant, values in ((WHOLE, whole), (CUT, cut)):
+        for metric, auroc in values.items():
+            for seed in range(seeds):
+                noisy = float(np.clip(auroc + rng.normal(0, 0.005), 0, 1))
+                rows.append(
+                    {"variant": variant, "stage": "detect", "metric": metric, "seed": seed, "auroc": noisy}
+                    | {"auroc_length_matched": None, "length_spearman": 0.5, "truncate_t": 50.0}
+                    | {"honest_ceiling": 0.9}
+                )
+    rows.append({"variant": "", "stage": "full", "metric": "knn", "seed": 0, "auroc": 0.9})  # not the study's
+    return pd.DataFrame(rows)
+
+
+def test_five_metrics_reaching_the_bar_hold_c11_and_each_must_lose_under_truncation() -> None:
+    whole = dict.fromkeys(PAPER_DETECTORS, 0.99) | {"knn": 0.6, "alignment": 0.7}
+    cut = dict.fromkeys(PAPER_DETECTORS, 0.6) | {"entropy": 0.95}  # entropy keeps its AUROC
+    jobs = length.length_jobs(_results(whole, cut))
+    assert set(jobs["control"]) == {"whole", "truncated"} and set(jobs["testbed"]) == {"numpy"}
+    table = length.auroc_table(jobs)
+    first = length.c11(table, "numpy")
+    assert first["verdict"] == "yes" and set(first["reaching"]) == set(PAPER_DETECTORS) - {"knn", "alignment"}
+    second = length.c12(jobs, first["reaching"], "numpy")
+    assert second["verdict"] == "no" and not second["per_metric"]["entropy"]["loses"]
+    assert second["per_metric"]["length"]["loses"]
+
+
+def test_three_metrics_missing_fail_c11_and_a_far_but_inverted_metric_is_only_the_added_view() -> None:
+    whole = dict.fromkeys(PAPER_DETECTORS, 0.7) | {"length": 0.0, "entropy": 0.99}
+    table = length.auroc_table(length.length_jobs(_results(whole, whole)))
+    first = length.c11(table, "numpy")
+    assert first["verdict"] == "no" and first["reaching"] == ["entropy"]
+    assert set(first["far_from_chance"]) == {"length", "entropy"}
+    assert length.c12(length.length_jobs(_results(whole, whole)), [], "numpy")["verdict"] == "not applicable"
