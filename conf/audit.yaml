@@ -33,6 +33,7 @@ dataset:
 detection:
   length_control: none   # whole episodes; truncate: every metric scores only the first truncate_t steps of each
   truncate_t: null       # steps with length_control=truncate: the shortest good episode's length removes length as a cue
+  clean_set: 50          # unused by an audit: it has no clean set (metric.fit_on stays pool)
 
 sim:
   dt: ${reciprocal:${dataset.fps}}   # metrics read a sample rate as 1 / sim.dt: here the dataset's frame period

@@ -25,7 +25,8 @@ evaluation:
 
 detection:
   length_control: none   # whole demos, as the paper scores them; truncate: only the first truncate_t steps (docs/decisions.md, episode length)
-  truncate_t: null       # steps a truncating metric sees (>= 2): set it with length_control=truncate
+  truncate_t: null       # steps a truncating metric sees (>= 2, or auto): set it with length_control=truncate
+  clean_set: 50          # clean demos a metric with fit_on=clean_set is fitted on (the follow-up protocol's 50)
 
 hydra:
   # A job's folder is derived from every choice that changes its result (study/pipeline/variant.py):

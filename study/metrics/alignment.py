@@ -27,6 +27,7 @@ import numpy as np
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_int
+from study.metrics.reference import ReferenceFit
 from study.metrics.registry import register_metric
 
 KINDS = ("trajectory", "mean_state_cosine")
@@ -34,7 +35,7 @@ KINDS = ("trajectory", "mean_state_cosine")
 
 @register_metric(order=7, paper=True)
 @dataclass
-class Alignment:
+class Alignment(ReferenceFit):
     """Minus the mean over normalised time of the distance to the pool's mean state trajectory."""
 
     name: str = "alignment"
@@ -42,12 +43,16 @@ class Alignment:
     family: ClassVar[str] = "state-aware"
     n_points: int = 50
     kind: str = "trajectory"
+    fit_on: str = "pool"  # pool: the pool's mean path; clean_set: the clean demos' (reference.py)
 
     def __post_init__(self) -> None:
         require(self.kind in KINDS, "kind", self.kind, " | ".join(KINDS))
+        self.check_fit_on()
         self.n_points = require_int("n_points", self.n_points, 2)
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
+        if self.needs_clean_set:
+            return self._score_against(views, self.reference(views))
         if self.kind == "mean_state_cosine":
             return mean_state_cosine(views)
         path = features.state_paths(views, self.n_points)  # (n, n_points, d_s)
@@ -59,10 +64,24 @@ class Alignment:
         np.square(path, out=path)
         return -np.sqrt(path.sum(axis=2)).mean(axis=1)
 
+    def _score_against(self, views: Sequence[DemoView], reference: Sequence[DemoView]) -> np.ndarray:
+        """The same distance, to the reference demos' mean path in the reference's own scale."""
+        if self.kind == "mean_state_cosine":
+            return mean_state_cosine(views, reference)
+        ref = features.state_paths(reference, self.n_points)
+        scale = ref.reshape(-1, ref.shape[2]).std(axis=0)
+        scale = np.where(scale > 0, scale, 1.0)
+        path = (features.state_paths(views, self.n_points) - ref.mean(axis=0)) / scale
+        return -np.sqrt(np.square(path).sum(axis=2)).mean(axis=1)
 
-def mean_state_cosine(views: Sequence[DemoView]) -> np.ndarray:
+
+def mean_state_cosine(views: Sequence[DemoView], reference: Sequence[DemoView] | None = None) -> np.ndarray:
     """(n,) cosine of each demo's mean state with the pool's mean of those (0 for a zero vector)."""
-    means = features.per_chunk(views, lambda part: features.mean(features.states(part)))
-    reference = means.mean(axis=0)
-    norms = np.linalg.norm(means, axis=1) * np.linalg.norm(reference)
-    return np.divide(means @ reference, norms, out=np.zeros(len(means)), where=norms > 0)
+
+    def mean_states(part: Sequence[DemoView]) -> np.ndarray:
+        return features.per_chunk(part, lambda chunk: features.mean(features.states(chunk)))
+
+    means = mean_states(views)
+    centre = (means if reference is None else mean_states(reference)).mean(axis=0)
+    norms = np.linalg.norm(means, axis=1) * np.linalg.norm(centre)
+    return np.divide(means @ centre, norms, out=np.zeros(len(means)), where=norms > 0)

@@ -29,6 +29,7 @@ from sklearn.preprocessing import StandardScaler
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_int
+from study.metrics.reference import ReferenceFit
 from study.metrics.registry import register_metric
 
 FEATURES = {"action_summary": features.action_summary, "abs_action_summary": features.abs_action_summary}
@@ -36,7 +37,7 @@ FEATURES = {"action_summary": features.action_summary, "abs_action_summary": fea
 
 @register_metric(order=4, paper=True)
 @dataclass
-class IForest:
+class IForest(ReferenceFit):
     """`IsolationForest.score_samples` of each demo's action summary, fitted on the pool itself."""
 
     name: str = "iforest"
@@ -46,16 +47,20 @@ class IForest:
     seed: int = 0
     features: str = "action_summary"
     standardise: bool = False
+    fit_on: str = "pool"  # pool: the forest grows on the pool; clean_set: on clean demos (reference.py)
 
     def __post_init__(self) -> None:
         require(self.features in FEATURES, "features", self.features, " | ".join(FEATURES))
+        self.check_fit_on()
         self.n_estimators = require_int("n_estimators", self.n_estimators, 1)
         self.seed = require_int("seed", self.seed, 0)
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         x = FEATURES[self.features](views)
+        fit = FEATURES[self.features](self.reference(views)) if self.needs_clean_set else x
         if self.standardise:
-            x = StandardScaler().fit_transform(x)
+            scaler = StandardScaler().fit(fit)
+            x, fit = scaler.transform(x), scaler.transform(fit)
         forest = IsolationForest(n_estimators=self.n_estimators, random_state=self.seed)
         # Fitted on content-sorted rows: its 256-row subsamples then do not depend on the pool's order.
-        return forest.fit(x[features.canonical_order(x)]).score_samples(x)
+        return forest.fit(fit[features.canonical_order(fit)]).score_samples(x)

@@ -38,6 +38,7 @@ from sklearn.preprocessing import StandardScaler
 from study.data.demos import DemoView
 from study.metrics import features
 from study.metrics.base import require, require_int, require_pool
+from study.metrics.reference import ReferenceFit
 from study.metrics.registry import register_metric
 
 
@@ -73,7 +74,7 @@ def mean_neighbour_distance(x: np.ndarray, k: int, reference: np.ndarray | None 
 
 @register_metric(order=6, paper=True)
 @dataclass
-class KNN:
+class KNN(ReferenceFit):
     """Minus the mean distance to the k nearest demos in standardised trajectory-feature space."""
 
     name: str = "knn"
@@ -84,9 +85,11 @@ class KNN:
     max_reference: int = 10000
     seed: int = 0
     features: str = "trajectory"
+    fit_on: str = "pool"  # pool: neighbours among the pool; clean_set: among clean demos (reference.py)
 
     def __post_init__(self) -> None:
         require(self.features in FEATURES, "features", self.features, " | ".join(FEATURES))
+        self.check_fit_on()
         self.k = require_int("k", self.k, 1)
         self.n_points = require_int("n_points", self.n_points, 2)
         self.max_reference = require_int("max_reference", self.max_reference, self.k + 1)
@@ -97,6 +100,8 @@ class KNN:
         require_pool(pool_size, 2, f"metric {self.name!r} (distances to a demo's nearest other demos)")
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
+        if self.needs_clean_set:
+            return self._score_against(views, self.reference(views))
         if len(views) < 2:
             raise ValueError(f"knn needs at least 2 demos to have a neighbour, got {len(views)}")
         z = StandardScaler().fit_transform(self._features(views))
@@ -106,6 +111,14 @@ class KNN:
             picks = rng.choice(len(views), self.max_reference, replace=False)
             reference = np.sort(features.canonical_order(z)[picks])  # the same demos in any input order
         return -mean_neighbour_distance(z, min(self.k, len(views) - 1), reference)
+
+    def _score_against(self, views: Sequence[DemoView], reference: Sequence[DemoView]) -> np.ndarray:
+        """Minus the mean distance to the k nearest reference demos, standardised on the reference."""
+        fit = self._features(reference)
+        scaler = StandardScaler().fit(fit)
+        neighbours = NearestNeighbors(n_neighbors=min(self.k, len(reference))).fit(scaler.transform(fit))
+        distance, _ = neighbours.kneighbors(scaler.transform(self._features(views)))
+        return -distance.mean(axis=1)
 
     def _features(self, views: Sequence[DemoView]) -> np.ndarray:
         if self.features == "state_summary":

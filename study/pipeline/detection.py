@@ -30,6 +30,7 @@ class DetectionConfig:
 
     length_control: str = "none"  # none: whole demos; truncate: the first truncate_t steps of each
     truncate_t: int | str | None = None  # steps a truncating metric sees (>= 2), or auto; with truncate
+    clean_set: int = 50  # clean demos a metric with fit_on=clean_set fits on (the follow-up's 50)
 
     def __post_init__(self) -> None:
         if self.length_control not in LENGTH_CONTROLS:
@@ -44,6 +45,9 @@ class DetectionConfig:
                 f"detection.truncate_t={t!r} is out of range: allowed integers >= 2 (steps), or {AUTO} "
                 "(the shortest demo that passed its success test)"
             )
+        size = self.clean_set
+        if isinstance(size, bool) or not isinstance(size, int) or size < 2:
+            raise ConfigError(f"detection.clean_set={size!r} is out of range: allowed integers >= 2")
         if self.length_control == "none" and t is not None:
             raise ConfigError(
                 f"detection.truncate_t={t} has no effect under detection.length_control=none: add "

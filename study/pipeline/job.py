@@ -15,6 +15,7 @@ train: `train_jobs` passes it by and `finish_job` writes its scores and result.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -50,10 +51,11 @@ from study.learn.train import TrainResult
 from study.metrics import NO_CURATION, ORACLE
 from study.metrics.base import EnvHandle, Metric, check_pool_size, with_env
 from study.metrics.detection import auroc, per_defect_auroc
+from study.metrics.reference import with_reference
 from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.detection import DetectionConfig, length_fields, shown_pool
 from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
-from study.pipeline.pools import cached_pool, pool_key
+from study.pipeline.pools import cached_pool, clean_set, pool_key
 from study.pipeline.result import CorruptResult, JobResult
 from study.pipeline.scoring import Scored, scored
 from study.progress import progress
@@ -144,7 +146,16 @@ def scored_pool(spec: JobSpec, dataset: Dataset) -> Scored:
         return Scored(np.zeros(len(dataset.ids)), 0.0)
     # A metric that declares `needs_env` (Demo-SCORE) gets the simulator, never the labels.
     metric = with_env(spec.metric, EnvHandle.for_job(spec.make_testbed(), spec.seed))
+    metric = with_reference(metric, lambda: shown_clean_set(spec, dataset).views())
     return scored(metric, shown_pool(dataset, spec.detection))
+
+
+def shown_clean_set(spec: JobSpec, dataset: Dataset) -> Dataset:
+    """The job's clean set (`metric.fit_on=clean_set`), truncated to the window its pool is shown in."""
+    size, testbed, end = spec.detection.clean_set, spec.make_testbed(), spec.testbed.end
+    clean = clean_set(spec.defects, testbed, size, spec.seed, spec.cache_dir, end)
+    window = spec.detection.steps(dataset.demos)
+    return shown_pool(clean, dataclasses.replace(spec.detection, truncate_t=window)) if window else clean
 
 
 def curate(spec: JobSpec, dataset: Dataset, scores: np.ndarray, keep_fraction: float) -> pd.DataFrame:

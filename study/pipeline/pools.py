@@ -12,6 +12,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from study.data.cache import cached_dataset
 from study.data.defects import HORIZON_END, DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
@@ -70,3 +72,20 @@ def cached_pool(
     while len(_recent_pools) > RECENT_POOLS:
         _recent_pools.popitem(last=False)
     return dataset
+
+
+CLEAN_SET = RegimeConfig("clean_set", [], 0.0)  # expert demos only: a fitted metric's reference
+CLEAN_SET_TAG = 271_828  # mixed into the job seed: the clean set shares no random stream with the pool
+
+
+def clean_set(
+    defects: DefectParams,
+    world: Testbed | SimConfig,
+    size: int,
+    seed: int,
+    cache_dir: Path,
+    end: EpisodeEnd = HORIZON_END,
+) -> Dataset:
+    """`size` clean demos on the job's testbed, drawn apart from its pool (`metric.fit_on=clean_set`)."""
+    apart = int(np.random.SeedSequence([seed, CLEAN_SET_TAG]).generate_state(1)[0])
+    return cached_pool(CLEAN_SET, defects, world, size, apart, cache_dir, end)
