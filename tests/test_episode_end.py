@@ -147,3 +147,15 @@ def test_a_success_ended_sweep_reports_the_confound_and_its_truncated_control(tm
 def test_a_bad_episode_end_is_refused_before_any_work(tmp_path: Path, capsys, override: str, message: str):
     done = run_main(main, "metric=knn", "scale=smoke", override, f"paths.outputs={tmp_path}", capture=capsys)
     assert done.returncode != 0 and message in done.stderr and not (tmp_path / "runs").exists()
+
+
+def test_a_block_that_starts_inside_the_goal_does_not_end_its_demo_at_once() -> None:
+    from study.testbed.episode_end import record_entries
+
+    first, before = np.full(3, -1), np.zeros(3, bool)
+    steps = [[True, False, False], [True, False, True], [False, True, True], [True, True, True]]
+    for t, now in enumerate(np.array(steps)):
+        record_entries(first, now, before, t)
+        before = now
+    # episode 0 started at the goal, left it (lifted) and came back at state 3; 1 and 2 entered at 2 and 1
+    assert list(first) == [3, 2, 1]

@@ -23,6 +23,7 @@ from study.checks import require
 from study.data.demos import CLEAN, Dataset, DefectLabel, Demo, LabelTable
 from study.sim.env import ACTION_DIM, PickPlaceEnv, SimConfig
 from study.testbed import EpisodeEnd, Layout, Testbed, as_testbed
+from study.testbed.episode_end import record_entries
 
 INJECTORS = ("action_noise", "tremor", "truncation", "detour", "early_release")
 # The paper's two regimes: which injectors each one mixes (conf/regime/*.yaml compose them).
@@ -139,11 +140,13 @@ def run_expert(world: Testbed | PickPlaceEnv, rng: np.random.Generator, plan: Pl
     motion, gripper = layout.motion, layout.gripper_target
     detour_step = np.full(batch, -1)
     release_step = np.full(batch, -1)
-    first_success = np.full(batch, -1)
+    first_success, succeeding = np.full(batch, -1), np.zeros(batch, dtype=bool)
     rows = np.arange(batch)
     for t in range(horizon):
         states[:, t] = state.physical()
-        first_success[(first_success < 0) & env.success(state)] = t
+        now = env.success(state)
+        record_entries(first_success, now, succeeding, t)
+        succeeding = now
         obs[:, t] = env.observe(state, noise[:, t])
         action = expert.act(state) + plan.offsets[:, t]
         progress = expert.carry_progress(state)

@@ -36,7 +36,8 @@ class EpisodeEnd:
         )
 
     def lengths(self, first_success: np.ndarray, horizon: int) -> np.ndarray:
-        """(B,) each demo's recorded length from the step its success test first passed (-1: never)."""
+        """(B,) each demo's recorded length from the state its success test first passed at (-1: never;
+        `record_entries`)."""
         if self.mode == "horizon":
             return np.full(len(first_success), horizon)
         ends = np.where(first_success >= 0, first_success + self.margin + 1, horizon)
@@ -45,3 +46,10 @@ class EpisodeEnd:
     def key(self) -> dict[str, object]:
         """Its part of a pool's cache key: nothing at the default, so horizon pools keep their keys."""
         return {} if self == EpisodeEnd() else {"episode_end": {"mode": self.mode, "margin": self.margin}}
+
+
+def record_entries(first: np.ndarray, now: np.ndarray, before: np.ndarray, t: int) -> None:
+    """Mark, in place, the episodes whose success test passes at state `t` for the first time after
+    failing at `t - 1`: the task done, not a block that started inside the goal (Fetch samples such
+    goals), whose demo would otherwise end at once."""
+    first[(first < 0) & now & ~before & (t > 0)] = t
