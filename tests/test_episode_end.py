@@ -29,7 +29,9 @@ def test_lengths_end_margin_steps_after_the_first_success_or_at_the_horizon() ->
     first = np.array([40, -1, 97, 0])
     assert list(SUCCESS.lengths(first, 100)) == [46, 100, 100, 6]
     assert list(HORIZON_END.lengths(first, 100)) == [100] * 4
-    assert HORIZON_END.key() == {} and SUCCESS.key() == {"episode_end": {"mode": "success", "margin": 5}}
+    assert HORIZON_END.key() == {} and SUCCESS.key() == {
+        "episode_end": {"mode": "success", "margin": 5, "success": "entry"}
+    }
     with pytest.raises(ConfigError, match="testbed.episode_end='goal' is out of range: allowed horizon"):
         EpisodeEnd("goal")
     with pytest.raises(ConfigError, match="testbed.end_margin=-1"):

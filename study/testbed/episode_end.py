@@ -45,7 +45,9 @@ class EpisodeEnd:
 
     def key(self) -> dict[str, object]:
         """Its part of a pool's cache key: nothing at the default, so horizon pools keep their keys."""
-        return {} if self == EpisodeEnd() else {"episode_end": {"mode": self.mode, "margin": self.margin}}
+        # `success`: counted as an entry into success (`record_entries`), a rule a cached pool must share
+        ended = {"mode": self.mode, "margin": self.margin, "success": "entry"}
+        return {} if self == EpisodeEnd() else {"episode_end": ended}
 
 
 def record_entries(first: np.ndarray, now: np.ndarray, before: np.ndarray, t: int) -> None:
