@@ -17,7 +17,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch length fit readings clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch length followup fit readings clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
@@ -105,6 +105,15 @@ length: setup  ## episode length: detection on success-ended demos, whole and tr
 	time $(PY) -m study.run -m +experiment=length detection.length_control=truncate detection.truncate_t=auto paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=length testbed=fetch 'seed=range(0,5)' paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=length testbed=fetch 'seed=range(0,5)' detection.length_control=truncate detection.truncate_t=auto paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+
+TIMING_ENSEMBLE := metric=ensemble 'metric.members=[smoothness,gripper_timing]' 'metric.weights=[0.5,0.5]' metric.combine=weighted_raw
+followup: setup  ## the follow-up's protocol (pool 80, keep 60, success-ended, truncated): NumPy 10 seeds, Fetch 5, with its timing ensemble and the N=60 check (195 jobs)
+	@echo "== follow-up protocol: the instrument at N=60, then 11 conditions -> $(OUT)/runs"
+	time $(PY) -m study.run -m +experiment=followup regime=clean regime.contamination=0 metric=none paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=followup paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=followup $(TIMING_ENSEMBLE) paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 'seed=range(0,5)' paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 'seed=range(0,5)' $(TIMING_ENSEMBLE) paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 
 fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))

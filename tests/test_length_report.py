@@ -48,3 +48,30 @@ def test_three_metrics_missing_fail_c11_and_a_far_but_inverted_metric_is_only_th
     assert first["verdict"] == "no" and first["reaching"] == ["entropy"]
     assert set(first["far_from_chance"]) == {"length", "entropy"}
     assert length.c12(length.length_jobs(_results(whole, whole)), [], "numpy")["verdict"] == "not applicable"
+
+
+def _trained(success: dict[str, float], auroc: dict[str, float], seeds: int = 10) -> pd.DataFrame:
+    rng = np.random.default_rng(1)
+    rows = []
+    for metric, rate in success.items():
+        timing = metric == length.TIMING_ENSEMBLE
+        for seed in range(seeds):
+            rows.append(
+                {"reading": "followup", "stage": "full", "regime": "early_release", "seed": seed}
+                | {"metric": "ensemble" if timing else metric, "auroc": auroc[metric]}
+                | {"variant": "metric.members=[smoothness,gripper_timing]" if timing else ""}
+                | {"success_rate_large": float(np.clip(rate + rng.normal(0, 0.01), 0, 1))}
+            )
+    return pd.DataFrame(rows)
+
+
+def test_c13_holds_when_the_best_detector_trains_the_worst_policy() -> None:
+    auroc = {"gripper_timing": 0.97, "knn": 0.8, length.TIMING_ENSEMBLE: 0.9, "oracle": 1.0}
+    decoupled = {"gripper_timing": 0.1, "knn": 0.6, length.TIMING_ENSEMBLE: 0.9, "oracle": 0.95}
+    jobs = length.followup_jobs(_trained(decoupled, auroc))
+    assert set(jobs["condition"]) == {"gripper_timing", "knn", length.TIMING_ENSEMBLE, "oracle"}
+    verdict = length.c13(jobs, "numpy")
+    assert verdict["best"] == "gripper_timing" and verdict["verdict"] == "yes"  # the oracle is no detector
+    coupled = decoupled | {"gripper_timing": 0.95}
+    assert length.c13(length.followup_jobs(_trained(coupled, auroc)), "numpy")["verdict"] == "no"
+    assert length.c13(jobs.iloc[:0], "numpy")["verdict"] == "not run"

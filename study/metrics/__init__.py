@@ -44,6 +44,7 @@ SWEEP_LISTS: dict[str, tuple[str, ...]] = {
     "policy_aware_conditions": (*POLICY_AWARE_METRICS, ORACLE, NO_CURATION),
     # the paper's seven and the follow-up's gripper timing (its seven swap length for it)
     "length_detectors": (*PAPER_DETECTORS, "gripper_timing"),
+    "followup_conditions": (*PAPER_DETECTORS, "gripper_timing", ORACLE, NO_CURATION),
 }
 LABELS: dict[str, str] = {name: cls.label for name, cls in METRICS.items()} | {
     ORACLE: "oracle (clean only)",

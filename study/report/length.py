@@ -92,6 +92,39 @@ def c12(jobs: pd.DataFrame, counted: list[str], testbed: str, n_boot: int = N_BO
     return {"verdict": verdict, "per_metric": per_metric}
 
 
+TIMING_ENSEMBLE = "timing_ensemble"  # the follow-up's 0.5 smoothness + 0.5 gripper timing, by its variant
+
+
+def followup_jobs(results: pd.DataFrame) -> pd.DataFrame:
+    """The follow-up protocol's trained jobs (reading=followup), the timing ensemble named apart."""
+    jobs = results[(results["reading"] == "followup") & (results["stage"] == "full")].copy()
+    jobs = jobs[jobs["regime"] == "early_release"]
+    variant = jobs["variant"].fillna("")
+    jobs["condition"] = np.where(variant.str.contains("gripper_timing"), TIMING_ENSEMBLE, jobs["metric"])
+    testbed = jobs["testbed"] if "testbed" in jobs else pd.Series("numpy", index=jobs.index, dtype=object)
+    jobs["testbed"] = testbed.fillna("numpy").astype(str)
+    return jobs
+
+
+def c13(jobs: pd.DataFrame, testbed: str, n_boot: int = N_BOOT) -> dict[str, object]:
+    """C13 on one testbed: the detector of highest mean AUROC has curated success below every other
+    detector's. Per other detector, the paired (best - other) success over seeds: below if its CI's
+    upper end is < 0, above if its lower end is > 0. Holds if below every one, fails if above any."""
+    mine = jobs[(jobs["testbed"] == testbed) & ~jobs["condition"].isin(["oracle", "none"])]
+    if mine.empty:
+        return {"verdict": "not run", "best": None, "per_detector": {}}
+    best = mine.groupby("condition")["auroc"].mean().idxmax()
+    wide = mine.pivot_table(index="seed", columns="condition", values="success_rate_large")
+    per_detector = {}
+    for other in [c for c in wide.columns if c != best]:
+        mean, low, high = mean_ci((wide[best] - wide[other]).dropna().to_numpy(), n_boot)
+        side = "below" if high < 0 else "above" if low > 0 else "inconclusive"
+        per_detector[other] = {"difference": mean, "ci": (low, high), "best is": side}
+    sides = {v["best is"] for v in per_detector.values()}
+    verdict = "yes" if sides == {"below"} else "no" if "above" in sides else "inconclusive"
+    return {"verdict": verdict, "best": best, "per_detector": per_detector}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -113,6 +146,10 @@ def main(argv: list[str] | None = None) -> int:
         )
         second = c12(jobs, first["reaching"], testbed)
         print(f"{testbed}: C12 {second['verdict']}: {second['per_metric']}")
+    trained = followup_jobs(pd.read_parquet(f"{args.outputs}/results.parquet"))
+    for testbed in sorted(trained["testbed"].unique()):
+        third = c13(trained, testbed)
+        print(f"{testbed}: C13 {third['verdict']}: the best detector {third['best']}:", third["per_detector"])
     return 0
 
 
