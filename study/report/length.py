@@ -14,6 +14,7 @@ import pandas as pd
 
 from study.metrics import PAPER_DETECTORS
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
+from study.report.reference import FOLLOWUP
 
 REACH, LOSS = 0.95, 0.1  # C11's AUROC bar, C12's least loss under truncation
 HOLD_AT, FAIL_AT = 5, 3  # C11: five metrics reaching hold it, three missing fail it
@@ -123,6 +124,81 @@ def c13(jobs: pd.DataFrame, testbed: str, n_boot: int = N_BOOT) -> dict[str, obj
     sides = {v["best is"] for v in per_detector.values()}
     verdict = "yes" if sides == {"below"} else "no" if "above" in sides else "inconclusive"
     return {"verdict": verdict, "best": best, "per_detector": per_detector}
+
+
+def length_note(jobs: pd.DataFrame, trained: pd.DataFrame) -> str:
+    """What the sweep holds of the length study and the follow-up protocol, and what to run for the rest."""
+    if jobs.empty and trained.empty:
+        return (
+            "**No length-study jobs** in this sweep: run `make length` (detection on success-ended demos, "
+            "whole and truncated) and `make followup` (the follow-up's training protocol)."
+        )
+    parts = [
+        f"{testbed}: {cell['seed'].nunique()} seeds of detection ({', '.join(sorted(set(cell['control'])))})"
+        for testbed, cell in jobs.groupby("testbed")
+    ]
+    parts += [
+        f"{testbed}: {cell['seed'].nunique()} seeds of the follow-up protocol ({len(cell)} trained jobs)"
+        for testbed, cell in trained.groupby("testbed")
+    ]
+    missing = [] if not trained.empty else ["`make followup` for the trained protocol (C13)"]
+    missing += [] if not jobs.empty else ["`make length` for detection (C11, C12)"]
+    return "; ".join(parts) + (f". Not run yet: {', '.join(missing)}." if missing else ".")
+
+
+def verdict_lines(table: pd.DataFrame, jobs: pd.DataFrame, trained: pd.DataFrame) -> list[str]:
+    """C11-C13 per testbed, each with the metrics and CIs that decide it."""
+    lines = []
+    for testbed in sorted(set(jobs["testbed"]) | set(trained["testbed"])):
+        if testbed in set(jobs["testbed"]) and (testbed, "whole") in table.index.droplevel(2):
+            first = c11(table, testbed)
+            lines.append(
+                f"**{testbed}, C11: {first['verdict']}.** Reaching AUROC >= {REACH}: "
+                f"{', '.join(first['reaching']) or 'none'}; "
+                f"missing it: {', '.join(first['missing']) or 'none'}; "
+                f"|AUROC - 0.5| >= 0.45 (a view added after a smoke pool, not the verdict): "
+                f"{', '.join(first['far_from_chance']) or 'none'}."
+            )
+            if (testbed, "truncated") in table.index.droplevel(2):
+                second = c12(jobs, first["reaching"], testbed)
+                losses = ", ".join(
+                    f"{m} {v['loss']:+.3f} [{v['ci'][0]:+.3f}, {v['ci'][1]:+.3f}]"
+                    for m, v in second["per_metric"].items()
+                )
+                lines.append(f"**{testbed}, C12: {second['verdict']}.** " + (losses or "C11 counted none."))
+        third = c13(trained, testbed)
+        if third["best"] is not None:
+            sides = ", ".join(
+                f"{m} {v['difference']:+.3f} [{v['ci'][0]:+.3f}, {v['ci'][1]:+.3f}]"
+                for m, v in third["per_detector"].items()
+            )
+            lines.append(
+                f"**{testbed}, C13: {third['verdict']}.** The best detector is {third['best']}; its "
+                f"success minus each other detector's (paired over seeds): {sides}."
+            )
+    return lines
+
+
+def followup_table(trained: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
+    """Per (testbed, condition): AUROC and curated success (%) with CIs, the follow-up's published
+    pair beside (study.report.reference.FOLLOWUP)."""
+
+    rows = []
+    for (testbed, condition), cell in trained.groupby(["testbed", "condition"]):
+        auroc = mean_ci(cell["auroc"].dropna().to_numpy(dtype=float), n_boot, seed)
+        success = mean_ci(100 * cell["success_rate_large"].to_numpy(dtype=float), n_boot, seed)
+        published = FOLLOWUP.get("ensemble" if condition == TIMING_ENSEMBLE else condition, (None, None))
+        rows.append(
+            {"testbed": testbed, "condition": condition, "seeds": cell["seed"].nunique()}
+            | {"auroc": auroc[0], "auroc_ci": _interval(auroc), "success": success[0]}
+            | {"success_ci": _interval(success, 1), "published_auroc": published[0]}
+            | {"published_success": published[1]}
+        )
+    return pd.DataFrame(rows).set_index(["testbed", "condition"]) if rows else pd.DataFrame()
+
+
+def _interval(values: tuple[float, float, float], digits: int = 3) -> str:
+    return "—" if np.isnan(values[1]) else f"[{values[1]:.{digits}f}, {values[2]:.{digits}f}]"
 
 
 def main(argv: list[str] | None = None) -> int:
