@@ -59,7 +59,8 @@ def _trained(success: dict[str, float], auroc: dict[str, float], seeds: int = 10
             rows.append(
                 {"reading": "followup", "stage": "full", "regime": "early_release", "seed": seed}
                 | {"metric": "ensemble" if timing else metric, "auroc": auroc[metric]}
-                | {"variant": "metric.members=[smoothness,gripper_timing]" if timing else ""}
+                | {"variant": "reading=followup,...~5faa02243e" if timing else ""}  # hashed, as long ones are
+                | {"metric.members": "[smoothness,gripper_timing]" if timing else None}
                 | {"success_rate_large": float(np.clip(rate + rng.normal(0, 0.01), 0, 1))}
             )
     return pd.DataFrame(rows)

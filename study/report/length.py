@@ -100,8 +100,10 @@ def followup_jobs(results: pd.DataFrame) -> pd.DataFrame:
     """The follow-up protocol's trained jobs (reading=followup), the timing ensemble named apart."""
     jobs = results[(results["reading"] == "followup") & (results["stage"] == "full")].copy()
     jobs = jobs[jobs["regime"] == "early_release"]
-    variant = jobs["variant"].fillna("")
-    jobs["condition"] = np.where(variant.str.contains("gripper_timing"), TIMING_ENSEMBLE, jobs["metric"])
+    # the variant name of a long variant is hashed: the members are read from their own column
+    members = jobs["metric.members"] if "metric.members" in jobs else pd.Series("", index=jobs.index)
+    timing = (jobs["metric"] == "ensemble") & members.fillna("").astype(str).str.contains("gripper_timing")
+    jobs["condition"] = np.where(timing, TIMING_ENSEMBLE, jobs["metric"])
     testbed = jobs["testbed"] if "testbed" in jobs else pd.Series("numpy", index=jobs.index, dtype=object)
     jobs["testbed"] = testbed.fillna("numpy").astype(str)
     return jobs
