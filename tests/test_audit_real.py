@@ -159,7 +159,7 @@ def test_metric_all_scores_every_offline_metric_into_one_table(
     )
     result = run_audit(spec, episodes)
     table = pd.read_csv(tmp_path / "all" / SCORES)
-    assert result["metrics"] == list(OFFLINE_METRICS) and len(OFFLINE_METRICS) == 10
+    assert result["metrics"] == list(OFFLINE_METRICS) and len(OFFLINE_METRICS) == 11
     assert list(table["episode_id"]) == ["demo_1", "demo_2", "demo_3"]
     assert list(table["length"]) == [482, 510, 392], "the score of each metric, per episode"
     for m in OFFLINE_METRICS:
@@ -170,6 +170,8 @@ def test_metric_all_scores_every_offline_metric_into_one_table(
     expected = table[list(OFFLINE_METRICS)].rank().corr()  # Spearman, computed apart from the audit
     np.testing.assert_allclose(rho.loc[list(OFFLINE_METRICS), list(OFFLINE_METRICS)], expected, atol=1e-12)
     assert result["rank_correlation"]["knn"]["length"] == pytest.approx(expected.loc["knn", "length"])
+    tied = [m for m in OFFLINE_METRICS if table[m].nunique() == 1]  # e.g. gripper timing: none reopens
+    assert all(result["rank_correlation"][m]["knn"] is None for m in tied)  # no correlation of id order
     masks = filter_keys(tmp_path / CURATED)
     assert {f"audit_{m}" for m in OFFLINE_METRICS} <= set(masks), "one curated copy, one mask per metric"
     assert masks["audit_length"] == ["demo_1", "demo_2"]

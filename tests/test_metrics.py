@@ -21,6 +21,8 @@ RATE = 20.0
 # Metrics that score any views; those that roll out in the simulator (`needs_env`) need its state
 # layout and are tested on simulated pools in test_policy_metrics.py.
 ANY_VIEWS = sorted(name for name, cls in METRICS.items() if not getattr(cls, "needs_env", False))
+# Options that point a metric at columns the random views below have (4 state, 2 action columns).
+FOR_RANDOM_VIEWS = {"gripper_timing": {"state_column": 3, "action_column": 1}}
 
 
 def bell_path(steps: int, jitter: float = 0.0, seed: int = 0) -> np.ndarray:
@@ -149,15 +151,18 @@ def test_ensemble_is_mean_of_member_ranks() -> None:
 def test_every_metric_scores_mixed_lengths_and_arbitrary_dims(name: str) -> None:
     rng = np.random.default_rng(6)
     views = random_views(8, rng, steps=100) + random_views(7, rng, steps=50)
-    scores = metric_named(name).score(views)
+    scores = metric_named(name, **FOR_RANDOM_VIEWS.get(name, {})).score(views)
     assert scores.shape == (15,) and np.isfinite(scores).all()
 
 
-ORDER_CASES = [(name, {}) for name in ANY_VIEWS] + [("knn", {"max_reference": 40})]
+ORDER_CASES = [(name, FOR_RANDOM_VIEWS.get(name, {})) for name in ANY_VIEWS]
+ORDER_CASES.append(("knn", {"max_reference": 40}))
 
 
 @pytest.mark.parametrize(
-    ("name", "params"), ORDER_CASES, ids=[f"{n}{'-subset' if p else ''}" for n, p in ORDER_CASES]
+    ("name", "params"),
+    ORDER_CASES,
+    ids=[f"{n}{'-subset' if 'max_reference' in p else ''}" for n, p in ORDER_CASES],
 )
 def test_scores_follow_the_views_when_the_pool_is_shuffled(name: str, params: dict) -> None:
     """Each metric is order-invariant by itself: above 256 demos an isolation forest subsamples rows,
@@ -194,7 +199,9 @@ def test_registry_rejects_unknown_names_and_bad_parameters() -> None:
     with pytest.raises(ValueError, match=r"metric\.rate_hz"):
         metric_named("smoothness", rate_hz=-1.0)
     with pytest.raises(ValueError, match=r"metric\.members"):
-        metric_named("ensemble", members=["knn"])
+        metric_named("ensemble", members=["nope"])
+    with pytest.raises(ValueError, match=r"metric\.members"):
+        metric_named("ensemble", members=["demo_score"])  # it rolls policies out: not a view metric
 
 
 def test_resample_interpolates_over_normalised_time() -> None:
@@ -228,9 +235,10 @@ def test_knn_reference_subset_keeps_ranking_and_excludes_self() -> None:
 def test_chunked_feature_pipeline_gives_the_same_scores(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(10)
     views = random_views(6, rng, steps=30) + random_views(5, rng, steps=17)
-    whole = metric_named(name).score(views)
+    options = FOR_RANDOM_VIEWS.get(name, {})
+    whole = metric_named(name, **options).score(views)
     monkeypatch.setattr(features, "CHUNK", 4)
-    assert np.allclose(metric_named(name).score(views), whole)
+    assert np.allclose(metric_named(name, **options).score(views), whole)
 
 
 def test_pool_with_mixed_action_dims_is_rejected() -> None:

@@ -37,6 +37,8 @@ SWEPT = {
     "dose": (NO_CURATION,),  # the oracle's curve is its own run (`make dose`)
     "policy_class": (NO_CURATION,),  # each class's harm without curation; its grid is `paper`'s
     "fetch": PAPER_CONDITIONS,
+    "length": (*PAPER_DETECTORS, "gripper_timing"),  # detection only, the follow-up's metric beside
+    "followup": (*PAPER_DETECTORS, "gripper_timing", ORACLE, NO_CURATION),
 }
 
 

@@ -191,11 +191,15 @@ def _report_length(name: str, r: dict, truncate_t: int | None) -> None:
         log.warning("%s ranks episodes almost as their length does (|r| >= 0.7): %s", name, fix)
 
 
-def _correlation_text(table: dict[str, dict[str, float]]) -> str:
+def _rho(value: float | None) -> str:
+    return f" {'—':>8}" if value is None else f" {value:8.2f}"
+
+
+def _correlation_text(table: dict[str, dict[str, float | None]]) -> str:
     names = list(table)
     width = max(len(n) for n in names)
     lines = [" " * width + "".join(f" {n[:8]:>8}" for n in names)]
-    lines += [f"{a:<{width}}" + "".join(f" {table[a][b]:8.2f}" for b in names) for a in names]
+    lines += [f"{a:<{width}}" + "".join(_rho(table[a][b]) for b in names) for a in names]
     return "\n".join(lines)
 
 

@@ -298,7 +298,10 @@ def _table_result(per_metric: dict[str, dict], correlations: Any, wide: Any) -> 
     return {
         "metrics": list(per_metric),
         "per_metric": {m: {k: r[k] for k in keys} for m, r in per_metric.items()},
-        "rank_correlation": {m: {n: float(v) for n, v in row.items()} for m, row in correlations.iterrows()},
+        "rank_correlation": {  # null where a metric's scores all tie
+            m: {n: None if np.isnan(v) else float(v) for n, v in row.items()}
+            for m, row in correlations.iterrows()
+        },
         "dropped_by_every_metric": list(wide.loc[wide["n_drop"] == len(per_metric), "episode_id"]),
     }
 

@@ -49,10 +49,10 @@ def wide_table(episodes: Episodes, tables: Mapping[str, pd.DataFrame]) -> pd.Dat
 
 
 def rank_correlations(wide: pd.DataFrame, metrics: list[str]) -> pd.DataFrame:
-    """Spearman correlation of every pair of metrics' scores (the Pearson correlation of their ranks)."""
-    ranks = wide[[f"{m}_rank" for m in metrics]].astype(float)
-    ranks.columns = metrics
-    return ranks.corr(method="pearson")
+    """Spearman correlation of every pair of metrics' scores (the Pearson correlation of their ranks,
+    ties averaged): NaN for a metric whose scores all tie, never a correlation of the id order that
+    breaks its ties in the keep-list."""
+    return wide[metrics].astype(float).rank().corr(method="pearson")
 
 
 def consensus_table(wide: pd.DataFrame, metrics: list[str], labels: bool) -> pd.DataFrame:
