@@ -76,3 +76,11 @@ def test_c13_holds_when_the_best_detector_trains_the_worst_policy() -> None:
     coupled = decoupled | {"gripper_timing": 0.95}
     assert length.c13(length.followup_jobs(_trained(coupled, auroc)), "numpy")["verdict"] == "no"
     assert length.c13(jobs.iloc[:0], "numpy")["verdict"] == "not run"
+
+
+def test_the_followup_table_sets_each_published_pair_beside_its_own_condition() -> None:
+    auroc = {"gripper_timing": 0.97, "ensemble": 0.3, length.TIMING_ENSEMBLE: 0.9}
+    table = length.followup_table(length.followup_jobs(_trained(dict.fromkeys(auroc, 0.5), auroc)))
+    assert table.loc[("numpy", length.TIMING_ENSEMBLE), "published_auroc"] == 0.761  # its own ensemble
+    assert table.loc[("numpy", "gripper_timing"), "published_success"] == 13.3
+    assert pd.isna(table.loc[("numpy", "ensemble"), "published_auroc"])  # ours is another ensemble

@@ -189,7 +189,7 @@ def followup_table(trained: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT
     for (testbed, condition), cell in trained.groupby(["testbed", "condition"]):
         auroc = mean_ci(cell["auroc"].dropna().to_numpy(dtype=float), n_boot, seed)
         success = mean_ci(100 * cell["success_rate_large"].to_numpy(dtype=float), n_boot, seed)
-        published = FOLLOWUP.get("ensemble" if condition == TIMING_ENSEMBLE else condition, (None, None))
+        published = FOLLOWUP.get(condition, (None, None))
         rows.append(
             {"testbed": testbed, "condition": condition, "seeds": cell["seed"].nunique()}
             | {"auroc": auroc[0], "auroc_ci": _interval(auroc), "success": success[0]}

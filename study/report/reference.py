@@ -79,12 +79,12 @@ def reference(quantity: str, regime: str, metric: str) -> Ref | None:
 # The author's follow-up, arXiv 2606.10229 ("What Demonstration Curation Metrics Do to Your Policy",
 # LIBERO, early release, 3 seeds x 30 rollouts), after truncation to the shortest successful episode:
 # (AUROC, curated success %) per condition, as published. Its own names map to ours: trajectory
-# alignment = alignment, isolation forest = iforest, kNN = knn, the 0.5 smoothness + 0.5 gripper
-# timing ensemble = ensemble; "contaminated" = none. Its scores were matched to labels by position
-# while its demos loaded in lexicographic key order (checked from its results/scores.json and
-# _worker.py): these are the published values, not the key-aligned ones.
+# alignment = alignment, isolation forest = iforest, kNN = knn, its ensemble (0.5 smoothness + 0.5
+# gripper timing) = timing_ensemble, not our default ensemble; "contaminated" = none. Its scores
+# were matched to labels by position while its demos loaded in lexicographic key order (checked
+# from its results/scores.json and _worker.py): these are the published values, not key-aligned.
 FOLLOWUP: dict[str, tuple[float | None, float]] = {
-    "ensemble": (0.761, 91.1),
+    "timing_ensemble": (0.761, 91.1),
     "alignment": (0.638, 90.0),
     "entropy": (0.280, 77.8),
     "smoothness": (0.447, 63.3),
