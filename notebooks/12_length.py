@@ -119,3 +119,27 @@ report.table(
     "The follow-up protocol per testbed and condition: AUROC and curated success (%) with 95% CIs, "
     "and the follow-up's published LIBERO values",
 )
+
+# %% [markdown]
+# ## Matched by position: what the follow-up's label order does to our scores
+# The follow-up's code saves its clean demos first (`demo_0`, `demo_1`, ...), reads them back in
+# lexicographic key order (`demo_0, demo_1, demo_10, ...`) and matches the scores to labels by
+# position. Its released scores reproduce its published AUROCs that way, and give others matched by
+# key (`study.report.reference.FOLLOWUP_LABEL_ORDER`, below). Here each whole-demo job's own
+# `scores.csv` is read both ways ({numref}`tab-label-order`): by id, as this study's label wall joins
+# them, and by position after the same save-and-load order.
+
+# %%
+from study.report.reference import FOLLOWUP_LABEL_ORDER
+
+released = [
+    f"{m} {pos:.3f} by position (published), {key:.3f} by key"
+    for m, (pos, key) in FOLLOWUP_LABEL_ORDER.items()
+]
+display(Markdown("The follow-up's released scores: " + "; ".join(released) + "."))
+report.table(
+    ln.misalignment_table(jobs, OUTPUTS) if not jobs.empty else pd.DataFrame(),
+    "tab-label-order",
+    "AUROC of each whole-demo job's scores matched to labels by id and by position after a "
+    "lexicographic load (means over seeds)",
+)

@@ -84,3 +84,34 @@ def test_the_followup_table_sets_each_published_pair_beside_its_own_condition() 
     assert table.loc[("numpy", length.TIMING_ENSEMBLE), "published_auroc"] == 0.761  # its own ensemble
     assert table.loc[("numpy", "gripper_timing"), "published_success"] == 13.3
     assert pd.isna(table.loc[("numpy", "ensemble"), "published_auroc"])  # ours is another ensemble
+
+
+def test_the_followups_label_order_on_a_pool_of_twelve() -> None:
+    """4 clean demos saved first as demo_0..demo_3, 8 defective as demo_4..demo_11, loaded as demo_0,
+    demo_1, demo_10, demo_11, demo_2, ...: a perfect score reads as AUROC 0.625 by hand."""
+    ids = [f"demo-{i:04d}" for i in range(12)]
+    scores = pd.DataFrame({"demo_id": ids, "defect": ["clean"] * 4 + ["early_release"] * 8})
+    scores["score"] = (scores["defect"] == "clean").astype(float)
+    assert length.misaligned(scores) == (1.0, 0.625)
+    shuffled = scores.sample(frac=1.0, random_state=0)  # the rows' order in scores.csv does not matter
+    assert length.misaligned(shuffled) == (1.0, 0.625)
+
+
+def test_the_misalignment_table_reads_each_jobs_scores(tmp_path) -> None:
+    scores = pd.DataFrame({"demo_id": [f"demo-{i:04d}" for i in range(12)]})
+    scores["defect"] = ["clean"] * 4 + ["early_release"] * 8
+    scores["score"] = (scores["defect"] == "clean").astype(float)
+    for seed in range(2):
+        (tmp_path / f"job{seed}").mkdir()
+        scores.to_csv(tmp_path / f"job{seed}" / "scores.csv", index=False)
+    jobs = pd.DataFrame({"testbed": "numpy", "control": "whole", "metric": "knn", "path": ["job0", "job1"]})
+    table = length.misalignment_table(jobs, tmp_path)
+    assert table.loc[("numpy", "knn"), "by_id"] == 1.0 and table.loc[("numpy", "knn"), "by_position"] == 0.625
+
+
+def test_an_empty_sweep_gives_empty_tables_and_a_note_naming_the_commands() -> None:
+    empty = pd.DataFrame({"regime": [], "metric": [], "variant": [], "seed": [], "auroc": []})
+    jobs, trained = length.length_jobs(empty), length.followup_jobs(empty)
+    assert jobs.empty and trained.empty and length.followup_table(trained).empty
+    note = length.length_note(jobs, trained)
+    assert "make length" in note and "make followup" in note

@@ -8,11 +8,14 @@ over seeds, its Spearman with length, and the verdicts of C11 and C12 by the rul
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from sklearn.metrics import roc_auc_score
 
 from study.metrics import PAPER_DETECTORS
+from study.pipeline.layout import SCORES
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
 from study.report.reference import FOLLOWUP
 
@@ -22,12 +25,14 @@ HOLD_AT, FAIL_AT = 5, 3  # C11: five metrics reaching hold it, three missing fai
 
 def length_jobs(results: pd.DataFrame) -> pd.DataFrame:
     """The length study's detect jobs (success-ended demos), with `testbed` and `control` columns."""
-    variant = results["variant"].fillna("")
-    jobs = results[variant.str.contains("episode_end=success") & (results["stage"] == "detect")].copy()
+    variant = results["variant"].fillna("").astype(str)
+    stage = results["stage"] if "stage" in results else pd.Series("full", index=results.index)
+    jobs = results[variant.str.contains("episode_end=success") & (stage == "detect")].copy()
     # a testbed other than the default is a variant key of its own (`testbed=fetch`)
     testbed = jobs["testbed"] if "testbed" in jobs else pd.Series("numpy", index=jobs.index, dtype=object)
     jobs["testbed"] = testbed.fillna("numpy").astype(str)
-    jobs["control"] = np.where(jobs["variant"].str.contains("length_control=truncate"), "truncated", "whole")
+    truncated = jobs["variant"].fillna("").astype(str).str.contains("length_control=truncate")
+    jobs["control"] = np.where(truncated, "truncated", "whole")
     return jobs
 
 
@@ -98,10 +103,13 @@ TIMING_ENSEMBLE = "timing_ensemble"  # the follow-up's 0.5 smoothness + 0.5 grip
 
 def followup_jobs(results: pd.DataFrame) -> pd.DataFrame:
     """The follow-up protocol's trained jobs (reading=followup), the timing ensemble named apart."""
-    jobs = results[(results["reading"] == "followup") & (results["stage"] == "full")].copy()
+    reading = results["reading"] if "reading" in results else pd.Series("ours", index=results.index)
+    stage = results["stage"] if "stage" in results else pd.Series("full", index=results.index)
+    jobs = results[(reading == "followup") & (stage == "full")].copy()
     jobs = jobs[jobs["regime"] == "early_release"]
     # the variant name of a long variant is hashed: the members are read from their own column
-    members = jobs["metric.members"] if "metric.members" in jobs else pd.Series("", index=jobs.index)
+    blank = pd.Series("", index=jobs.index, dtype=object)
+    members = jobs["metric.members"] if "metric.members" in jobs else blank
     timing = (jobs["metric"] == "ensemble") & members.fillna("").astype(str).str.contains("gripper_timing")
     jobs["condition"] = np.where(timing, TIMING_ENSEMBLE, jobs["metric"])
     testbed = jobs["testbed"] if "testbed" in jobs else pd.Series("numpy", index=jobs.index, dtype=object)
@@ -201,6 +209,30 @@ def followup_table(trained: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT
 
 def _interval(values: tuple[float, float, float], digits: int = 3) -> str:
     return "—" if np.isnan(values[1]) else f"[{values[1]:.{digits}f}, {values[2]:.{digits}f}]"
+
+
+def misaligned(scores: pd.DataFrame) -> tuple[float, float]:
+    """(AUROC keyed by id, AUROC as the follow-up's code computes it) of one job's `scores.csv`: its
+    demos saved as demo_0, demo_1, ... with the clean ones first (as that code collects them), read
+    back in lexicographic key order (demo_0, demo_1, demo_10, ...) and matched to labels by position."""
+    clean = (scores["defect"] == "clean").to_numpy()
+    keyed = roc_auc_score(clean, scores["score"])
+    saved = scores.assign(clean=clean).sort_values(["clean", "demo_id"], ascending=[False, True])
+    saved = saved.assign(key=[f"demo_{i}" for i in range(len(saved))])
+    loaded = saved.sort_values("key")  # the scores in the order the keys load
+    return float(keyed), float(roc_auc_score(saved["clean"].to_numpy(), loaded["score"].to_numpy()))
+
+
+def misalignment_table(jobs: pd.DataFrame, outputs: Path) -> pd.DataFrame:
+    """Per (testbed, metric) of the whole-demo length jobs: mean AUROC keyed by id and misaligned
+    (each job's `scores.csv`, its `path` taken from `outputs`)."""
+    rows = []
+    for (testbed, metric), cell in jobs[jobs["control"] == "whole"].groupby(["testbed", "metric"]):
+        pairs = [misaligned(pd.read_csv(Path(outputs) / path / SCORES)) for path in cell["path"]]
+        keyed, shifted = np.mean(pairs, axis=0)
+        rows.append({"testbed": testbed, "metric": metric, "seeds": len(pairs), "by_id": keyed})
+        rows[-1] |= {"by_position": shifted, "difference": shifted - keyed}
+    return pd.DataFrame(rows).set_index(["testbed", "metric"]) if rows else pd.DataFrame()
 
 
 def main(argv: list[str] | None = None) -> int:

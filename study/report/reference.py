@@ -94,3 +94,11 @@ FOLLOWUP: dict[str, tuple[float | None, float]] = {
     "none": (None, 3.3),
     "oracle": (None, 93.3),
 }
+
+# The follow-up's released results/scores.json scored against its own labels two ways (computed here
+# with sklearn's roc_auc_score from that file; its _worker.py loads demos with `sorted(f.keys())`):
+# (matched by position, as published; matched by demo key).
+FOLLOWUP_LABEL_ORDER: dict[str, tuple[float, float]] = {
+    "gripper_timing": (0.8042, 0.9729),
+    "knn": (0.7117, 0.8592),
+}
