@@ -105,6 +105,7 @@ length: setup  ## episode length: detection on success-ended demos, whole and tr
 	time $(PY) -m study.run -m +experiment=length detection.length_control=truncate detection.truncate_t=auto paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=length testbed=fetch 'seed=range(0,5)' paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=length testbed=fetch 'seed=range(0,5)' detection.length_control=truncate detection.truncate_t=auto paths.outputs=$(abspath $(OUT)) hydra.launcher.n_jobs=$(JOBS)
+	$(PY) -m study.report.headline --length --outputs $(abspath $(OUT)) --readme README.md
 
 TIMING_ENSEMBLE := metric=ensemble 'metric.members=[smoothness,gripper_timing]' 'metric.weights=[0.5,0.5]' metric.combine=weighted_raw
 followup: setup  ## the follow-up's protocol (pool 80, keep 60, success-ended, truncated): NumPy 10 seeds, Fetch 5, with its timing ensemble and the N=60 check (195 jobs)
@@ -114,6 +115,7 @@ followup: setup  ## the follow-up's protocol (pool 80, keep 60, success-ended, t
 	time $(PY) -m study.run -m +experiment=followup $(TIMING_ENSEMBLE) paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 'seed=range(0,5)' paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 'seed=range(0,5)' $(TIMING_ENSEMBLE) paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	$(PY) -m study.report.headline --length --outputs $(abspath $(OUT)) --readme README.md
 
 fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))

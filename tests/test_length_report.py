@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from study.metrics import PAPER_DETECTORS
 from study.report import length
@@ -115,3 +116,24 @@ def test_an_empty_sweep_gives_empty_tables_and_a_note_naming_the_commands() -> N
     assert jobs.empty and trained.empty and length.followup_table(trained).empty
     note = length.length_note(jobs, trained)
     assert "make length" in note and "make followup" in note
+
+
+def test_the_readme_block_has_a_verdict_per_claim_and_testbed(tmp_path) -> None:
+    from study.report import headline
+
+    whole = dict.fromkeys(PAPER_DETECTORS, 0.99) | {"knn": 0.6, "alignment": 0.7}
+    detect = _results(whole, dict.fromkeys(PAPER_DETECTORS, 0.6))
+    auroc = {"gripper_timing": 0.97, "knn": 0.8}
+    trained = _trained({"gripper_timing": 0.1, "knn": 0.6}, auroc).assign(variant="reading=followup")
+    results = pd.concat([detect, trained], ignore_index=True).assign(scale="paper")
+    results.to_parquet(tmp_path / "results.parquet")
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- length-claims:start -->\nold\n<!-- length-claims:end -->\nrest\n")
+    block = headline.update_length(tmp_path, readme)
+    text = readme.read_text()
+    assert "old" not in text and text.startswith("intro") and text.rstrip().endswith("rest")
+    rows = {line.split(":")[0].strip("| "): line for line in block.splitlines() if line.startswith("| C1")}
+    assert "| yes (10 seeds) |" in rows["C11"] and "| yes (10 seeds) |" in rows["C12"]
+    assert "| yes (10 seeds) |" in rows["C13"]
+    with pytest.raises(headline.HeadlineError, match="make length"):
+        headline.update_length(tmp_path / "empty", readme)

@@ -20,7 +20,7 @@ import pandas as pd
 
 from study.metrics import DETECTORS, LABELS
 from study.pipeline.config import project_path
-from study.report import readings
+from study.report import length, readings
 from study.report import reference as ref
 from study.report.claims import claims
 from study.report.results import load_results, paper_grid, reported_conditions, seeds_of
@@ -30,6 +30,7 @@ from study.report.tables import fmt_mean_sd, summary
 START, END = "<!-- headline:start -->", "<!-- headline:end -->"
 MAP_START, MAP_END = "<!-- claims-map:start -->", "<!-- claims-map:end -->"
 READ_START, READ_END = "<!-- readings:start -->", "<!-- readings:end -->"
+LENGTH_START, LENGTH_END = "<!-- length-claims:start -->", "<!-- length-claims:end -->"
 
 
 class HeadlineError(Exception):
@@ -164,6 +165,47 @@ def readings_block(outputs: Path) -> str:
     return "\n".join(lines)
 
 
+def length_block(outputs: Path) -> str:
+    """C11-C13 per testbed, from the length study's and the follow-up protocol's jobs."""
+    results = load_results(outputs, variant=None)
+    jobs, trained = length.length_jobs(results), length.followup_jobs(results)
+    if jobs.empty and trained.empty:
+        raise HeadlineError(f"no length-study jobs in {outputs}: run `make length` and `make followup` first")
+    table = length.auroc_table(jobs) if not jobs.empty else None
+    testbeds = sorted(set(jobs["testbed"]) | set(trained["testbed"]))
+    verdicts: dict[str, dict[str, str]] = {claim: {} for claim in length.CLAIMS}
+    for testbed in testbeds:
+        seeds = jobs.loc[jobs["testbed"] == testbed, "seed"].nunique()
+        if table is not None and testbed in set(jobs["testbed"]):
+            first = length.c11(table, testbed)
+            verdicts["C11"][testbed] = f"{first['verdict']} ({seeds} seeds)"
+            second = length.c12(jobs, first["reaching"], testbed)
+            verdicts["C12"][testbed] = f"{second['verdict']} ({seeds} seeds)"
+        third = length.c13(trained, testbed)
+        runs = trained.loc[trained["testbed"] == testbed, "seed"].nunique()
+        verdicts["C13"][testbed] = f"{third['verdict']} ({runs} seeds)" if runs else "not run"
+    lines = ["| claim | " + " | ".join(testbeds) + " |", "|---" * (len(testbeds) + 1) + "|"]
+    for claim, statement in length.CLAIMS.items():
+        cells = [verdicts[claim].get(t, "not run") for t in testbeds]
+        lines.append(f"| {claim}: {statement} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Rules: `docs/decisions.md`, episode length (C11-C12's written before `make length` ran); each "
+        "verdict's metrics and CIs on page 12 of the book. Written by `make length` / `make followup` from "
+        "`outputs/`.",
+    ]
+    return "\n".join(lines)
+
+
+def update_length(outputs: Path, readme: Path) -> str:
+    """Rewrite the README's length-claims block from the outputs; returns the block."""
+    block = length_block(outputs)
+    readme.write_text(
+        rewrite(readme.read_text(encoding="utf-8"), block, LENGTH_START, LENGTH_END), encoding="utf-8"
+    )
+    return block
+
+
 def update_readings(outputs: Path, readme: Path) -> str:
     """Rewrite the README's readings block from the fit's outputs; returns the block."""
     block = readings_block(outputs)
@@ -180,9 +222,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--readme", default="README.md", help="file holding the headline markers")
     parser.add_argument("--allow-smoke", action="store_true", help="accept smoke-scale results")
     parser.add_argument("--readings", action="store_true", help="rewrite only the readings block (make fit)")
+    parser.add_argument("--length", action="store_true", help="rewrite only the length claims (make length)")
     args = parser.parse_args(argv)
     outputs = Path(project_path(args.outputs))
     try:
+        if args.length:
+            update_length(outputs, Path(args.readme))
+            print(f"length claims in {args.readme} rewritten from {outputs}")
+            return 0
         if args.readings:
             update_readings(outputs, Path(args.readme))
             print(f"readings table in {args.readme} rewritten from {outputs / readings.FIT_DIR}")

@@ -19,6 +19,11 @@ from study.pipeline.layout import SCORES
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
 from study.report.reference import FOLLOWUP
 
+CLAIMS = {  # the follow-up's claims as this study tests them (docs/decisions.md, episode length)
+    "C11": "success-ended demos, no length control: five or more of the paper's seven reach AUROC >= 0.95",
+    "C12": "truncated, each metric C11 counted loses >= 0.1 AUROC",
+    "C13": "the follow-up protocol: the best detector trains the worst curated policy",
+}
 REACH, LOSS = 0.95, 0.1  # C11's AUROC bar, C12's least loss under truncation
 HOLD_AT, FAIL_AT = 5, 3  # C11: five metrics reaching hold it, three missing fail it
 
