@@ -17,7 +17,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch length followup fit readings clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch length followup followup-sweep fit readings clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
@@ -116,6 +116,18 @@ followup: setup  ## the follow-up's protocol (pool 80, keep 60, success-ended, t
 	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 'seed=range(0,5)' paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 'seed=range(0,5)' $(TIMING_ENSEMBLE) paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	$(PY) -m study.report.headline --length --outputs $(abspath $(OUT)) --readme README.md
+
+# The follow-up repository's own sweep (unreported there): contamination x keep fraction on its 80-demo
+# pool, seeds 10..14 (apart from the protocol's 0..9, where the best detector was chosen: kNN, tied with
+# gripper timing at AUROC 1.000 and first in the registry's order). `none` and kNN train on the kept
+# count, the oracle on min(kept, clean); "c:clean" and "k:kept" pairs of the 80-demo pool.
+followup-sweep: setup  ## the follow-up's contamination x keep sweep: 4 x 3 cells x {none, kNN, oracle} x 5 seeds, NumPy (180 jobs)
+	@for cc in 0.2:64 0.4:48 0.6:32 0.8:16; do for kk in 0.25:20 0.5:40 0.75:60; do \
+	  c=$${cc%%:*}; clean=$${cc##*:}; k=$${kk%%:*}; kept=$${kk##*:}; oracle=$$(( kept < clean ? kept : clean )); \
+	  echo "== contamination $$c, keep $$k: none and knn on $$kept demos, the oracle on $$oracle"; \
+	  $(PY) -m study.run -m +experiment=followup regime.contamination=$$c curation.keep_fraction=$$k scale.n_train=$$kept metric=none,knn 'seed=range(10,15)' rerun=off paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS) || exit 1; \
+	  $(PY) -m study.run -m +experiment=followup regime.contamination=$$c curation.keep_fraction=$$k scale.n_train=$$oracle metric=oracle 'seed=range(10,15)' rerun=off paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS) || exit 1; \
+	done; done
 
 fit: setup  ## fit the paper_fit reading to Tables I-II (detection only; fit seeds 1000..1004, judged on 0..9)
 	time $(PY) -m study.fit --outputs $(abspath $(OUT))
