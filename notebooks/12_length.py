@@ -143,3 +143,18 @@ report.table(
     "AUROC of each whole-demo job's scores matched to labels by id and by position after a "
     "lexicographic load (means over seeds)",
 )
+
+# %% [markdown]
+# ## The follow-up repository's own sweep
+# Its code sweeps the contamination rate and the keep fraction on the same 80-demo pool without
+# reporting it (`make followup-sweep`, seeds 10..14): `none` and the best detector of the protocol's
+# seeds (kNN, tied with gripper timing at AUROC 1.000 and first in the registry's order) train on the
+# kept count, the oracle on the kept clean demos, at most the kept count ({numref}`tab-followup-sweep`).
+
+# %%
+report.table(
+    ln.sweep_table(results),
+    "tab-followup-sweep",
+    "Curated success (%) with its 95% CI per contamination rate, keep fraction and condition, and the "
+    "demos each trained on",
+)

@@ -59,6 +59,7 @@ def _trained(success: dict[str, float], auroc: dict[str, float], seeds: int = 10
         for seed in range(seeds):
             rows.append(
                 {"reading": "followup", "stage": "full", "regime": "early_release", "seed": seed}
+                | {"regime.contamination": "0.75", "curation.keep_fraction": "0.75", "n_train_demos": 60}
                 | {"metric": "ensemble" if timing else metric, "auroc": auroc[metric]}
                 | {"variant": "reading=followup,...~5faa02243e" if timing else ""}  # hashed, as long ones are
                 | {"metric.members": "[smoothness,gripper_timing]" if timing else None}
@@ -137,3 +138,13 @@ def test_the_readme_block_has_a_verdict_per_claim_and_testbed(tmp_path) -> None:
     assert "| yes (10 seeds) |" in rows["C13"]
     with pytest.raises(headline.HeadlineError, match="make length"):
         headline.update_length(tmp_path / "empty", readme)
+
+
+def test_the_sweep_table_keeps_the_protocols_cell_apart_and_states_what_each_trained_on() -> None:
+    protocol = _trained({"knn": 0.2, "oracle": 0.3}, {"knn": 1.0, "oracle": 1.0})
+    cell = protocol.assign(**{"regime.contamination": "0.2", "curation.keep_fraction": "0.25"})
+    cell = cell.assign(n_train_demos=np.where(cell["metric"] == "oracle", 20, 20), seed=cell["seed"] + 10)
+    table = length.sweep_table(pd.concat([protocol, cell], ignore_index=True))
+    assert list(table.index) == [(0.2, 0.25, "knn"), (0.2, 0.25, "oracle")]  # the protocol's cell is C13's
+    assert set(table["trained_on"]) == {20} and set(table["seeds"]) == {10}
+    assert len(length.followup_jobs(pd.concat([protocol, cell], ignore_index=True))) == len(protocol)

@@ -111,7 +111,8 @@ def followup_jobs(results: pd.DataFrame) -> pd.DataFrame:
     reading = results["reading"] if "reading" in results else pd.Series("ours", index=results.index)
     stage = results["stage"] if "stage" in results else pd.Series("full", index=results.index)
     jobs = results[(reading == "followup") & (stage == "full")].copy()
-    jobs = jobs[jobs["regime"] == "early_release"]
+    protocol = _number(jobs, "regime.contamination") == PROTOCOL_RATE
+    jobs = jobs[(jobs["regime"] == "early_release") & protocol]
     # the variant name of a long variant is hashed: the members are read from their own column
     blank = pd.Series("", index=jobs.index, dtype=object)
     members = jobs["metric.members"] if "metric.members" in jobs else blank
@@ -120,6 +121,34 @@ def followup_jobs(results: pd.DataFrame) -> pd.DataFrame:
     testbed = jobs["testbed"] if "testbed" in jobs else pd.Series("numpy", index=jobs.index, dtype=object)
     jobs["testbed"] = testbed.fillna("numpy").astype(str)
     return jobs
+
+
+PROTOCOL_RATE = 0.75  # the follow-up's pool: 60 early releases of 80; other rates are its sweep's cells
+
+
+def _number(jobs: pd.DataFrame, column: str) -> pd.Series:
+    """A variant column as numbers (NaN where the job left the value at its default)."""
+    values = jobs[column] if column in jobs else pd.Series(np.nan, index=jobs.index)
+    return pd.to_numeric(values, errors="coerce")
+
+
+def sweep_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
+    """The follow-up's contamination x keep sweep (`make followup-sweep`): per (rate, keep, condition)
+    the demos trained on and the curated success (%) with its CI over seeds."""
+    reading = results["reading"] if "reading" in results else pd.Series("ours", index=results.index)
+    jobs = results[(reading == "followup") & (results["regime"] == "early_release")].copy()
+    jobs["rate"] = _number(jobs, "regime.contamination")
+    jobs["keep"] = _number(jobs, "curation.keep_fraction")
+    jobs = jobs[(jobs["rate"] != PROTOCOL_RATE) & jobs["rate"].notna()]
+    rows = []
+    for (rate, keep, metric), cell in jobs.groupby(["rate", "keep", "metric"]):
+        success = mean_ci(100 * cell["success_rate_large"].to_numpy(dtype=float), n_boot, seed)
+        rows.append(
+            {"contamination": rate, "keep": keep, "condition": metric, "seeds": cell["seed"].nunique()}
+            | {"trained_on": int(cell["n_train_demos"].iloc[0]), "success": success[0]}
+            | {"success_ci": _interval(success, 1)}
+        )
+    return pd.DataFrame(rows).set_index(["contamination", "keep", "condition"]) if rows else pd.DataFrame()
 
 
 def c13(jobs: pd.DataFrame, testbed: str, n_boot: int = N_BOOT) -> dict[str, object]:
