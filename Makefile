@@ -108,11 +108,12 @@ length: setup  ## episode length: detection on success-ended demos, whole and tr
 	$(PY) -m study.report.headline --length --outputs $(abspath $(OUT)) --readme README.md
 
 TIMING_ENSEMBLE := metric=ensemble 'metric.members=[smoothness,gripper_timing]' 'metric.weights=[0.5,0.5]' metric.combine=weighted_raw
-followup: setup  ## the follow-up's protocol (pool 80, keep 60, success-ended, truncated): NumPy 10 seeds, Fetch 5, with its timing ensemble and the N=60 check (195 jobs)
+followup: setup  ## the follow-up's protocol (pool 80, keep 60, success-ended, truncated): NumPy 10 seeds, Fetch 5, with its timing ensemble and the N=60 checks (205 jobs)
 	@echo "== follow-up protocol: the instrument at N=60, then 11 conditions -> $(OUT)/runs"
 	time $(PY) -m study.run -m +experiment=followup regime=clean regime.contamination=0 metric=none paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=followup paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=followup $(TIMING_ENSEMBLE) paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
+	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 regime=clean regime.contamination=0 metric=none paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 'seed=range(0,5)' paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	time $(PY) -m study.run -m +experiment=followup testbed=fetch scale.n_eval=50 'seed=range(0,5)' $(TIMING_ENSEMBLE) paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS)
 	$(PY) -m study.report.headline --length --outputs $(abspath $(OUT)) --readme README.md
