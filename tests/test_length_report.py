@@ -47,6 +47,7 @@ def test_three_metrics_missing_fail_c11_and_a_far_but_inverted_metric_is_only_th
     table = length.auroc_table(length.length_jobs(_results(whole, whole)))
     first = length.c11(table, "numpy")
     assert first["verdict"] == "no" and first["reaching"] == ["entropy"]
+    assert first["followup_seven_reaching"] == ["entropy"]  # gripper timing did not run here
     assert set(first["far_from_chance"]) == {"length", "entropy"}
     assert length.c12(length.length_jobs(_results(whole, whole)), [], "numpy")["verdict"] == "not applicable"
 
