@@ -24,6 +24,8 @@ CLAIMS = {  # the follow-up's claims as this study tests them (docs/decisions.md
     "C12": "truncated, each metric C11 counted loses >= 0.1 AUROC",
     "C13": "the follow-up protocol: the best detector trains the worst curated policy",
 }
+# The follow-up's own seven swap length for gripper timing (its ensemble is another: ours stands in)
+FOLLOWUP_SEVEN = ("smoothness", "entropy", "gripper_timing", "iforest", "ensemble", "knn", "alignment")
 REACH, LOSS = 0.95, 0.1  # C11's AUROC bar, C12's least loss under truncation
 HOLD_AT, FAIL_AT = 5, 3  # C11: five metrics reaching hold it, three missing fail it
 
@@ -79,12 +81,14 @@ def c11(table: pd.DataFrame, testbed: str) -> dict[str, object]:
     no = [m for m, v in per_metric.items() if v == "no"]
     verdict = "yes" if len(yes) >= HOLD_AT else "no" if len(no) >= FAIL_AT else "inconclusive"
     far = [m for m in per_metric if abs(whole.loc[m, "auroc"] - 0.5) >= REACH - 0.5]  # the added view
+    theirs = [m for m in FOLLOWUP_SEVEN if m in whole.index and reaches(whole.loc[m]) == "yes"]
     return {
         "verdict": verdict,
         "reaching": yes,
         "missing": no,
         "per_metric": per_metric,
         "far_from_chance": far,
+        "followup_seven_reaching": theirs,
     }
 
 
@@ -201,7 +205,9 @@ def verdict_lines(table: pd.DataFrame, jobs: pd.DataFrame, trained: pd.DataFrame
                 f"{', '.join(first['reaching']) or 'none'}; "
                 f"missing it: {', '.join(first['missing']) or 'none'}; "
                 f"|AUROC - 0.5| >= 0.45 (a view added after a smoke pool, not the verdict): "
-                f"{', '.join(first['far_from_chance']) or 'none'}."
+                f"{', '.join(first['far_from_chance']) or 'none'}. Of the follow-up's own seven (gripper "
+                f"timing for length; our ensemble for its own), reaching it: "
+                f"{', '.join(first['followup_seven_reaching']) or 'none'}."
             )
             if (testbed, "truncated") in table.index.droplevel(2):
                 second = c12(jobs, first["reaching"], testbed)
