@@ -48,6 +48,7 @@ def auroc_table(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED)
     rows = []
     for (testbed, control, metric), cell in jobs.groupby(["testbed", "control", "metric"]):
         mean, low, high = mean_ci(cell["auroc"].to_numpy(dtype=float), n_boot, seed)
+        matched = mean_ci(cell["auroc_length_matched"].dropna().to_numpy(dtype=float), n_boot, seed)
         rows.append(
             {
                 "testbed": testbed,
@@ -57,7 +58,8 @@ def auroc_table(jobs: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED)
                 "auroc": mean,
                 "ci_low": low,
                 "ci_high": high,
-                "auroc_length_matched": cell["auroc_length_matched"].astype(float).mean(),
+                "auroc_length_matched": matched[0],
+                "matched_ci": _interval(matched),
                 "length_spearman": cell["length_spearman"].astype(float).mean(),
                 "truncate_t": cell["truncate_t"].astype(float).mean(),
                 "honest_ceiling": cell["honest_ceiling"].astype(float).mean(),
