@@ -145,7 +145,13 @@ def test_the_sweep_table_keeps_the_protocols_cell_apart_and_states_what_each_tra
     protocol = _trained({"knn": 0.2, "oracle": 0.3}, {"knn": 1.0, "oracle": 1.0})
     cell = protocol.assign(**{"regime.contamination": "0.2", "curation.keep_fraction": "0.25"})
     cell = cell.assign(n_train_demos=np.where(cell["metric"] == "oracle", 20, 20), seed=cell["seed"] + 10)
-    table = length.sweep_table(pd.concat([protocol, cell], ignore_index=True))
-    assert list(table.index) == [(0.2, 0.25, "knn"), (0.2, 0.25, "oracle")]  # the protocol's cell is C13's
+    default = cell.assign(**{"regime.contamination": None, "curation.keep_fraction": "0.5"})  # 0.4: no key
+    table = length.sweep_table(pd.concat([protocol, cell, default], ignore_index=True))
+    assert list(table.index) == [  # the protocol's cell is C13's, not the sweep's
+        (0.2, 0.25, "knn"),
+        (0.2, 0.25, "oracle"),
+        (0.4, 0.5, "knn"),
+        (0.4, 0.5, "oracle"),
+    ]
     assert set(table["trained_on"]) == {20} and set(table["seeds"]) == {10}
     assert len(length.followup_jobs(pd.concat([protocol, cell], ignore_index=True))) == len(protocol)

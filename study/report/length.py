@@ -12,9 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from omegaconf import OmegaConf
 from sklearn.metrics import roc_auc_score
 
 from study.metrics import PAPER_DETECTORS
+from study.pipeline.config import CONF
 from study.pipeline.layout import SCORES
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
 from study.report.reference import FOLLOWUP
@@ -130,6 +132,7 @@ def followup_jobs(results: pd.DataFrame) -> pd.DataFrame:
 
 
 PROTOCOL_RATE = 0.75  # the follow-up's pool: 60 early releases of 80; other rates are its sweep's cells
+EARLY_RELEASE_RATE = float(OmegaConf.load(CONF / "regime" / "early_release.yaml").contamination)
 
 
 def _number(jobs: pd.DataFrame, column: str) -> pd.Series:
@@ -143,9 +146,10 @@ def sweep_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SE
     the demos trained on and the curated success (%) with its CI over seeds."""
     reading = results["reading"] if "reading" in results else pd.Series("ours", index=results.index)
     jobs = results[(reading == "followup") & (results["regime"] == "early_release")].copy()
-    jobs["rate"] = _number(jobs, "regime.contamination")
+    # a rate equal to the early-release regime's own default is no variant key: the job left it there
+    jobs["rate"] = _number(jobs, "regime.contamination").fillna(EARLY_RELEASE_RATE)
     jobs["keep"] = _number(jobs, "curation.keep_fraction")
-    jobs = jobs[(jobs["rate"] != PROTOCOL_RATE) & jobs["rate"].notna()]
+    jobs = jobs[(jobs["rate"] != PROTOCOL_RATE) & jobs["keep"].notna()]
     rows = []
     for (rate, keep, metric), cell in jobs.groupby(["rate", "keep", "metric"]):
         success = mean_ci(100 * cell["success_rate_large"].to_numpy(dtype=float), n_boot, seed)
