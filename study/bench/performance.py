@@ -8,7 +8,6 @@ figures from machines at hand on different days sit side by side without being m
 from __future__ import annotations
 
 import re
-import subprocess
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -16,6 +15,7 @@ from typing import Any
 
 from study.atomic import write_text
 from study.pipeline.config import PROJECT_ROOT
+from study.report.landing import commit  # the book's own: short hash, marked if tracked files differ
 
 PAGE = PROJECT_ROOT / "docs" / "performance.md"
 HEADER = """# Performance
@@ -26,22 +26,6 @@ All timings are on one thread; training figures are CPU seconds. Read the ratios
 drifts by 10-25% within an hour. Decisions drawn from these figures are in `docs/decisions.md`.
 """
 SECTION = re.compile(r"^<!-- cpu-class: (?P<name>[^>]+) -->$", re.MULTILINE)
-
-
-def _git(*args: str) -> str:
-    return subprocess.run(["git", *args], cwd=PROJECT_ROOT, capture_output=True, text=True, check=True).stdout
-
-
-def commit() -> str:
-    """The checkout's short commit, `+dirty` when it has uncommitted changes ("unknown" outside git)."""
-    try:
-        head, dirty = (
-            _git("rev-parse", "--short", "HEAD").strip(),
-            _git("status", "--porcelain", "-uno").strip(),
-        )
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head + ("+dirty" if dirty else "")
 
 
 def _peaks(peaks: Mapping[str, float]) -> str:

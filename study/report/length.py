@@ -35,11 +35,9 @@ HOLD_AT, FAIL_AT = 5, 3  # C11: five metrics reaching hold it, three missing fai
 def length_jobs(results: pd.DataFrame) -> pd.DataFrame:
     """The length study's detect jobs (success-ended demos), with `testbed` and `control` columns."""
     variant = results["variant"].fillna("").astype(str)
-    stage = results["stage"] if "stage" in results else pd.Series("full", index=results.index)
-    jobs = results[variant.str.contains("episode_end=success") & (stage == "detect")].copy()
-    # a testbed other than the default is a variant key of its own (`testbed=fetch`)
-    testbed = jobs["testbed"] if "testbed" in jobs else pd.Series("numpy", index=jobs.index, dtype=object)
-    jobs["testbed"] = testbed.fillna("numpy").astype(str)
+    detect = _column(results, "stage", "full") == "detect"
+    jobs = results[variant.str.contains("episode_end=success") & detect].copy()
+    jobs["testbed"] = _column(jobs, "testbed", "numpy").astype(str)  # a non-default testbed is a variant key
     truncated = jobs["variant"].fillna("").astype(str).str.contains("length_control=truncate")
     jobs["control"] = np.where(truncated, "truncated", "whole")
     return jobs
@@ -116,23 +114,26 @@ TIMING_ENSEMBLE = "timing_ensemble"  # the follow-up's 0.5 smoothness + 0.5 grip
 
 def followup_jobs(results: pd.DataFrame) -> pd.DataFrame:
     """The follow-up protocol's trained jobs (reading=followup), the timing ensemble named apart."""
-    reading = results["reading"] if "reading" in results else pd.Series("ours", index=results.index)
-    stage = results["stage"] if "stage" in results else pd.Series("full", index=results.index)
+    reading, stage = _column(results, "reading", "ours"), _column(results, "stage", "full")
     jobs = results[(reading == "followup") & (stage == "full")].copy()
     protocol = _number(jobs, "regime.contamination") == PROTOCOL_RATE
     jobs = jobs[(jobs["regime"] == "early_release") & protocol]
     # the variant name of a long variant is hashed: the members are read from their own column
-    blank = pd.Series("", index=jobs.index, dtype=object)
-    members = jobs["metric.members"] if "metric.members" in jobs else blank
-    timing = (jobs["metric"] == "ensemble") & members.fillna("").astype(str).str.contains("gripper_timing")
+    members = _column(jobs, "metric.members", "").astype(str)
+    timing = (jobs["metric"] == "ensemble") & members.str.contains("gripper_timing")
     jobs["condition"] = np.where(timing, TIMING_ENSEMBLE, jobs["metric"])
-    testbed = jobs["testbed"] if "testbed" in jobs else pd.Series("numpy", index=jobs.index, dtype=object)
-    jobs["testbed"] = testbed.fillna("numpy").astype(str)
+    jobs["testbed"] = _column(jobs, "testbed", "numpy").astype(str)  # a non-default testbed is a variant key
     return jobs
 
 
 PROTOCOL_RATE = 0.75  # the follow-up's pool: 60 early releases of 80; other rates are its sweep's cells
 EARLY_RELEASE_RATE = float(OmegaConf.load(CONF / "regime" / "early_release.yaml").contamination)
+
+
+def _column(frame: pd.DataFrame, name: str, default: str) -> pd.Series:
+    """`frame[name]` with `default` where it is missing (an older table, or a value left at its default)."""
+    values = frame[name] if name in frame else pd.Series(default, index=frame.index, dtype=object)
+    return values.fillna(default)
 
 
 def _number(jobs: pd.DataFrame, column: str) -> pd.Series:
@@ -144,7 +145,7 @@ def _number(jobs: pd.DataFrame, column: str) -> pd.Series:
 def sweep_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
     """The follow-up's contamination x keep sweep (`make followup-sweep`): per (rate, keep, condition)
     the demos trained on and the curated success (%) with its CI over seeds."""
-    reading = results["reading"] if "reading" in results else pd.Series("ours", index=results.index)
+    reading = _column(results, "reading", "ours")
     jobs = results[(reading == "followup") & (results["regime"] == "early_release")].copy()
     # a rate equal to the early-release regime's own default is no variant key: the job left it there
     jobs["rate"] = _number(jobs, "regime.contamination").fillna(EARLY_RELEASE_RATE)
