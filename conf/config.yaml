@@ -2,7 +2,7 @@
 #   python -m study.run -m metric=knn,iforest regime=structural
 defaults:
   - study_schema
-  - sim: rigid      # fingers stop at the block, as a parallel gripper's (docs/decisions.md); sim=default is the compliant model
+  - sim: rigid      # fingers stop at the block, as a parallel gripper's (docs/decisions.md); sim=compliant is the compliant model
   - defects: default
   - testbed: numpy  # after defects: a testbed may set the injectors' options it reads in its own units (fetch.yaml)
   - regime: subtle

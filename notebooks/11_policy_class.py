@@ -100,7 +100,7 @@ for ax, (column, ylabel, ylim) in zip(axes, measures, strict=True):
     if column == "release_signature_share":  # the releasing demos' own share, for the ratio below
         ax.plot([0, 0.6], [0, 60], ls="--", color="0.5", label="early-release demos in the pool")
     if column == "release_region_command":
-        ax.axhline(pc.RELEASE_THRESHOLD, ls=":", color="0.3", label="release threshold")
+        ax.axhline(pc.release_threshold(), ls=":", color="0.3", label="release threshold")
     ax.set(xlabel="early-release contamination", ylabel=ylabel, ylim=ylim)
     if structural.empty:
         report.note_figure(ax, "no policy-class jobs in this sweep")

@@ -27,6 +27,7 @@ from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
 from study.pipeline.config import CONF, StudyConfig, outputs_dir, register
 from study.pipeline.layout import pool_name
+from study.testbed import make_testbed
 
 log = logging.getLogger("study.export")
 
@@ -80,10 +81,14 @@ def _remove_if_empty(folder: Path, outputs: Path) -> None:
 def export(cfg: DictConfig, out_dir: Path) -> None:
     regime, sim, defects = (OmegaConf.to_object(cfg[k]) for k in ("regime", "sim", "defects"))
     scale, export = OmegaConf.to_object(cfg.scale), OmegaConf.to_object(cfg.export)
-    dataset = make_dataset(regime, defects, sim, scale.pool_size, int(cfg.seed))
+    testbed_config = OmegaConf.to_object(cfg.testbed)
+    testbed = make_testbed(testbed_config, sim)
+    if testbed.pool_files() is None:
+        raise ValueError(f"testbed={testbed.name}: its pools cannot be exported; export testbed=numpy pools")
+    dataset = make_dataset(regime, defects, testbed, scale.pool_size, int(cfg.seed), testbed_config.end)
     layout = Layout(episodes_per_file=export.episodes_per_file, chunks_size=export.chunks_size)
     name = pool_name(regime.name, int(cfg.seed), scale.pool_size)
-    written = export_pool(dataset, out_dir, name, sim, tuple(export.formats), layout)
+    written = export_pool(dataset, out_dir, name, testbed, tuple(export.formats), layout)
     for kind, path in written.items():
         log.info("%s: %s", kind, path)
 

@@ -35,6 +35,7 @@ from study.data.demos import Dataset  # noqa: E402
 from study.pipeline.config import CONF, PROJECT_ROOT  # noqa: E402
 from study.pipeline.config import register as register_study  # noqa: E402
 from study.sim.env import SimConfig  # noqa: E402
+from study.testbed import NumpyTestbed  # noqa: E402
 
 SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
 STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)
@@ -150,12 +151,12 @@ def compose() -> Callable[..., DictConfig]:
 
 @pytest.fixture(scope="session")
 def subtle_pool() -> Dataset:
-    return make_dataset(SUBTLE, DefectParams(), SimConfig(), 200, seed=3)
+    return make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 200, seed=3)
 
 
 @pytest.fixture(scope="session")
 def structural_pool() -> Dataset:
-    return make_dataset(STRUCTURAL, DefectParams(), SimConfig(), 200, seed=3)
+    return make_dataset(STRUCTURAL, DefectParams(), NumpyTestbed(SimConfig()), 200, seed=3)
 
 
 @pytest.fixture

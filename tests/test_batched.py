@@ -15,6 +15,7 @@ from study.learn.batched import StackedNet, train_policies, train_policy
 from study.learn.policy import PolicyConfig
 from study.learn.precision import resolve_precision
 from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 from .conftest import SUBTLE
 
@@ -36,7 +37,7 @@ OPTIONS = {
 
 @pytest.fixture(scope="module")
 def pool() -> Dataset:
-    return make_dataset(SUBTLE, DefectParams(), SimConfig(), 60, seed=11)
+    return make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 60, seed=11)
 
 
 def _sets(pool: Dataset) -> list:

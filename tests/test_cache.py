@@ -9,6 +9,7 @@ import numpy as np
 from study.data.cache import cached_dataset
 from study.data.defects import DefectParams, make_dataset
 from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 from .conftest import SUBTLE
 
@@ -16,7 +17,7 @@ from .conftest import SUBTLE
 def _build(calls: list[int], seed: int = 1):
     def build():
         calls.append(seed)
-        return make_dataset(SUBTLE, DefectParams(), SimConfig(), 20, seed)
+        return make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 20, seed)
 
     return build
 
@@ -40,7 +41,7 @@ def test_a_corrupt_entry_is_rebuilt(tmp_path: Path, caplog) -> None:
     entry.write_bytes(bytes(data))
     rebuilt = cached_dataset(tmp_path, "subtle", {"seed": 1}, _build(calls))
     assert calls == [1, 1] and "corrupt" in caplog.text
-    assert rebuilt.ids == make_dataset(SUBTLE, DefectParams(), SimConfig(), 20, 1).ids
+    assert rebuilt.ids == make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 20, 1).ids
     entry.with_suffix(".sha256").unlink()  # a missing checksum is no better than a wrong one
     cached_dataset(tmp_path, "subtle", {"seed": 1}, _build(calls))
     assert calls == [1, 1, 1]

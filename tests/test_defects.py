@@ -10,7 +10,8 @@ import pytest
 
 from study.data.defects import DefectParams, RegimeConfig, make_dataset, make_plan, run_expert
 from study.data.demos import CLEAN, Dataset
-from study.sim.env import PickPlaceEnv, SimConfig
+from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 from .conftest import STRUCTURAL, SUBTLE
 
@@ -18,9 +19,12 @@ from .conftest import STRUCTURAL, SUBTLE
 def _episodes(injector: str, n: int = 100, seed: int = 5):
     config = SimConfig()
     plan, record = make_plan(
-        np.array([injector] * n, dtype=object), DefectParams(), config, np.random.default_rng(seed)
+        np.array([injector] * n, dtype=object),
+        DefectParams(),
+        NumpyTestbed(config),
+        np.random.default_rng(seed),
     )
-    return run_expert(PickPlaceEnv(config), np.random.default_rng(seed + 1), plan), record
+    return run_expert(NumpyTestbed(config), np.random.default_rng(seed + 1), plan), record
 
 
 def _digest(ds: Dataset) -> str:
@@ -35,9 +39,9 @@ def _digest(ds: Dataset) -> str:
 
 
 def test_same_seed_same_bytes_other_seed_other_bytes() -> None:
-    a = make_dataset(SUBTLE, DefectParams(), SimConfig(), 60, seed=11)
-    b = make_dataset(SUBTLE, DefectParams(), SimConfig(), 60, seed=11)
-    c = make_dataset(SUBTLE, DefectParams(), SimConfig(), 60, seed=12)
+    a = make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 60, seed=11)
+    b = make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 60, seed=11)
+    c = make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 60, seed=12)
     assert _digest(a) == _digest(b)
     assert _digest(a) != _digest(c)
 
@@ -135,7 +139,7 @@ def test_tremor_is_a_sinusoid_at_the_configured_frequency() -> None:
         (lambda: RegimeConfig("x", ["wobble"]), "regime.injectors"),
         (lambda: DefectParams(noise_sigma_translation=-1.0), "defects.noise_sigma_translation"),
         (lambda: DefectParams(noise_phi=1.0), "defects.noise_phi"),
-        (lambda: make_dataset(STRUCTURAL, DefectParams(), SimConfig(), 0, 1), "pool_size"),
+        (lambda: make_dataset(STRUCTURAL, DefectParams(), NumpyTestbed(SimConfig()), 0, 1), "pool_size"),
     ],
 )
 def test_bad_values_are_rejected_naming_the_key(build, key: str) -> None:

@@ -17,12 +17,13 @@ from study.pipeline import detection
 from study.pipeline.job import pool_key
 from study.pipeline.run import main
 from study.sim.env import SimConfig
-from study.testbed import EpisodeEnd, make_testbed
+from study.testbed import EpisodeEnd, NumpyTestbed, make_testbed
 
 from .conftest import STRUCTURAL, SUBTLE, run_main
 
 SUCCESS = EpisodeEnd("success", 5)
 SIM = SimConfig(gripper="rigid")
+TESTBED = NumpyTestbed(SIM)
 
 
 def test_lengths_end_margin_steps_after_the_first_success_or_at_the_horizon() -> None:
@@ -46,8 +47,8 @@ def _ends_in_success(demo: Demo, sim: SimConfig) -> bool:
 
 
 def test_numpy_clean_demos_stop_after_placing_and_early_releases_run_to_the_horizon() -> None:
-    pool = make_dataset(STRUCTURAL, DefectParams(), SIM, 30, seed=4, end=SUCCESS)
-    whole = make_dataset(STRUCTURAL, DefectParams(), SIM, 30, seed=4)
+    pool = make_dataset(STRUCTURAL, DefectParams(), TESTBED, 30, seed=4, end=SUCCESS)
+    whole = make_dataset(STRUCTURAL, DefectParams(), TESTBED, 30, seed=4)
     for demo, full in zip(pool.demos, whole.demos, strict=True):
         label = pool.labels[demo.demo_id]
         np.testing.assert_array_equal(demo.states, full.states[: demo.length])  # the same run, cut
@@ -62,8 +63,10 @@ def test_numpy_clean_demos_stop_after_placing_and_early_releases_run_to_the_hori
 
 
 def test_truncation_keeps_its_share_of_the_demos_own_length() -> None:
-    pool = make_dataset(RegimeConfig("truncation", ["truncation"], 1.0), DefectParams(), SIM, 8, 6, SUCCESS)
-    clean = make_dataset(RegimeConfig("clean", ["truncation"], 0.0), DefectParams(), SIM, 8, 6, SUCCESS)
+    pool = make_dataset(
+        RegimeConfig("truncation", ["truncation"], 1.0), DefectParams(), TESTBED, 8, 6, SUCCESS
+    )
+    clean = make_dataset(RegimeConfig("clean", ["truncation"], 0.0), DefectParams(), TESTBED, 8, 6, SUCCESS)
     lo, hi = DefectParams().truncation_keep
     for demo in pool.demos:
         label = pool.labels[demo.demo_id]
@@ -73,16 +76,16 @@ def test_truncation_keeps_its_share_of_the_demos_own_length() -> None:
 
 
 def test_the_default_pool_and_its_cache_key_are_those_of_before() -> None:
-    a = make_dataset(SUBTLE, DefectParams(), SIM, 20, seed=9)
-    b = make_dataset(SUBTLE, DefectParams(), SIM, 20, seed=9, end=HORIZON_END)
+    a = make_dataset(SUBTLE, DefectParams(), TESTBED, 20, seed=9)
+    b = make_dataset(SUBTLE, DefectParams(), TESTBED, 20, seed=9, end=HORIZON_END)
     for x, y in zip(a.demos, b.demos, strict=True):
         assert np.array_equal(x.states, y.states) and np.array_equal(x.actions, y.actions)
-    key = pool_key(SUBTLE, DefectParams(), SIM, 20, 9)
-    assert "episode_end" not in key and key != pool_key(SUBTLE, DefectParams(), SIM, 20, 9, SUCCESS)
+    key = pool_key(SUBTLE, DefectParams(), TESTBED, 20, 9)
+    assert "episode_end" not in key and key != pool_key(SUBTLE, DefectParams(), TESTBED, 20, 9, SUCCESS)
 
 
 def test_a_saved_pool_keeps_which_demos_succeeded(tmp_path: Path) -> None:
-    pool = make_dataset(STRUCTURAL, DefectParams(), SIM, 10, seed=1, end=SUCCESS)
+    pool = make_dataset(STRUCTURAL, DefectParams(), TESTBED, 10, seed=1, end=SUCCESS)
     pool.save(tmp_path / "pool.npz")
     loaded = Dataset.load(tmp_path / "pool.npz")
     assert [d.succeeded for d in loaded.demos] == [d.succeeded for d in pool.demos]

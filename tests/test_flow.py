@@ -17,7 +17,8 @@ from study.learn.flow import FlowPolicy, time_features
 from study.learn.policy import FLOW, PolicyConfig
 from study.learn.windows import make_windows
 from study.pipeline.run import build_spec
-from study.sim.env import PickPlaceEnv, SimConfig
+from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 SIM = SimConfig(gripper="rigid")
 # policy=diffusion (a sample-predicting flow, receding horizon) at smoke size; lr 3e-3 learns in 200 steps.
@@ -70,7 +71,7 @@ def test_the_flow_policy_trains_its_loss_falls_and_its_samples_near_the_demos(de
 
 
 def test_sampling_noise_comes_from_the_job_seed(trained) -> None:
-    env = PickPlaceEnv(SIM)
+    env = NumpyTestbed(SIM)
     episodes = eval_episodes(env, seed=1, n_episodes=4, config=EvalConfig())
     first = evaluate(env, controller(trained.policy, seed=3), *episodes)
     again = evaluate(env, controller(trained.policy, seed=3), *episodes)

@@ -24,6 +24,7 @@ from study.data.formats import DatasetError, filter_keys, read_episodes, read_le
 from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool, label_masks, label_table
 from study.sim.env import ACTION_DIM, STATE_DIM, SimConfig
+from study.testbed import NumpyTestbed
 
 # LeRobot v3.0, from lerobot/datasets/utils.py and dataset_metadata.py.
 V3_DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
@@ -71,7 +72,7 @@ def exported(tmp_path_factory: pytest.TempPathFactory, subtle_pool: Dataset) -> 
     """The 200-demo subtle pool in both formats: 7 episodes per file, 2 files per chunk."""
     out = tmp_path_factory.mktemp("export")
     layout = Layout(episodes_per_file=EPISODES_PER_FILE, chunks_size=FILES_PER_CHUNK)
-    return export_pool(subtle_pool, out, POOL, SimConfig(), ("lerobot", "robomimic"), layout)
+    return export_pool(subtle_pool, out, POOL, NumpyTestbed(SimConfig()), ("lerobot", "robomimic"), layout)
 
 
 # ---------------------------------------------------------------- LeRobot v3.0 layout
@@ -387,7 +388,9 @@ def small(tmp_path_factory: pytest.TempPathFactory, subtle_pool: Dataset) -> dic
         type(subtle_pool.labels)({d.demo_id: subtle_pool.labels[d.demo_id] for d in subtle_pool.demos[:12]}),
     )
     out = tmp_path_factory.mktemp("small")
-    return export_pool(pool, out, "small", SimConfig(), ("lerobot", "robomimic"), Layout(episodes_per_file=4))
+    return export_pool(
+        pool, out, "small", NumpyTestbed(SimConfig()), ("lerobot", "robomimic"), Layout(episodes_per_file=4)
+    )
 
 
 def _rewrite_parquet(path: Path, edit) -> None:

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from study.data.defects import Plan, run_expert
+from study.pipeline.config import composed
+from study.pipeline.variant import current_variant
 from study.sim.env import GRIPPER_MODELS, PickPlaceEnv, SimConfig
-from study.validate.grid import composed
+from study.testbed import NumpyTestbed
 
 
 def _hold(gripper: str) -> tuple[PickPlaceEnv, object]:
@@ -30,8 +33,8 @@ def _command(env: PickPlaceEnv, state, value: float, steps: int = 3):
 
 @pytest.mark.parametrize("gripper", GRIPPER_MODELS)
 def test_the_expert_keeps_99_percent_under_every_gripper_model(gripper: str) -> None:
-    env = PickPlaceEnv(SimConfig(gripper=gripper))
-    episodes = run_expert(env, np.random.default_rng(0), Plan.clean(1000, env.config.horizon))
+    env = NumpyTestbed(SimConfig(gripper=gripper))
+    episodes = run_expert(env, np.random.default_rng(0), Plan.clean(1000, env.horizon, 7))
     assert episodes.success.mean() >= 0.99
 
 
@@ -80,12 +83,24 @@ def test_an_unknown_gripper_model_is_rejected_with_the_choices() -> None:
 
 
 @pytest.mark.parametrize(
-    ("option", "gripper"), [("default", "compliant"), ("rigid", "rigid"), ("binary", "binary")]
+    ("option", "gripper"),
+    [("compliant", "compliant"), ("default", "compliant"), ("rigid", "rigid"), ("binary", "binary")],
 )
 def test_each_conf_sim_option_composes_its_gripper_model(option: str, gripper: str) -> None:
-    sim, *_ = composed(option, "mlp", "smoke")
+    sim = OmegaConf.to_object(composed([f"sim={option}"]).sim)
     assert sim.gripper == gripper
-    assert sim.horizon == SimConfig().horizon  # everything else comes from conf/sim/default.yaml
+    assert sim.horizon == SimConfig().horizon  # everything else comes from conf/sim/compliant.yaml
+
+
+def test_the_old_name_of_the_compliant_gripper_names_the_new_folder() -> None:
+    from tests.test_layout import job_folder
+
+    new = job_folder("paths.outputs=/o", "sim=compliant")
+    assert (
+        new == "runs/paper/subtle/knn/sim=compliant/seed=42" == job_folder("paths.outputs=/o", "sim=default")
+    )
+    assert current_variant("sim=default,policy=mlp") == "sim=compliant,policy=mlp"
+    assert current_variant("defects.truncation_keep=[0.3,0.4]") == "defects.truncation_keep=[0.3,0.4]"
 
 
 def test_an_option_that_extends_default_names_only_its_choice_in_the_job_folder() -> None:

@@ -12,7 +12,7 @@ from study.metrics import DETECTORS, METRICS, family_of
 from study.metrics.ensemble import Ensemble
 from study.metrics.gripper_timing import GripperTiming, release_share
 from study.sim.env import SimConfig
-from study.testbed import TestbedConfig, make_testbed
+from study.testbed import NumpyTestbed, TestbedConfig, make_testbed
 from study.testbed.registry import GripperColumns
 
 from .conftest import STRUCTURAL
@@ -48,7 +48,7 @@ def test_the_score_is_the_first_reopening_after_a_grasp(profile: list[float], ex
 
 
 def test_on_scripted_demos_early_releases_let_go_before_every_clean_demo() -> None:
-    pool = make_dataset(STRUCTURAL, DefectParams(), SimConfig(gripper="rigid"), 40, seed=1)
+    pool = make_dataset(STRUCTURAL, DefectParams(), NumpyTestbed(SimConfig(gripper="rigid")), 40, seed=1)
     for signal, column in (("state", 6), ("action", 6)):
         scores = GripperTiming(signal=signal).score(pool.views())
         expected = [_first_reopening(list(getattr(d, f"{signal}s")[:, column]), 0.25) for d in pool.demos]
@@ -90,7 +90,7 @@ def test_it_is_a_registered_structural_detector_an_ensemble_can_combine() -> Non
     assert "gripper_timing" in DETECTORS and family_of("gripper_timing") == "structural-aware"
     assert METRICS["gripper_timing"] is GripperTiming
     timing = Ensemble(members=["smoothness", "gripper_timing"], weights=[0.5, 0.5], combine="weighted_raw")
-    pool = make_dataset(STRUCTURAL, DefectParams(), SimConfig(), 20, seed=2)
+    pool = make_dataset(STRUCTURAL, DefectParams(), NumpyTestbed(SimConfig()), 20, seed=2)
     views = pool.views()
     parts = [m.score(views) for m in timing.member_metrics]
     assert np.allclose(timing.score(views), 0.5 * parts[0] + 0.5 * parts[1])

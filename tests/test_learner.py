@@ -14,7 +14,8 @@ from study.learn.batched import train_policy
 from study.learn.policy import PolicyConfig
 from study.learn.train import split_holdout
 from study.learn.windows import demo_windows, make_windows
-from study.sim.env import PickPlaceEnv, SimConfig
+from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 FAST = PolicyConfig(steps=100, batch_size=128)
 
@@ -71,7 +72,7 @@ def test_temporal_ensembling_weighs_overlapping_chunks_as_act() -> None:
 
 def test_a_one_step_policy_executes_as_its_plain_action(demos: list[Demo]) -> None:
     trained = train_policy(demos, FAST, seed=0)
-    env = PickPlaceEnv(SimConfig(gripper="rigid"))
+    env = NumpyTestbed(SimConfig(gripper="rigid"))
     episodes = eval_episodes(env, seed=1, n_episodes=6, config=EvalConfig())
     plain = evaluate(env, trained.policy.act, *episodes)
     executed = evaluate(env, controller(trained.policy), *episodes)
@@ -82,7 +83,7 @@ def test_a_chunking_history_policy_runs_batched_like_one_at_a_time(demos: list[D
     config = PolicyConfig(steps=60, batch_size=128, history=3, chunk=5)
     policy = train_policy(demos, config, seed=0).policy
     assert policy.predict(np.zeros((2, 3, 11))).shape == (2, 5, 7)
-    env = PickPlaceEnv(SimConfig(gripper="rigid"))
+    env = NumpyTestbed(SimConfig(gripper="rigid"))
     xy, noise = eval_episodes(env, seed=2, n_episodes=4, config=EvalConfig())
     batched = evaluate(env, controller(policy), xy, noise)
     for i in range(4):

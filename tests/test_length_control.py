@@ -19,6 +19,7 @@ from study.pipeline import detection
 from study.pipeline.run import main
 from study.pipeline.scoring import scored
 from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 from .conftest import SUBTLE, run_main
 from .test_run import job_dir
@@ -103,7 +104,7 @@ def test_a_truncated_job_has_a_folder_of_its_own_and_reports_its_window(tmp_path
 def test_a_lexicographic_reordering_of_demo_ids_changes_no_auroc() -> None:
     """Labels are joined by id, never by position: a pool loaded in `demo_0, demo_1, demo_10, ...`
     order scores and judges as in numeric order (the follow-up's released scores did not)."""
-    pool = make_dataset(SUBTLE, DefectParams(), SimConfig(), 40, seed=3)
+    pool = make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 40, seed=3)
     renamed = {d.demo_id: f"demo_{i}" for i, d in enumerate(pool.demos)}
     numeric = Dataset(
         tuple(Demo(renamed[d.demo_id], d.states, d.observations, d.actions) for d in pool.demos),

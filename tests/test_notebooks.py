@@ -364,7 +364,7 @@ def test_the_robustness_experiments_run_at_smoke_scale_in_their_own_folders_and_
     # at early release's own 40%, which are the dose grid's too
     assert len(ours) == 2 * 2 * 2 + 2 * 2 + 2 * 2 + 2
     assert set(dose_study.contamination_of(ours).round(2)) == {0.0, 0.2, 0.4, 0.6}
-    literal = table[table["variant"] == "sim=default,policy=mlp"]
+    literal = table[table["variant"] == "sim=compliant,policy=mlp"]
     assert len(literal) == 2 * 9 * 2 and set(literal["policy"]) == {"mlp"}
     severity = severity_study.severity_results(table)
     assert len(severity) == 3 * 7 * 2 and severity["success_rate"].isna().all()  # detect only: no policy

@@ -23,8 +23,9 @@ from study.pipeline.config import ScaleConfig
 from study.pipeline.job import JobSpec, run_job
 from study.pipeline.result import JobResult
 from study.recording import RerunConfig
-from study.sim.env import PickPlaceEnv, SimConfig, SimState
+from study.sim.env import SimConfig, SimState
 from study.sim.expert import Phase, ScriptedExpert
+from study.testbed import NumpyTestbed
 from study.validate.grid import regime_of
 
 SIM = SimConfig(gripper="rigid", obs_noise=0.0)  # exact observations: the scripted policy reads them
@@ -65,7 +66,7 @@ class ObservingExpert:
     ],
 )
 def test_each_scripted_failure_is_named(policy: ObservingExpert, expected: str) -> None:
-    env = PickPlaceEnv(SIM)
+    env = NumpyTestbed(SIM)
     rollouts = evaluate(env, policy, *eval_episodes(env, seed=0, n_episodes=20, config=EvalConfig()))
     names = rollouts.outcomes()
     assert np.mean(names == expected) >= 0.95, dict(zip(*np.unique(names, return_counts=True), strict=True))
@@ -121,7 +122,7 @@ def test_a_job_writes_the_large_evaluation_under_its_own_keys(tmp_path: Path) ->
     assert sum(saved.failure_modes.values()) + saved.success_rate_large == pytest.approx(1.0)
     assert 0.0 <= saved.release_signature_share <= 1.0  # the mechanism measure, for a BC job too
     # the protocol's episodes are the first n_rollouts of the large set, run in the same batch
-    env = PickPlaceEnv(spec.sim)
+    env = NumpyTestbed(spec.sim)
     assert 12 * saved.success_rate_large >= sum(saved.rollout_success)
     first, large = eval_episodes(env, 1, 4, EvalConfig()), eval_episodes(env, 1, 12, EvalConfig())
     assert first[0] == pytest.approx(large[0][:4])

@@ -25,6 +25,7 @@ from study.pipeline.job import load_pool
 from study.pipeline.run import build_spec
 from study.report import scorecard
 from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 EXAMPLE = PROJECT_ROOT / "examples" / "own_metric"
 sys.path.insert(0, str(EXAMPLE))  # the test process reads the example's class as the CLI does
@@ -288,7 +289,9 @@ def test_scorecard_of_a_metric_with_no_numbers_is_a_clear_error(sweep: Path, tmp
 def test_scorecard_from_the_audit_of_a_users_dataset(subtle_pool, tmp_path: Path) -> None:
     """Audit an exported pool with the example and two study metrics (the real audit CLI, through
     the searchpath), then score: the example's AUROC is audit.json's, with a CI and a rank."""
-    written = export_pool(subtle_pool, tmp_path / "export", "pool", SimConfig(), ("robomimic",), Layout())
+    written = export_pool(
+        subtle_pool, tmp_path / "export", "pool", NumpyTestbed(SimConfig()), ("robomimic",), Layout()
+    )
     outputs = tmp_path / "outputs"
     done = cli(
         "study.audit",

@@ -12,7 +12,8 @@ from study.data.demos import Dataset
 from study.evaluate import EvalConfig, eval_episodes, evaluate
 from study.learn.batched import train_policy
 from study.learn.policy import PolicyConfig
-from study.sim.env import PickPlaceEnv, SimConfig
+from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 from .conftest import STRUCTURAL
 
@@ -27,7 +28,9 @@ def _demos(pool: Dataset, clean: bool, n: int):
 
 @pytest.fixture(scope="module")
 def pool() -> Dataset:
-    return make_dataset(STRUCTURAL, DefectParams(), SimConfig(), 250, seed=8)  # 150 clean, 100 released
+    return make_dataset(
+        STRUCTURAL, DefectParams(), NumpyTestbed(SimConfig()), 250, seed=8
+    )  # 150 clean, 100 released
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +39,7 @@ def clean_policy(pool: Dataset):
 
 
 def test_clean_demos_clearly_beat_early_release_demos(pool: Dataset, clean_policy) -> None:
-    env = PickPlaceEnv(SimConfig())
+    env = NumpyTestbed(SimConfig())
     episodes = eval_episodes(env, seed=1, n_episodes=50, config=EvalConfig())
     released = train_policy(_demos(pool, False, 100), PAPER, seed=0)
     clean_rate = evaluate(env, clean_policy.policy.act, *episodes).success_rate
@@ -45,7 +48,7 @@ def test_clean_demos_clearly_beat_early_release_demos(pool: Dataset, clean_polic
 
 
 def test_same_seed_same_weights_and_success(pool: Dataset) -> None:
-    env = PickPlaceEnv(SimConfig())
+    env = NumpyTestbed(SimConfig())
     episodes = eval_episodes(env, seed=2, n_episodes=10, config=EvalConfig())
     first, again = (train_policy(_demos(pool, True, 30), FAST, seed=0) for _ in range(2))
     for a, b in zip(first.policy.state_dict().values(), again.policy.state_dict().values(), strict=True):
@@ -58,7 +61,7 @@ def test_same_seed_same_weights_and_success(pool: Dataset) -> None:
 
 
 def test_batched_and_one_at_a_time_rollouts_agree(clean_policy) -> None:
-    env = PickPlaceEnv(SimConfig())
+    env = NumpyTestbed(SimConfig())
     xy, noise = eval_episodes(env, seed=3, n_episodes=12, config=EvalConfig())
     batched = evaluate(env, clean_policy.policy.act, xy, noise)
     for i in range(12):
@@ -68,7 +71,7 @@ def test_batched_and_one_at_a_time_rollouts_agree(clean_policy) -> None:
 
 
 def test_evaluation_episodes_do_not_depend_on_batch_size() -> None:
-    env = PickPlaceEnv(SimConfig())
+    env = NumpyTestbed(SimConfig())
     xy5, noise5 = eval_episodes(env, seed=9, n_episodes=5, config=EvalConfig())
     xy50, noise50 = eval_episodes(env, seed=9, n_episodes=50, config=EvalConfig())
     np.testing.assert_array_equal(xy5, xy50[:5])
@@ -77,7 +80,7 @@ def test_evaluation_episodes_do_not_depend_on_batch_size() -> None:
 
 
 def test_evaluation_episodes_come_from_the_configured_seed_range() -> None:
-    env = PickPlaceEnv(SimConfig())
+    env = NumpyTestbed(SimConfig())
     default = eval_episodes(env, seed=9, n_episodes=5, config=EvalConfig())
     moved = eval_episodes(env, seed=9, n_episodes=5, config=EvalConfig(seed_offset=7))
     assert not np.allclose(moved[0], default[0]) and not np.allclose(moved[1], default[1])

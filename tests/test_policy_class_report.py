@@ -145,7 +145,7 @@ def test_the_release_region_reading_finds_where_the_command_crosses_the_threshol
     # BC's band command is 0.95 - rate: 0.75 at 20% (on the threshold, not below it), 0.55 at 40%
     assert (
         bc.startswith("**behaviour cloning**")
-        and f"below the release threshold ({pc.RELEASE_THRESHOLD:g})" in bc
+        and f"below the release threshold ({pc.release_threshold():g})" in bc
     )
     assert "from 40%" in bc
     assert "not below the release threshold" in gen  # the generative policy keeps it closed

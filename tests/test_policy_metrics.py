@@ -38,6 +38,7 @@ from study.pipeline.job import JobSpec, run_job
 from study.pipeline.run import main
 from study.recording import RerunConfig
 from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 from .conftest import STRUCTURAL, run_main
 
@@ -47,7 +48,7 @@ VIEW_ONLY = [m for m in POLICY_AWARE if m != "demo_score"]
 # The metrics that fit models of their own (a `training` block): read off their classes.
 LEARNED = [m for m in POLICY_AWARE if "training" in {f.name for f in dataclasses.fields(METRICS[m])}]
 FAST = {"epochs": 5.0}  # metric.training: these tests need the behaviour, not the paper-scale fit
-HANDLE = EnvHandle.for_job(SimConfig(), 3)
+HANDLE = EnvHandle.for_job(NumpyTestbed(SimConfig()), 3)
 
 
 def fast(name: str, training: dict | None = None, **params: object):
@@ -295,7 +296,11 @@ def test_a_zero_rollout_budget_fails_on_the_command_line_and_leaves_nothing(
 def test_the_env_handle_carries_the_simulator_and_a_seed_only() -> None:
     assert [f.name for f in dataclasses.fields(EnvHandle)] == ["testbed", "seed"]
     assert HANDLE.seed != 3  # derived from the job seed, not equal to it: it cannot rebuild the pool
-    assert EnvHandle.for_job(SimConfig(), 3) == HANDLE != EnvHandle.for_job(SimConfig(), 4)
+    assert (
+        EnvHandle.for_job(NumpyTestbed(SimConfig()), 3)
+        == HANDLE
+        != EnvHandle.for_job(NumpyTestbed(SimConfig()), 4)
+    )
 
 
 def test_only_metrics_that_declare_it_get_the_simulator() -> None:

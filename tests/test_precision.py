@@ -18,6 +18,7 @@ from study.learn import precision
 from study.learn.batched import train_policies
 from study.learn.policy import PolicyConfig
 from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 from .conftest import SUBTLE
 
@@ -105,7 +106,7 @@ def test_a_bad_precision_is_rejected_with_the_key() -> None:
 
 
 def test_auto_where_bf16_is_slow_trains_in_fp32(monkeypatch: pytest.MonkeyPatch) -> None:
-    pool = make_dataset(SUBTLE, DefectParams(), SimConfig(), 30, seed=5)
+    pool = make_dataset(SUBTLE, DefectParams(), NumpyTestbed(SimConfig()), 30, seed=5)
     demos = pool.by_id(pool.ids[:10])
     monkeypatch.setattr(precision, "auto_precision", lambda: "fp32")
     auto = train_policies([demos], PolicyConfig(precision="auto", **SHORT), [0])[0]

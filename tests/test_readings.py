@@ -26,6 +26,7 @@ from study.pipeline.run import build_spec
 from study.report import readings as report_readings
 from study.report import reference
 from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 from tests.conftest import STRUCTURAL, SUBTLE
 
 # --- each open choice as an option -----------------------------------------------------------
@@ -112,7 +113,7 @@ def test_recorded_injection_corrupts_the_log_not_the_arm() -> None:
     regime = type(SUBTLE)("action_noise", ["action_noise"], 0.5)
 
     def mismatch(injection: str) -> float:
-        pool = make_dataset(regime, DefectParams(injection=injection), sim, 20, seed=1)
+        pool = make_dataset(regime, DefectParams(injection=injection), NumpyTestbed(sim), 20, seed=1)
         noisy = [d for d in pool.demos if not pool.labels[d.demo_id].is_clean]
         return max(np.abs(np.diff(d.states[:, 3:6], axis=0) - d.actions[:-1, 3:6]).max() for d in noisy)
 
@@ -121,7 +122,9 @@ def test_recorded_injection_corrupts_the_log_not_the_arm() -> None:
 
 
 def test_a_release_pulse_opens_the_gripper_for_that_many_steps() -> None:
-    pool = make_dataset(STRUCTURAL, DefectParams(release_steps=3), SimConfig(gripper="rigid"), 30, seed=2)
+    pool = make_dataset(
+        STRUCTURAL, DefectParams(release_steps=3), NumpyTestbed(SimConfig(gripper="rigid")), 30, seed=2
+    )
     for demo in pool.demos:
         label = pool.labels[demo.demo_id]
         if label.is_clean:

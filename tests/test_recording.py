@@ -20,7 +20,8 @@ from study.data.defects import DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
 from study.evaluate import EvalConfig, Rollouts, eval_episodes, evaluate
 from study.recording import RerunConfig
-from study.sim.env import ACTION_DIM, PickPlaceEnv, SimConfig
+from study.sim.env import ACTION_DIM, SimConfig
+from study.testbed import NumpyTestbed
 
 SUBTLE = RegimeConfig("subtle", ["action_noise", "tremor", "truncation", "detour"], 0.4)
 STRUCTURAL = RegimeConfig("structural", ["early_release"], 0.4)
@@ -41,8 +42,7 @@ def fake_table(dataset: Dataset, seed: int = 0) -> pd.DataFrame:
     return table
 
 
-def make_rollouts(sim: SimConfig, n: int) -> Rollouts:
-    env = PickPlaceEnv(sim)
+def make_rollouts(env: NumpyTestbed, n: int) -> Rollouts:
     out = evaluate(env, lambda obs: np.zeros((len(obs), ACTION_DIM)), *eval_episodes(env, 1, n, EvalConfig()))
     # A do-nothing policy never succeeds; give the flags a pattern the recording has to reproduce.
     return dataclasses.replace(out, success=np.array([i % 3 == 0 for i in range(n)]))
@@ -50,15 +50,15 @@ def make_rollouts(sim: SimConfig, n: int) -> Rollouts:
 
 @pytest.fixture(scope="module")
 def job_inputs() -> dict:
-    sim = SimConfig()
-    dataset = make_dataset(SUBTLE, DefectParams(), sim, N_DEMOS, seed=1)
+    testbed = NumpyTestbed(SimConfig())
+    dataset = make_dataset(SUBTLE, DefectParams(), testbed, N_DEMOS, seed=1)
     return {
         "job": JOB,
-        "testbed": sim,
+        "testbed": testbed,
         "dataset": dataset,
         "table": fake_table(dataset),
         "losses": np.exp(-np.arange(N_STEPS) / 10.0),
-        "rollouts": make_rollouts(sim, N_ROLLOUTS),
+        "rollouts": make_rollouts(testbed, N_ROLLOUTS),
     }
 
 

@@ -15,15 +15,16 @@ from study.metrics.iforest import IForest
 from study.metrics.knn import KNN, trajectory_features
 from study.pipeline import pools
 from study.sim.env import SimConfig
+from study.testbed import NumpyTestbed
 
 from .conftest import STRUCTURAL
 
-POOL = make_dataset(STRUCTURAL, DefectParams(), SimConfig(), 30, seed=3)
+POOL = make_dataset(STRUCTURAL, DefectParams(), NumpyTestbed(SimConfig()), 30, seed=3)
 
 
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory: pytest.TempPathFactory):
-    return pools.clean_set(DefectParams(), SimConfig(), 12, 3, tmp_path_factory.mktemp("cache"))
+    return pools.clean_set(DefectParams(), NumpyTestbed(SimConfig()), 12, 3, tmp_path_factory.mktemp("cache"))
 
 
 def test_knn_is_minus_the_mean_distance_to_the_k_nearest_clean_demos(clean) -> None:

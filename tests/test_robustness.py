@@ -200,7 +200,7 @@ def test_variant_keys_and_instrument_names() -> None:
     }
     assert variant_keys("") == set()
     names = robustness.instrument_names()
-    assert names[""] == "default" and names["sim=default,policy=mlp"] == "paper_literal"
+    assert names[""] == "default" and names["sim=compliant,policy=mlp"] == "paper_literal"
 
 
 def test_severity_verdicts_fall_back_to_the_level_nearest_an_unswept_default() -> None:

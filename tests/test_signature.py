@@ -19,11 +19,13 @@ from study.evaluate import (
     release_signature,
 )
 from study.pipeline import layout
-from study.sim.env import PickPlaceEnv
 from study.sim.expert import Phase
+from study.testbed import NumpyTestbed
 
 from .conftest import cli
 from .test_outcomes import SIM, ObservingExpert
+
+TESTBED = NumpyTestbed(SIM)
 
 
 class GripperFault(ObservingExpert):
@@ -51,43 +53,43 @@ DEFECTS = DefectParams()  # the early-release band: x = 5 cm +- 1 cm
 
 
 def _rollouts(policy):
-    env = PickPlaceEnv(SIM)
+    env = TESTBED
     return evaluate(env, policy, *eval_episodes(env, seed=0, n_episodes=20, config=EvalConfig()))
 
 
 def test_an_early_release_has_the_signature_and_a_clean_expert_has_none() -> None:
     early = _rollouts(ObservingExpert("drop"))  # opens as it crosses x = 5 cm, 10 cm short of the goal
-    assert release_signature(early, SIM).all()
+    assert release_signature(early, TESTBED).all()
     clean = _rollouts(ObservingExpert("none"))
-    assert clean.success_rate == 1.0 and not release_signature(clean, SIM).any()
-    assert carry_command(clean, SIM) == pytest.approx(1.0)  # the expert holds the command closed
-    assert release_region_command(clean, SIM, DEFECTS) == pytest.approx(1.0)
+    assert clean.success_rate == 1.0 and not release_signature(clean, TESTBED).any()
+    assert carry_command(clean, TESTBED) == pytest.approx(1.0)  # the expert holds the command closed
+    assert release_region_command(clean, TESTBED, DEFECTS) == pytest.approx(1.0)
 
 
 def test_a_sagging_command_is_no_release_and_the_carry_command_shows_it() -> None:
     sag = _rollouts(GripperFault("sag"))
-    assert not release_signature(sag, SIM).any() and sag.success_rate == 1.0  # the fingers still hold
-    assert carry_command(sag, SIM) == pytest.approx(0.8)
-    assert release_region_command(sag, SIM, DEFECTS) == pytest.approx(0.8)
+    assert not release_signature(sag, TESTBED).any() and sag.success_rate == 1.0  # the fingers still hold
+    assert carry_command(sag, TESTBED) == pytest.approx(0.8)
+    assert release_region_command(sag, TESTBED, DEFECTS) == pytest.approx(0.8)
 
 
 def test_a_sag_in_the_release_band_shows_there_and_barely_in_the_whole_carry() -> None:
     local = _rollouts(GripperFault("sag_at_release"))
-    assert not release_signature(local, SIM).any() and local.success_rate == 1.0
-    assert release_region_command(local, SIM, DEFECTS) == pytest.approx(0.8, abs=0.02)
-    assert carry_command(local, SIM) > 0.9  # the band is a few of the carry's steps
+    assert not release_signature(local, TESTBED).any() and local.success_rate == 1.0
+    assert release_region_command(local, TESTBED, DEFECTS) == pytest.approx(0.8, abs=0.02)
+    assert carry_command(local, TESTBED) > 0.9  # the band is a few of the carry's steps
     elsewhere = DefectParams(release_x=-0.5)  # a band the carry never crosses: nothing measured
-    assert release_region_command(local, SIM, elsewhere) is None
+    assert release_region_command(local, TESTBED, elsewhere) is None
 
 
 def test_letting_go_over_the_goal_or_never_is_no_early_release() -> None:
     over_goal = _rollouts(GripperFault("open_over_goal"))
     assert (over_goal.outcomes() != "never_grasped").all()
-    assert not release_signature(over_goal, SIM).any()
-    assert not release_signature(_rollouts(ObservingExpert("never_release")), SIM).any()
+    assert not release_signature(over_goal, TESTBED).any()
+    assert not release_signature(_rollouts(ObservingExpert("never_release")), TESTBED).any()
     idle = _rollouts(ObservingExpert("idle"))  # never grasps: no carry, no carry command
-    assert not release_signature(idle, SIM).any() and carry_command(idle, SIM) is None
-    assert release_region_command(idle, SIM, DEFECTS) is None
+    assert not release_signature(idle, TESTBED).any() and carry_command(idle, TESTBED) is None
+    assert release_region_command(idle, TESTBED, DEFECTS) is None
 
 
 def test_a_diffusion_smoke_job_writes_the_mechanism_keys(tmp_path: Path) -> None:

@@ -7,17 +7,18 @@ import pytest
 
 from study.data.defects import Plan, run_expert
 from study.sim.env import ACTION_DIM, OBS_DIM, STATE_DIM, PickPlaceEnv, SimConfig
+from study.testbed import NumpyTestbed
 
 
 def test_expert_succeeds_on_1000_episodes() -> None:
-    env = PickPlaceEnv(SimConfig())
-    episodes = run_expert(env, np.random.default_rng(0), Plan.clean(1000, env.config.horizon))
+    env = NumpyTestbed(SimConfig())
+    episodes = run_expert(env, np.random.default_rng(0), Plan.clean(1000, env.horizon, 7))
     assert episodes.success.mean() >= 0.99
 
 
 def test_shapes_and_observation_noise() -> None:
-    env = PickPlaceEnv(SimConfig())
-    ep = run_expert(env, np.random.default_rng(1), Plan.clean(300, env.config.horizon))
+    env = NumpyTestbed(SimConfig())
+    ep = run_expert(env, np.random.default_rng(1), Plan.clean(300, env.horizon, 7))
     assert ep.states.shape == (300, 100, STATE_DIM)
     assert ep.observations.shape == (300, 100, OBS_DIM)
     assert ep.actions.shape == (300, 100, ACTION_DIM)

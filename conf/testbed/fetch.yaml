@@ -2,11 +2,12 @@
 # MuJoCo's Fetch pick-and-place (gymnasium-robotics, study/testbed/fetch/): grasp, slip and drop
 # come from contact and friction. The `sim` group does not apply here.
 testbed:
+  _target_: study.testbed.fetch.FetchTestbed  # the registered class (study/testbed/registry.py)
   name: fetch
   dt: 0.04        # the env's control period (20 MuJoCo substeps of 2 ms): the metrics' sample rate is 25 Hz
   episode_end: horizon  # every demo runs the 60-step horizon; success: stops end_margin steps after the goal is reached
   end_margin: 5         # with episode_end=success: 0.2 s recorded after the block reaches the goal
-  fetch:
+  options:              # the Fetch testbed's own (study/testbed/fetch/config.py)
     env_id: FetchPickAndPlace-v4  # gymnasium-robotics 1.4.2's newest Fetch pick-and-place: 50 steps of 40 ms
     horizon: 60         # the env's 50-step limit + 10: the expert's slowest clean demo ends ~step 47, a detour
                         #   adds ~12 steps (at 50, 7 of 24 detoured demos ran out of time; at 60, none)

@@ -1,6 +1,7 @@
 # The NumPy pick-and-place proxy (study/sim/), the study's first testbed and its default.
 # Its physics are the `sim` group's (conf/sim/); nothing here changes a number.
-name: numpy   # study/testbed/numpy_sim.py
+_target_: study.testbed.numpy_sim.NumpyTestbed  # the registered class (study/testbed/registry.py)
+name: numpy
 dt: ${sim.dt}  # its control period is the simulator's
 episode_end: horizon  # every demo runs the 100-step horizon, as the paper's; success: stops end_margin steps after placing
 end_margin: 5         # with episode_end=success: 0.25 s recorded after the block rests in the goal

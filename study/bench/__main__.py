@@ -33,10 +33,9 @@ from study.bench.training import bench_group, bench_spec, bench_training, grid_e
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
 from study.learn import precision
 from study.metrics import PAPER_DETECTORS, POLICY_AWARE_METRICS
-from study.pipeline.config import project_path
+from study.pipeline.config import composed_testbed, project_path
 from study.pipeline.job import run_job
 from study.pipeline.layout import RECORDING
-from study.sim.env import PickPlaceEnv, SimConfig
 
 SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
 
@@ -51,15 +50,16 @@ def median_seconds(fn: Callable[[], object], repeats: int) -> float:
 
 
 def bench_sim(repeats: int) -> dict[str, float]:
-    sim = SimConfig()
-    env = PickPlaceEnv(sim)
+    testbed = composed_testbed()
+    horizon, action_dim = testbed.horizon, testbed.layout.action_dim
     steps = {}
     for batch in (1, 400):
         seconds = median_seconds(
-            lambda b=batch: run_expert(env, np.random.default_rng(0), Plan.clean(b, sim.horizon)), repeats
+            lambda b=batch: run_expert(testbed, np.random.default_rng(0), Plan.clean(b, horizon, action_dim)),
+            repeats,
         )
-        steps[batch] = batch * sim.horizon / seconds
-    dataset = median_seconds(lambda: make_dataset(SUBTLE, DefectParams(), sim, 400, 42), repeats)
+        steps[batch] = batch * horizon / seconds
+    dataset = median_seconds(lambda: make_dataset(SUBTLE, DefectParams(), testbed, 400, 42), repeats)
     return {
         "env_steps_per_s_batch1": steps[1],
         "env_steps_per_s_batch400": steps[400],

@@ -23,9 +23,9 @@ from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import Layout
 from study.data.formats.pool import export_pool
 from study.metrics import PAPER_DETECTORS, metric_named
+from study.pipeline.config import composed_testbed
 from study.pipeline.layout import CURATED
 from study.recording import RerunConfig
-from study.sim.env import SimConfig
 
 SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
 
@@ -37,17 +37,17 @@ def _metric(name: str, fps: float):
 
 def bench(workdir: Path, n_episodes: int = 10_000, seed: int = 0) -> tuple[pd.DataFrame, dict[str, float]]:
     """Rows (format, metric, seconds, read_seconds) and the one-off costs (simulating, writing the files)."""
-    sim = SimConfig()
+    testbed = composed_testbed()
     t0 = time.perf_counter()
-    pool = make_dataset(SUBTLE, DefectParams(), sim, n_episodes, seed)
+    pool = make_dataset(SUBTLE, DefectParams(), testbed, n_episodes, seed)
     costs = {"simulate_seconds": time.perf_counter() - t0}
     t0 = time.perf_counter()
-    paths = export_pool(pool, workdir / "data", "bench", sim, FORMATS, Layout())
+    paths = export_pool(pool, workdir / "data", "bench", testbed, FORMATS, Layout())
     costs["export_seconds"] = time.perf_counter() - t0
     del pool
     rows = []
     for fmt in FORMATS:
-        cfg = DatasetConfig(format=fmt, path=str(paths[fmt]), fps=1.0 / sim.dt)
+        cfg = DatasetConfig(format=fmt, path=str(paths[fmt]), fps=1.0 / testbed.dt)
         for name in PAPER_DETECTORS:
             t0 = time.perf_counter()
             episodes = load_dataset(cfg)

@@ -22,7 +22,7 @@ CORES = 2
 
 def steps_per_cpu_second(testbed: FetchTestbed, episodes: int) -> float:
     """Clean expert episodes, all stepped as one batch: env steps per CPU second."""
-    plan = Plan.clean(episodes, testbed.horizon, action_dim=testbed.layout.action_dim)
+    plan = Plan.clean(episodes, testbed.horizon, testbed.layout.action_dim)
     started = time.process_time()
     run_expert(testbed, np.random.default_rng(0), plan)
     return episodes * testbed.horizon / (time.process_time() - started)

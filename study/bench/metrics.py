@@ -24,7 +24,7 @@ from threadpoolctl import threadpool_limits
 from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_dataset
 from study.data.demos import DemoView
 from study.metrics import METRICS, POLICY_AWARE_METRICS, EnvHandle, metric_named, with_env
-from study.sim.env import SimConfig
+from study.pipeline.config import composed_testbed
 
 STEPS, STATE_DIM, ACTION_DIM = 100, 10, 7
 POLICY_AWARE_SIZES = (400, 1000)
@@ -42,13 +42,13 @@ def synthetic_views(n: int, seed: int = 0) -> list[DemoView]:
 
 def simulated_views(n: int, seed: int = 0) -> list[DemoView]:
     """The views of a simulated structural pool of n demos."""
-    return make_dataset(STRUCTURAL, DefectParams(), SimConfig(), n, seed).views()
+    return make_dataset(STRUCTURAL, DefectParams(), composed_testbed(), n, seed).views()
 
 
 def _time(name: str, views: Sequence[DemoView]) -> dict[str, float]:
     """Wall-clock and CPU seconds of one `score`, on one thread as in a job. On a shared machine
     the CPU seconds are the cost on one core; the wall clock also counts time spent waiting."""
-    metric = with_env(metric_named(name), EnvHandle.for_job(SimConfig(), 0))
+    metric = with_env(metric_named(name), EnvHandle.for_job(composed_testbed(), 0))
     with threadpool_limits(1):
         wall, cpu = time.perf_counter(), time.process_time()
         metric.score(views)

@@ -17,18 +17,18 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from omegaconf import OmegaConf
 
 from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_dataset
 from study.learn.batched import train_policies
-from study.learn.curation import CurationConfig
 from study.learn.policy import MLPPolicy, PolicyConfig
 from study.learn.precision import DTYPES, auto_precision, stack_matmuls
-from study.metrics import DETECTORS, PAPER_CONDITIONS, metric_named
-from study.pipeline.config import ScaleConfig, default_choices
+from study.metrics import PAPER_CONDITIONS
+from study.pipeline.config import composed, composed_testbed
 from study.pipeline.job import JobSpec, finish_job, prepare_job, train_jobs
 from study.pipeline.layout import RECORDING
-from study.recording import RerunConfig
-from study.sim.env import SimConfig
+from study.pipeline.run import build_spec
+from study.testbed import Testbed
 
 GRID_JOBS, CORES = 54, 2
 BEFORE = ("fp32", 1)  # the training before stacking: fp32, one policy per job
@@ -36,13 +36,10 @@ STACK = 9  # the 9 conditions of one (regime, seed)
 ROWS = [BEFORE, ("bf16", 1), ("fp32", STACK), ("bf16", STACK)]
 
 
-def composed_defaults() -> tuple[SimConfig, PolicyConfig]:
-    """The sim and policy conf/config.yaml's defaults list composes (what a default job runs)."""
-    from study.validate.grid import composed
-
-    choices = default_choices()
-    sim, policy, _, _ = composed(choices["sim"], choices["policy"], "paper")
-    return sim, policy
+def composed_defaults() -> tuple[Testbed, PolicyConfig]:
+    """The testbed and learner conf/config.yaml's defaults list composes (what a default job runs)."""
+    cfg = composed()
+    return composed_testbed(), OmegaConf.to_object(cfg.policy)
 
 
 def cpu_seconds(fn: Callable[[], object]) -> float:
@@ -86,10 +83,10 @@ def matmul_ceiling(widths: tuple[int, ...], k: int, batch: int, steps: int, dtyp
     return cpu_seconds(lambda: [step() for _ in range(steps)]) / (steps * k)
 
 
-def clean_sets(k: int, sim: SimConfig, seed: int = 42) -> list:
+def clean_sets(k: int, testbed: Testbed, seed: int = 42) -> list:
     """k training sets of 150 demos drawn from one 400-demo pool (as k curation conditions would)."""
     pool = make_dataset(
-        RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4), DefectParams(), sim, 400, seed
+        RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4), DefectParams(), testbed, 400, seed
     )
     rng = np.random.default_rng(seed)
     return [pool.by_id(sorted(rng.choice(pool.ids, 150, replace=False))) for _ in range(k)]
@@ -98,10 +95,10 @@ def clean_sets(k: int, sim: SimConfig, seed: int = 42) -> list:
 def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
     """CPU ms per policy-step of each (precision, stack size), as GFLOP/s and as a share of the best peak.
 
-    The learner is the default one (conf/config.yaml's sim and policy). Both precisions are timed;
+    The learner is the default one (conf/config.yaml's testbed and policy). Both precisions are timed;
     the one `auto` rejects on this CPU (bf16 converted on AVX2, ~11x slower) trains `steps // 8`."""
-    sim, learner = composed_defaults()
-    sets = clean_sets(STACK, sim)
+    testbed, learner = composed_defaults()
+    sets = clean_sets(STACK, testbed)
     chosen = auto_precision()
     net = policy_net(learner)
     widths = layer_widths(net)
@@ -147,23 +144,10 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
 
 
 def bench_spec(name: str, seed: int, out_dir: Path, cache: Path, tag: str) -> JobSpec:
-    """A paper-scale structural job of the default testbed and learner, as the bench runs it."""
-    sim, policy = composed_defaults()
-    return JobSpec(
-        regime=RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4),
-        metric_name=name,
-        metric=metric_named(name) if name in DETECTORS else None,
-        seed=seed,
-        sim=sim,
-        defects=DefectParams(),
-        policy=policy,
-        scale=ScaleConfig(),
-        curation=CurationConfig(),
-        rerun=RerunConfig(),
-        out_dir=out_dir,
-        cache_dir=cache,
-        config_hash=tag,
-    )
+    """A paper-scale structural job of the default testbed and learner, built as `study.run` builds it
+    (its cache in `cache`, its hash replaced by `tag`: the bench never resumes)."""
+    cfg = composed(["regime=structural", f"metric={name}", f"seed={seed}"])
+    return dataclasses.replace(build_spec(cfg, out_dir), cache_dir=cache, config_hash=tag)
 
 
 def _group_specs(outputs: Path, cache: Path, seed: int) -> list[JobSpec]:
@@ -224,8 +208,8 @@ def grid_estimates(
 def profile_step(precision: str, k: int = STACK, steps: int = 100, top: int = 8) -> dict[str, float]:
     """Where a stacked step's CPU time goes: the `top` ops by self CPU time, as shares of the whole
     (the torch profiler over `steps` steps of the default learner; the rest summed as `other`)."""
-    sim, learner = composed_defaults()
-    sets = clean_sets(k, sim)
+    testbed, learner = composed_defaults()
+    sets = clean_sets(k, testbed)
     config = dataclasses.replace(learner, steps=steps, precision=precision)
     train_policies(sets, dataclasses.replace(config, steps=5), list(range(k)))  # warm-up
     with torch.profiler.profile(activities=[torch.profiler.ProfilerActivity.CPU]) as prof:

@@ -21,8 +21,7 @@ import numpy as np
 
 from study.checks import require
 from study.data.demos import CLEAN, Dataset, DefectLabel, Demo, LabelTable
-from study.sim.env import ACTION_DIM, PickPlaceEnv, SimConfig
-from study.testbed import EpisodeEnd, Layout, Testbed, as_testbed
+from study.testbed import EpisodeEnd, Layout, Testbed
 from study.testbed.episode_end import record_entries
 
 INJECTORS = ("action_noise", "tremor", "truncation", "detour", "early_release")
@@ -103,9 +102,9 @@ class Plan:
         cls,
         batch: int,
         horizon: int,
+        action_dim: int,
         detour_steps: int = 1,
         release_steps: int = 0,
-        action_dim: int = ACTION_DIM,
     ) -> Plan:
         nan = np.full(batch, np.nan)
         return cls(np.zeros((batch, horizon, action_dim)), nan, detour_steps, nan.copy(), release_steps)
@@ -124,9 +123,8 @@ class Episodes:
     first_success: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # state index; -1 never
 
 
-def run_expert(world: Testbed | PickPlaceEnv, rng: np.random.Generator, plan: Plan) -> Episodes:
+def run_expert(testbed: Testbed, rng: np.random.Generator, plan: Plan) -> Episodes:
     """Run the scripted expert on B fresh episodes at once under `plan`."""
-    testbed = as_testbed(world)
     layout, horizon = testbed.layout, testbed.horizon
     batch = plan.offsets.shape[0]
     starts = testbed.sample_starts(rng, batch)
@@ -174,14 +172,13 @@ def run_expert(world: Testbed | PickPlaceEnv, rng: np.random.Generator, plan: Pl
 
 
 def make_plan(
-    injector: np.ndarray, params: DefectParams, world: Testbed | SimConfig, rng: np.random.Generator
+    injector: np.ndarray, params: DefectParams, testbed: Testbed, rng: np.random.Generator
 ) -> tuple[Plan, list[dict[str, float]]]:
     """Perturbation plan for episodes whose injector names are given (CLEAN = none).
 
     Noise and tremor are set in metres (and radians) and turned into the testbed's action units."""
-    testbed = as_testbed(world)
     layout, batch, horizon = testbed.layout, len(injector), testbed.horizon
-    plan = Plan.clean(batch, horizon, params.detour_steps, params.release_steps, layout.action_dim)
+    plan = Plan.clean(batch, horizon, layout.action_dim, params.detour_steps, params.release_steps)
     record: list[dict[str, float]] = [{} for _ in range(batch)]
     unit = layout.translation_unit
     for b in np.flatnonzero(injector == "action_noise"):
@@ -235,17 +232,16 @@ def assign_defects(regime: RegimeConfig, pool_size: int, rng: np.random.Generato
 def make_dataset(
     regime: RegimeConfig,
     params: DefectParams,
-    world: Testbed | SimConfig,
+    testbed: Testbed,
     pool_size: int,
     seed: int,
     end: EpisodeEnd = HORIZON_END,
 ) -> Dataset:
-    """The contaminated pool of one (regime, seed) on a testbed (a `SimConfig`: the NumPy one);
+    """The contaminated pool of one (regime, seed) on a testbed;
     bit-identical for a seed. `end`: where each recorded demo stops (the horizon by default)."""
     assign_rng, plan_rng, sim_rng, cut_rng, id_rng = (
         np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)
     )
-    testbed = as_testbed(world)
     horizon, action_dim = testbed.horizon, testbed.layout.action_dim
     if pool_size < 1:
         raise ValueError(f"pool_size={pool_size} is out of range: allowed >= 1")
@@ -301,7 +297,7 @@ def _rerun_failed_clean(
         failed = np.flatnonzero(((injector == CLEAN) | (injector == "truncation")) & ~episodes.success)
         if len(failed) == 0:
             return
-        clean = Plan.clean(len(failed), testbed.horizon, action_dim=testbed.layout.action_dim)
+        clean = Plan.clean(len(failed), testbed.horizon, testbed.layout.action_dim)
         redo = run_expert(testbed, rng, clean)
         for name in ("states", "observations", "actions", "success", "first_success"):
             getattr(episodes, name)[failed] = getattr(redo, name)

@@ -14,8 +14,7 @@ import numpy as np
 
 from study.checks import require_int
 from study.evaluate.outcomes import failure_shares, outcomes
-from study.sim.env import PickPlaceEnv
-from study.testbed import Testbed, as_testbed
+from study.testbed import Testbed
 
 # (B, obs_dim) -> (B, action_dim); a stateful one (`study.evaluate.control.ChunkExecutor`) also has
 # `reset(batch)`, which `evaluate` calls before the first step.
@@ -66,12 +65,11 @@ class Rollouts:
 
 
 def eval_episodes(
-    world: Testbed | PickPlaceEnv, seed: int, n_episodes: int, config: EvalConfig
+    testbed: Testbed, seed: int, n_episodes: int, config: EvalConfig
 ) -> tuple[np.ndarray, np.ndarray]:
     """Initial conditions (B, k) (the NumPy testbed's block positions, Fetch's reset seeds) and
     perception noise (B, T, 3) of evaluation episode i, each from its own stream: disjoint from
     the demos' and the same whichever batch the episode is run in."""
-    testbed = as_testbed(world)
     if n_episodes < 1:
         raise ValueError(f"n_rollouts={n_episodes} is invalid: must be >= 1")
     starts, noise = [], []
@@ -82,11 +80,8 @@ def eval_episodes(
     return np.array(starts), np.array(noise)
 
 
-def evaluate(
-    world: Testbed | PickPlaceEnv, policy: Policy, starts: np.ndarray, noise: np.ndarray
-) -> Rollouts:
+def evaluate(testbed: Testbed, policy: Policy, starts: np.ndarray, noise: np.ndarray) -> Rollouts:
     """Run `policy` closed loop on all episodes at once."""
-    testbed = as_testbed(world)
     env = testbed.env()
     state = env.reset(starts)
     n, horizon, layout = len(starts), testbed.horizon, testbed.layout

@@ -9,8 +9,7 @@ the two apart, computed from what was executed, not from the policy class:
 - the **release signature** of an episode: while its block was carried (held, lifted
   more than `DROP_HEIGHT` above its resting height, outside the goal disc), the
   executed gripper command fell below the release threshold, the closure under which
-  the fingers let go (`SimConfig.contact_closure`; a binary gripper's executed command
-  is 0 or 1, so the same threshold holds);
+  the fingers let go (the testbed's `release_threshold`);
 - the **carry command**: the mean executed gripper command over the carry steps of an
   episode, averaged over the episodes that carried, the averaged command of a BC policy;
 - the **release-region command**: the same mean over only the carry steps whose arm x lies in
@@ -20,7 +19,8 @@ the two apart, computed from what was executed, not from the policy class:
 
 The carry test shares `DROP_HEIGHT` with the failure modes (`study.evaluate.outcomes`):
 a block set down by the expert is never "lifted", so a clean place-and-release at the
-goal is no signature, nor is letting go above the goal disc.
+goal is no signature, nor is letting go above the goal disc. A testbed whose goal moves
+per episode declares no release threshold, and the three keys are null in its results.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import numpy as np
 from study.data.defects import DefectParams
 from study.evaluate.outcomes import DROP_HEIGHT
 from study.evaluate.rollouts import Rollouts
-from study.sim.env import EE_POSITION, GRIPPER_TARGET, OBJECT_POSITION, SimConfig
+from study.testbed import Testbed
 
 
 def carrying(
@@ -49,23 +49,25 @@ def carrying(
     return np.asarray(grasped, dtype=bool) & lifted & away
 
 
-def _carry_and_command(rollouts: Rollouts, sim: SimConfig) -> tuple[np.ndarray, np.ndarray]:
-    steps = rollouts.actions.shape[1]
+def _carry_and_command(rollouts: Rollouts, testbed: Testbed) -> tuple[np.ndarray, np.ndarray]:
+    steps, layout, scene = rollouts.actions.shape[1], testbed.layout, testbed.scene()
+    if scene.goal is None:
+        raise ValueError(f"the {testbed.name} testbed has no fixed goal disc: the carry test is undefined")
     carry = carrying(
         rollouts.grasped[:, :steps],
         rollouts.object_height[:, :steps],
         rollouts.rest_height,
-        rollouts.states[:, :, OBJECT_POSITION][..., :2],
-        sim.goal,
-        sim.goal_radius,
+        rollouts.states[:, :, layout.object_position][..., :2],
+        scene.goal[:2],
+        scene.goal_radius,
     )
-    return carry, rollouts.actions[:, :, GRIPPER_TARGET]
+    return carry, rollouts.actions[:, :, layout.gripper_target]
 
 
-def release_signature(rollouts: Rollouts, sim: SimConfig) -> np.ndarray:
+def release_signature(rollouts: Rollouts, testbed: Testbed) -> np.ndarray:
     """(B,) bool: the episode commanded the fingers open while carrying its block."""
-    carry, command = _carry_and_command(rollouts, sim)
-    return (carry & (command < sim.contact_closure)).any(axis=1)
+    carry, command = _carry_and_command(rollouts, testbed)
+    return (carry & (command < testbed.release_threshold)).any(axis=1)
 
 
 def _mean_command(command: np.ndarray, steps: np.ndarray) -> float | None:
@@ -77,23 +79,22 @@ def _mean_command(command: np.ndarray, steps: np.ndarray) -> float | None:
     return float(per_episode.mean())
 
 
-def carry_command(rollouts: Rollouts, sim: SimConfig) -> float | None:
+def carry_command(rollouts: Rollouts, testbed: Testbed) -> float | None:
     """Mean over the episodes that carried of each one's mean gripper command while carrying; None if
     no episode carried its block."""
-    return _mean_command(*reversed(_carry_and_command(rollouts, sim)))
+    return _mean_command(*reversed(_carry_and_command(rollouts, testbed)))
 
 
-def release_region_command(rollouts: Rollouts, sim: SimConfig, defects: DefectParams) -> float | None:
+def release_region_command(rollouts: Rollouts, testbed: Testbed, defects: DefectParams) -> float | None:
     """The carry command over only the carry steps whose arm x lies in the early-release band,
     `defects.release_x` +- `defects.release_jitter`; None if no episode carried through it."""
-    carry, command = _carry_and_command(rollouts, sim)
-    x = rollouts.states[:, : carry.shape[1], EE_POSITION][..., 0]
+    carry, command = _carry_and_command(rollouts, testbed)
+    x = rollouts.states[:, : carry.shape[1], testbed.layout.ee_position][..., 0]
     band = np.abs(x - defects.release_x) <= defects.release_jitter
     return _mean_command(command, carry & band)
 
 
-# The keys on a testbed the measure is not defined for yet: its carry test and release threshold are
-# the NumPy gripper's (fixed goal disc, closure command in [0, 1]); Fetch's goals move and +1 opens.
+# The keys on a testbed that declares no release threshold.
 UNMEASURED: dict[str, float | None] = {
     "release_signature_share": None,
     "carry_gripper_command": None,
@@ -101,11 +102,13 @@ UNMEASURED: dict[str, float | None] = {
 }
 
 
-def mechanism_fields(rollouts: Rollouts, sim: SimConfig, defects: DefectParams) -> dict[str, float | None]:
+def mechanism_fields(rollouts: Rollouts, testbed: Testbed, defects: DefectParams) -> dict[str, float | None]:
     """The `result.json` keys of the measure: the share of all episodes with the signature, the carry
-    command and the release-region command."""
+    command and the release-region command (all null where the testbed declares no threshold)."""
+    if testbed.release_threshold is None:
+        return dict(UNMEASURED)
     return {
-        "release_signature_share": float(release_signature(rollouts, sim).mean()),
-        "carry_gripper_command": carry_command(rollouts, sim),
-        "release_region_command": release_region_command(rollouts, sim, defects),
+        "release_signature_share": float(release_signature(rollouts, testbed).mean()),
+        "carry_gripper_command": carry_command(rollouts, testbed),
+        "release_region_command": release_region_command(rollouts, testbed, defects),
     }

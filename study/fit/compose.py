@@ -20,6 +20,7 @@ from study.metrics import DETECTORS
 from study.metrics.base import Metric
 from study.pipeline.pools import cached_pool
 from study.pipeline.reading import metric_config
+from study.testbed import make_testbed
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,8 @@ class PoolSource:
         typed = OmegaConf.to_object(self.cfg)
         params = replace(typed.defects, **(defects or {}))
         size = typed.scale.pool_size
-        return cached_pool(typed.regime, params, typed.sim, size, seed, self.cache_dir)
+        testbed = make_testbed(typed.testbed, typed.sim)
+        return cached_pool(typed.regime, params, testbed, size, seed, self.cache_dir, typed.testbed.end)
 
 
 def metric_params(cfg: DictConfig, seed: int) -> dict[str, Any]:

@@ -25,8 +25,7 @@ import numpy as np
 
 from study import checks
 from study.data.demos import DemoView
-from study.sim.env import SimConfig
-from study.testbed import BatchEnv, Testbed, as_testbed
+from study.testbed import BatchEnv, Testbed
 
 
 class Metric(Protocol):
@@ -57,11 +56,10 @@ class EnvHandle:
     seed: int
 
     @classmethod
-    def for_job(cls, testbed: Testbed | SimConfig, job_seed: int) -> EnvHandle:
-        """The handle of a job: its testbed (a `SimConfig`: the NumPy one) and an episode seed derived
-        from (not equal to) its seed."""
+    def for_job(cls, testbed: Testbed, job_seed: int) -> EnvHandle:
+        """The handle of a job: its testbed and an episode seed derived from (not equal to) its seed."""
         seed = int(np.random.SeedSequence([job_seed, ENV_SEED_TAG]).generate_state(1)[0])
-        return cls(as_testbed(testbed), seed)
+        return cls(testbed, seed)
 
     def make(self) -> BatchEnv:
         return self.testbed.env()

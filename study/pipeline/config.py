@@ -39,8 +39,7 @@ from study.pipeline.detection import DetectionConfig
 from study.pipeline.reading import ReadingConfig
 from study.pipeline.variant import choices_of, differences, variant_name
 from study.recording.stream import RerunConfig
-from study.sim.env import SimConfig
-from study.testbed import TestbedConfig
+from study.testbed import SimConfig, Testbed, TestbedConfig, make_testbed
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 CONF = PROJECT_ROOT / "conf"
@@ -153,6 +152,12 @@ def composed(overrides: Sequence[str] = (), hydra: bool = False) -> DictConfig:
     register()
     with hydra_session():
         return compose("config", overrides=list(overrides), return_hydra_config=hydra)
+
+
+def composed_testbed(overrides: Sequence[str] = ()) -> Testbed:
+    """The testbed a job composed with `overrides` runs on (the default one for none)."""
+    cfg = composed(overrides)
+    return make_testbed(OmegaConf.to_object(cfg.testbed), OmegaConf.to_object(cfg.sim))
 
 
 @cache

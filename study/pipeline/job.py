@@ -34,7 +34,6 @@ from study.checks import ConfigError
 from study.data.defects import DefectParams, RegimeConfig
 from study.data.demos import Dataset
 from study.evaluate import EvalConfig, controller, eval_episodes, evaluate, mechanism_fields
-from study.evaluate.signature import UNMEASURED
 from study.learn.batched import Outcome, train_policies
 from study.learn.curation import (
     CurationConfig,
@@ -61,8 +60,7 @@ from study.pipeline.scoring import Scored, scored
 from study.progress import progress
 from study.recording import RerunConfig
 from study.recording.stream import write_recording
-from study.sim.env import SimConfig
-from study.testbed import Testbed, TestbedConfig, make_testbed
+from study.testbed import SimConfig, Testbed, TestbedConfig, make_testbed
 
 log = logging.getLogger(__name__)
 CURATION_SEED_TAG = 7_919  # separates the N-sample stream from the data and eval streams
@@ -360,7 +358,7 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
         selected_step=trained.selected_step,
         precision=resolve_precision(spec.policy.precision),
         train_group_size=trained.group_size,
-        **(mechanism_fields(large, spec.sim, spec.defects) if spec.testbed.name == "numpy" else UNMEASURED),
+        **mechanism_fields(large, testbed, spec.defects),
     )
     result.save(spec.out_dir / RESULT)
     return result

@@ -18,23 +18,22 @@ from study.data.cache import cached_dataset
 from study.data.defects import HORIZON_END, DefectParams, RegimeConfig, make_dataset
 from study.data.demos import Dataset
 from study.provenance import config_hash
-from study.sim.env import SimConfig
-from study.testbed import EpisodeEnd, Testbed, as_testbed
+from study.testbed import EpisodeEnd, Testbed
 
 
 def pool_key(
     regime: RegimeConfig,
     defects: DefectParams,
-    world: Testbed | SimConfig,
+    testbed: Testbed,
     pool_size: int,
     seed: int,
     end: EpisodeEnd = HORIZON_END,
 ) -> dict[str, Any]:
-    """Everything a contaminated pool depends on: its cache key (a NumPy pool's as before testbeds)."""
+    """Everything a contaminated pool depends on: its cache key."""
     return {
         "regime": asdict(regime),
         "defects": asdict(defects),
-        **as_testbed(world).key(),
+        **testbed.key(),
         **end.key(),
         "pool_size": pool_size,
         "seed": seed,
@@ -48,7 +47,7 @@ _recent_pools: OrderedDict[str, Dataset] = OrderedDict()
 def cached_pool(
     regime: RegimeConfig,
     defects: DefectParams,
-    world: Testbed | SimConfig,
+    testbed: Testbed,
     pool_size: int,
     seed: int,
     cache_dir: Path,
@@ -56,7 +55,6 @@ def cached_pool(
 ) -> Dataset:
     """The pool of one (regime, seed) on a testbed: built, or loaded from `cache_dir`, once per
     process for consecutive uses of it."""
-    testbed = as_testbed(world)
     key = pool_key(regime, defects, testbed, pool_size, seed, end)
     memo = config_hash({"cache_dir": str(cache_dir), **key})
     if memo in _recent_pools:
@@ -80,7 +78,7 @@ CLEAN_SET_TAG = 271_828  # mixed into the job seed: the clean set shares no rand
 
 def clean_set(
     defects: DefectParams,
-    world: Testbed | SimConfig,
+    testbed: Testbed,
     size: int,
     seed: int,
     cache_dir: Path,
@@ -88,4 +86,4 @@ def clean_set(
 ) -> Dataset:
     """`size` clean demos on the job's testbed, drawn apart from its pool (`metric.fit_on=clean_set`)."""
     apart = int(np.random.SeedSequence([seed, CLEAN_SET_TAG]).generate_state(1)[0])
-    return cached_pool(CLEAN_SET, defects, world, size, apart, cache_dir, end)
+    return cached_pool(CLEAN_SET, defects, testbed, size, apart, cache_dir, end)

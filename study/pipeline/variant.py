@@ -40,6 +40,9 @@ IN_PATH = {"regime.name", "metric.name", "scale.name", "reading.name", "testbed.
 # groups whose non-default choice is named in the variant
 NAMED = ("testbed", "sim", "defects", "policy", "reading")
 MAX_LENGTH = 120  # longer variants keep their start and end in a hash
+# Options renamed since folders were first written: the old name composes the same config
+# (conf/sim/default.yaml) and an old folder's variant reads as the new one's.
+RENAMED: dict[str, dict[str, str]] = {"sim": {"default": "compliant"}}
 
 
 def choices_of(
@@ -47,9 +50,24 @@ def choices_of(
 ) -> dict[str, str]:
     """Each group's chosen option: Hydra's runtime record if given, else the defaults and the names."""
     if runtime is not None:
-        return {g: str(runtime[g]) for g in defaults if runtime.get(g)}
+        return {g: current_choice(g, str(runtime[g])) for g in defaults if runtime.get(g)}
     named = {g: str(cfg[g].name) for g in ("regime", "metric", "scale", "reading") if g in cfg}
     return dict(defaults) | named
+
+
+def current_choice(group: str, choice: str) -> str:
+    """A group's option under its current name (`sim=default` is `sim=compliant`)."""
+    return RENAMED.get(group, {}).get(choice, choice)
+
+
+def current_variant(variant: str) -> str:
+    """A folder's variant with renamed options under their current names, in place."""
+    parts = [p for p in re.split(r",(?![^\[]*\])", variant) if p]
+    named = []
+    for part in parts:
+        key, _, value = part.partition("=")
+        named.append(f"{key}={current_choice(key, value)}" if key in RENAMED else part)
+    return ",".join(named)
 
 
 def _leaves(node: Any, prefix: str) -> Iterator[tuple[str, Any, bool]]:

@@ -58,8 +58,7 @@ from study.recording.style import (
     eye_controls,
 )
 from study.recording.viewer import open_viewer
-from study.sim.env import SimConfig
-from study.testbed import Layout, Testbed, as_testbed
+from study.testbed import Layout, Testbed
 
 log = logging.getLogger(__name__)
 
@@ -92,7 +91,7 @@ def write_recording(
     path: Path,
     *,
     job: str,
-    testbed: Testbed | SimConfig,
+    testbed: Testbed,
     dataset: Dataset,
     table: pd.DataFrame,
     losses: np.ndarray,
@@ -106,7 +105,6 @@ def write_recording(
     shown = [d.demo_id for d in dataset.demos[: max(0, caps.max_demos)]]
     n_rollouts = min(max(0, caps.max_rollouts), len(rollouts.success))
 
-    testbed = as_testbed(testbed)
     layout, scene = testbed.layout, testbed.scene()
     view = blueprint(shown, curation, dataset, n_rollouts, layout, eye_controls(scene))
     with recording_file(path, job, view) as rec:

@@ -16,7 +16,7 @@ from omegaconf import OmegaConf
 from sklearn.metrics import roc_auc_score
 
 from study.metrics import PAPER_DETECTORS
-from study.pipeline.config import CONF
+from study.pipeline.config import CONF, default_choices
 from study.pipeline.layout import SCORES
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci
 from study.report.reference import FOLLOWUP
@@ -37,7 +37,9 @@ def length_jobs(results: pd.DataFrame) -> pd.DataFrame:
     variant = results["variant"].fillna("").astype(str)
     detect = _column(results, "stage", "full") == "detect"
     jobs = results[variant.str.contains("episode_end=success") & detect].copy()
-    jobs["testbed"] = _column(jobs, "testbed", "numpy").astype(str)  # a non-default testbed is a variant key
+    jobs["testbed"] = _column(jobs, "testbed", default_choices()["testbed"]).astype(
+        str
+    )  # others: a variant key
     truncated = jobs["variant"].fillna("").astype(str).str.contains("length_control=truncate")
     jobs["control"] = np.where(truncated, "truncated", "whole")
     return jobs
@@ -122,7 +124,9 @@ def followup_jobs(results: pd.DataFrame) -> pd.DataFrame:
     members = _column(jobs, "metric.members", "").astype(str)
     timing = (jobs["metric"] == "ensemble") & members.str.contains("gripper_timing")
     jobs["condition"] = np.where(timing, TIMING_ENSEMBLE, jobs["metric"])
-    jobs["testbed"] = _column(jobs, "testbed", "numpy").astype(str)  # a non-default testbed is a variant key
+    jobs["testbed"] = _column(jobs, "testbed", default_choices()["testbed"]).astype(
+        str
+    )  # others: a variant key
     return jobs
 
 

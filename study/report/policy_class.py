@@ -18,26 +18,35 @@ Computed from saved results with the seed bootstrap of the other pages; nothing 
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 import pandas as pd
 
 from study.metrics import NO_CURATION
-from study.pipeline.config import default_choices, experiment_grid
+from study.pipeline.config import composed_testbed, default_choices, experiment_grid
 from study.pipeline.variant import variant_keys
 from study.report.bootstrap import BOOT_SEED, N_BOOT, mean_ci, paired_change
 from study.report.claims import MIN_EFFECT
 from study.report.dose import ANCHOR, contamination_of, dose_table
 from study.report.results import success_column
-from study.sim.env import SimConfig
 
 GENERATIVE = "diffusion"  # conf/policy/diffusion.yaml
 STRUCTURAL_DEFECT = "early_release"  # the structural regime's one injector (conf/regime/structural.yaml)
 CLASS_REGIMES = (STRUCTURAL_DEFECT, "action_noise")
 MECHANISM = ("release_signature_share", "carry_gripper_command", "release_region_command")
-RELEASE_THRESHOLD = SimConfig().contact_closure  # the closure under which the fingers let go
 EXPERIMENT = "policy_class"
 MIN_SAG = 0.05  # a carry command that "sags": down by more than a twentieth of its [0, 1] range
 # a share that "rises": up by more than the claims' clear effect (MIN_EFFECT points), CI and all
+
+
+@cache
+def release_threshold() -> float:
+    """The closure under which the default testbed's fingers let go (what the signature counts)."""
+    threshold = composed_testbed().release_threshold
+    if threshold is None:
+        raise ValueError("the default testbed declares no release threshold: the policy-class page needs one")
+    return threshold
 
 
 def policy_classes() -> dict[str, str]:
@@ -238,11 +247,12 @@ def release_region_reading(mechanism: pd.DataFrame) -> list[str]:
             f"{m:.2f} [{lo:.2f}, {hi:.2f}] at {c:.0%}"
             for c, m, lo, hi in _estimates(part, "release_region_command")
         )
-        below = part.loc[part["release_region_command_high"] < RELEASE_THRESHOLD, "contamination"]
+        threshold = release_threshold()
+        below = part.loc[part["release_region_command_high"] < threshold, "contamination"]
         where = (
-            f"below the release threshold ({RELEASE_THRESHOLD:g}), CI and all, from {below.min():.0%}"
+            f"below the release threshold ({threshold:g}), CI and all, from {below.min():.0%}"
             if len(below)
-            else f"not below the release threshold ({RELEASE_THRESHOLD:g}) at any rate"
+            else f"not below the release threshold ({threshold:g}) at any rate"
         )
         out.append(f"**{policy_classes()[policy]}**: command in the early-release band {listed}; {where}.")
     return out

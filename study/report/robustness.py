@@ -11,7 +11,7 @@ import pandas as pd
 
 from study.metrics import PAPER_CONDITIONS
 from study.pipeline.config import CONF, composed, default_choices
-from study.pipeline.variant import NAMED, variant_name
+from study.pipeline.variant import NAMED, current_variant, variant_name
 from study.report.bootstrap import BOOT_SEED, N_BOOT
 from study.report.policy_class import GENERATIVE
 from study.report.readings import with_shared_jobs
@@ -55,6 +55,7 @@ def claims_map(
     """
     data = paper_grid(with_shared_jobs(results, sources))
     data = data[data["success"].notna()] if "success" in data else data
+    data = data.assign(variant=data["variant"].fillna("").map(current_variant))  # old folders' names
     columns, names = {}, instrument_names()
     for variant, part in data.groupby(data["variant"].fillna(""), sort=True):
         if not is_paper_grid(part):

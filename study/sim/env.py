@@ -46,7 +46,7 @@ GRIPPER_MODELS = ("compliant", "rigid", "binary")  # see the module docstring
 
 @dataclass
 class SimConfig:
-    """Physical parameters; `conf/sim/default.yaml` gives the reason for each."""
+    """Physical parameters; `conf/sim/compliant.yaml` gives the reason for each."""
 
     horizon: int = 100
     dt: float = 0.05

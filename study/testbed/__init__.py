@@ -1,22 +1,31 @@
-"""Stage 1, the world, behind one interface: the NumPy proxy (default) or MuJoCo's Fetch."""
+"""Stage 1, the world, behind one interface: the NumPy proxy (default) or MuJoCo's Fetch.
 
+`SimConfig` is exported as the `sim` group's schema (the NumPy testbed's physics): code past
+this stage holds a built `Testbed`, never the simulator's own types.
+"""
+
+from study.sim.env import SimConfig
 from study.testbed.episode_end import EPISODE_ENDS, EpisodeEnd
-from study.testbed.interface import BatchEnv, BatchState, Expert, Layout, Scene, Testbed
+from study.testbed.fetch import FetchTestbed
+from study.testbed.interface import BatchEnv, BatchState, Expert, Layout, PoolFiles, Scene, Testbed
 from study.testbed.numpy_sim import NumpyTestbed
-from study.testbed.registry import TESTBEDS, TestbedConfig, as_testbed, make_testbed
+from study.testbed.registry import TestbedConfig, make_testbed, register_testbed, registered_testbeds
 
 __all__ = [
     "EPISODE_ENDS",
-    "TESTBEDS",
     "BatchEnv",
     "BatchState",
     "EpisodeEnd",
     "Expert",
+    "FetchTestbed",
     "Layout",
     "NumpyTestbed",
+    "PoolFiles",
     "Scene",
+    "SimConfig",
     "Testbed",
     "TestbedConfig",
-    "as_testbed",
     "make_testbed",
+    "register_testbed",
+    "registered_testbeds",
 ]

@@ -110,14 +110,36 @@ class Expert(Protocol):
         ...
 
 
+@dataclass(frozen=True)
+class PoolFiles:
+    """How a testbed's pools are written as dataset files (`study.export`): the robomimic observation
+    keys of a state in column order with each column's axis name, and the dataset's descriptions."""
+
+    state_keys: dict[str, slice]
+    axes: dict[str, tuple[str, ...]]  # one name per column of each key; ("",) for a key of one column
+    task: str
+    robot: str
+    env_args: dict[str, Any]  # robomimic's env metadata (rollouts need the testbed's own simulator)
+
+    def state_names(self) -> list[str]:
+        """One name per state column: ee_pos_x, ..., gripper, object_pos_z."""
+        return [f"{key}_{axis}" if axis else key for key in self.state_keys for axis in self.axes[key]]
+
+
 class Testbed(Protocol):
-    """One simulated task: its layout, episodes, expert and static scene."""
+    """One simulated task: its layout, episodes, expert and static scene.
+
+    What a testbed can or cannot do is declared on it, never asked of its name:
+    `release_threshold` is the executed gripper command under which the fingers let go while
+    carrying (None where the early-release signature is undefined, e.g. goals that move), and
+    `pool_files()` says how `study.export` writes its pools (None: it cannot be exported)."""
 
     name: str
     layout: Layout
     horizon: int  # control steps per episode
     dt: float  # seconds per control step
     rest_height: float  # the block's centre height when it rests on the table (m)
+    release_threshold: float | None
 
     def key(self) -> dict[str, Any]:
         """Every value a pool built on this testbed depends on (a cache key)."""
@@ -136,3 +158,5 @@ class Testbed(Protocol):
     def expert(self) -> Expert: ...
 
     def scene(self) -> Scene: ...
+
+    def pool_files(self) -> PoolFiles | None: ...

@@ -1,16 +1,47 @@
-"""The `testbed` config group's schema and the one place a testbed is built from its name."""
+"""The `testbed` config group's schema, the testbed registry, and the one place a testbed is built.
+
+A testbed is a class declared once, `@register_testbed` above it, with its `name` and a
+`build(options, physics)` classmethod; `conf/testbed/<name>.yaml` names it by `_target_`, so a
+testbed from outside the study is one module and one YAML. Its own options (`testbed.options`)
+are checked by its `Options` dataclass when the config is typed, before any work starts; `physics`
+is the `sim` group's `SimConfig`, which only the NumPy testbed reads.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
+from typing import Any, TypeVar
+
+from hydra.utils import get_class
 
 from study.checks import ConfigError, require
-from study.sim.env import PickPlaceEnv, SimConfig
+from study.sim.env import SimConfig
 from study.testbed.episode_end import EpisodeEnd
-from study.testbed.fetch import FetchConfig, FetchTestbed
-from study.testbed.interface import Testbed
-from study.testbed.numpy_sim import NumpyTestbed
+from study.testbed.interface import Layout, Scene, Testbed
+
+T = TypeVar("T", bound=type)
+_REGISTRY: dict[str, type] = {}
+_ATTRIBUTES = ("layout", "horizon", "dt", "rest_height", "release_threshold")
+_METHODS = ("key", "sample_starts", "sample_noise", "env", "expert", "scene", "pool_files")
+
+
+def register_testbed(cls: T) -> T:
+    """Class decorator: register a testbed under the `name` its class declares."""
+    name = getattr(cls, "name", None)
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"{cls.__name__}: a testbed declares its name as a class attribute, name = '...'")
+    if name in _REGISTRY and _REGISTRY[name] is not cls:
+        raise ValueError(f"{cls.__name__}: testbed name {name!r} is taken by {_REGISTRY[name].__name__}")
+    for method in ("build", *_METHODS):
+        if not callable(getattr(cls, method, None)):
+            raise TypeError(f"{cls.__name__}: a testbed defines {method}() (study.testbed.interface.Testbed)")
+    _REGISTRY[name] = cls
+    return cls
+
+
+def registered_testbeds() -> tuple[str, ...]:
+    """The names of the testbeds imported so far."""
+    return tuple(_REGISTRY)
 
 
 @dataclass
@@ -27,20 +58,20 @@ class GripperColumns:
 
 @dataclass
 class TestbedConfig:
-    """`conf/testbed/<name>.yaml`: which testbed, and the Fetch testbed's options if it is Fetch.
-
-    The NumPy testbed's physics stay in the `sim` group (`conf/sim/`), as before there were two."""
+    """`conf/testbed/<name>.yaml`: which testbed (its registered class), its options, its demos' ends."""
 
     __test__ = False  # not a pytest test class, whatever its name
-    name: str = "numpy"
+    _target_: str = "study.testbed.numpy_sim.NumpyTestbed"  # the registered class that builds it
+    name: str = ""  # the registered name of its class; empty: whatever `_target_` declares
     dt: float = 0.05  # seconds per control step: the sample period of the demos (metrics read a rate)
-    fetch: FetchConfig | None = None
+    options: Any = None  # the testbed's own options, checked by its class's `Options` dataclass
     gripper: GripperColumns = field(default_factory=GripperColumns)
     episode_end: str = "horizon"  # where recorded demos stop: horizon, or success (+ end_margin steps)
     end_margin: int = 5  # steps recorded after the success test first passes (episode_end=success)
 
     def __post_init__(self) -> None:
-        require(self.name in TESTBEDS, "testbed.name", self.name, " | ".join(TESTBEDS))
+        cls = testbed_class(self)
+        self.options = typed_options(cls, self.options)
         require(self.dt > 0, "testbed.dt", self.dt, "> 0")
         self.end  # noqa: B018  (its range checks, at composition)
 
@@ -50,21 +81,54 @@ class TestbedConfig:
         return EpisodeEnd(self.episode_end, self.end_margin)
 
 
-def _fetch(config: TestbedConfig, sim: SimConfig) -> Testbed:
-    """Fetch (MuJoCo loads here, when a job asks for it, not on import)."""
-    return FetchTestbed(config.fetch if config.fetch is not None else FetchConfig())
+def testbed_class(config: TestbedConfig) -> type:
+    """The registered class `config._target_` names, held to `config.name`."""
+    try:
+        cls = get_class(config._target_)
+    except (ImportError, ValueError, AttributeError) as err:
+        raise ConfigError(
+            f"testbed._target_={config._target_!r} cannot be imported ({err}); "
+            "name a testbed class (conf/testbed/*.yaml, or your own module on the Python path)"
+        ) from None
+    if _REGISTRY.get(getattr(cls, "name", None)) is not cls:
+        raise ConfigError(
+            f"testbed._target_={config._target_!r} is not a registered testbed: "
+            "decorate its class with @study.testbed.register_testbed"
+        )
+    if not config.name:
+        config.name = cls.name
+    if cls.name != config.name:
+        raise ConfigError(
+            f"testbed.name={config.name!r} but {config._target_} is the testbed {cls.name!r}; "
+            f"set testbed.name={cls.name} (conf/testbed/{cls.name}.yaml)"
+        )
+    return cls
 
 
-TESTBEDS: dict[str, Callable[[TestbedConfig, SimConfig], Testbed]] = {
-    "numpy": lambda config, sim: NumpyTestbed(sim),
-    "fetch": _fetch,
-}
+def typed_options(cls: type, options: Any) -> Any:
+    """`testbed.options` as the testbed's `Options` dataclass (None for a testbed that has none)."""
+    schema = getattr(cls, "Options", None)
+    if schema is None or not is_dataclass(schema):
+        if options:
+            raise ConfigError(f"testbed.options={dict(options)} but the {cls.name} testbed takes no options")
+        return None
+    if isinstance(options, schema):
+        return options
+    given = dict(options or {})
+    known = {f.name for f in fields(schema)}
+    if unknown := sorted(set(given) - known):
+        raise ConfigError(
+            f"unknown key(s) testbed.options.{', testbed.options.'.join(unknown)}: the {cls.name} testbed "
+            f"takes {', '.join(sorted(known))}"
+        )
+    return schema(**given)
 
 
-def make_testbed(config: TestbedConfig, sim: SimConfig) -> Testbed:
-    """The testbed `config.name` names; `sim` is the NumPy testbed's physics. Its control period
-    must be `config.dt`, the one the metrics are configured with."""
-    testbed = TESTBEDS[config.name](config, sim)
+def make_testbed(config: TestbedConfig, physics: SimConfig) -> Testbed:
+    """The testbed `config` names, probed: it has the interface, steps every `config.dt` seconds
+    (the rate the metrics are configured with) and records the fingers where `config.gripper` says."""
+    testbed = testbed_class(config).build(config.options, physics)
+    _probe(testbed, config.name)
     if abs(testbed.dt - config.dt) > 1e-12:
         raise ConfigError(
             f"testbed.dt={config.dt} but the {config.name} testbed steps every {testbed.dt} s; "
@@ -80,10 +144,14 @@ def make_testbed(config: TestbedConfig, sim: SimConfig) -> Testbed:
     return testbed
 
 
-def as_testbed(world: Testbed | SimConfig | PickPlaceEnv) -> Testbed:
-    """A testbed from what a NumPy-only caller has (its `SimConfig` or env); a testbed unchanged."""
-    if isinstance(world, SimConfig):
-        return NumpyTestbed(world)
-    if isinstance(world, PickPlaceEnv):
-        return NumpyTestbed(world.config)
-    return world
+def _probe(testbed: Any, name: str) -> None:
+    """The interface check of a built testbed: the attributes downstream code reads, of their types."""
+    missing = [a for a in _ATTRIBUTES if not hasattr(testbed, a)]
+    if missing:
+        raise ConfigError(f"the {name} testbed lacks {', '.join(missing)} (study.testbed.interface.Testbed)")
+    if not isinstance(testbed.layout, Layout):
+        raise ConfigError(f"the {name} testbed's layout is a {type(testbed.layout).__name__}, not a Layout")
+    if not (isinstance(testbed.horizon, int) and testbed.horizon >= 2):
+        raise ConfigError(f"the {name} testbed's horizon is {testbed.horizon!r}: an int of at least 2 steps")
+    if not isinstance(testbed.scene(), Scene):
+        raise ConfigError(f"the {name} testbed's scene() returns no Scene")

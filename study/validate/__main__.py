@@ -1,6 +1,6 @@
 """`python -m study.validate` (`make validate`): the instrument check.
 
-    python -m study.validate [--outputs outputs] [--sims default rigid binary] [--policies mlp ...]
+    python -m study.validate [--outputs outputs] [--sims compliant rigid binary] [--policies mlp ...]
                              [--seeds 10] [--n-eval 500] [--conditions clean action_noise ...]
                              [--scale paper] [--jobs 1] [--collect]
 
@@ -24,7 +24,7 @@ import torch
 from study.atomic import atomic_path
 from study.pipeline import layout
 from study.pipeline.config import default_choices, project_path
-from study.validate.grid import CONDITIONS, Cell, cells, collect, composed, options, run_cells
+from study.validate.grid import CONDITIONS, Cell, cells, collect, options, run_cells
 from study.validate.summary import expert_table, instrument_table, meets_bar
 
 DEFAULT_POLICIES = ("mlp",)  # plus the default learner (conf/config.yaml), added in `main`
@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         sims = list(dict.fromkeys(row["sim"] for row in rows)) or sims
     else:
         rows, failures = run_cells(todo, outputs, args.n_eval, args.jobs, _report(time.perf_counter()))
-    expert = expert_table(sims, [composed(s, policies[0], args.scale)[0] for s in sims])
+    expert = expert_table(sims)
     jobs = _ordered(pd.DataFrame(rows))
     table = instrument_table(jobs)
     table["meets_bar"] = meets_bar(table)

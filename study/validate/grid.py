@@ -9,34 +9,27 @@ check skips the jobs it already finished.
 
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
-from functools import cache
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from study.data.defects import INJECTORS, DefectParams, RegimeConfig
-from study.learn.curation import CurationConfig
-from study.learn.policy import PolicyConfig
+from study.data.defects import INJECTORS, RegimeConfig
 from study.metrics import NO_CURATION
 from study.pipeline import layout
-from study.pipeline.config import CONF, ScaleConfig, register
+from study.pipeline.config import CONF, composed
 from study.pipeline.job import JobSpec, finished, run_job
 from study.pipeline.result import CorruptResult, JobResult
-from study.pipeline.variant import variant_name
-from study.provenance import code_digest, config_hash
-from study.recording import RerunConfig
-from study.sim.env import SimConfig
+from study.pipeline.run import build_spec
+from study.pipeline.variant import RENAMED, current_choice, variant_name
 
 CLEAN = "clean"
 CONDITIONS = (CLEAN, *INJECTORS)
-CONTAMINATION = 0.4  # the paper's contamination rate, one injector at a time
-JOB_CODE, SIDE_CHANNELS = "study.pipeline.job", ("study.recording", "study.progress", "study.atomic")
 
 
 @dataclass(frozen=True)
@@ -64,8 +57,8 @@ class Cell:
 
 
 def options(group: str) -> list[str]:
-    """The options of a conf group (conf/<group>/*.yaml), sorted."""
-    return sorted(p.stem for p in (CONF / group).glob("*.yaml"))
+    """The options of a conf group (conf/<group>/*.yaml), sorted; an old name of a renamed one is left out."""
+    return sorted(p.stem for p in (CONF / group).glob("*.yaml") if p.stem not in RENAMED.get(group, {}))
 
 
 def check_options(group: str, chosen: Iterable[str]) -> None:
@@ -79,6 +72,7 @@ def cells(
     sims: Sequence[str], policies: Sequence[str], conditions: Sequence[str], seeds: Sequence[int], scale: str
 ) -> list[Cell]:
     """Every job of the check, option by option (all seeds of a condition together)."""
+    sims = [current_choice("sim", s) for s in sims]
     check_options("sim", sims)
     check_options("policy", policies)
     check_options("scale", [scale])
@@ -89,53 +83,31 @@ def cells(
 
 
 def regime_of(condition: str) -> RegimeConfig:
-    """`clean`: no defect at all; an injector's name: that injector alone on 40% of the pool."""
-    if condition == CLEAN:
-        return RegimeConfig(CLEAN, [], 0.0)
-    return RegimeConfig(condition, [condition], CONTAMINATION)
+    """`clean`: no defect at all; an injector's name: that injector alone on 40% of the pool
+    (conf/regime/<condition>.yaml)."""
+    return OmegaConf.to_object(composed([f"regime={condition}"]).regime)
 
 
-@cache
-def composed(sim: str, policy: str, scale: str) -> tuple[SimConfig, PolicyConfig, ScaleConfig, DefectParams]:
-    """The typed values the study's own config composes for these options."""
-    register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=[f"sim={sim}", f"policy={policy}", f"scale={scale}"])
-    typed = OmegaConf.to_object(cfg)
-    return typed.sim, typed.policy, typed.scale, typed.defects
+def overrides_of(cell: Cell, outputs: Path) -> list[str]:
+    """The study config's overrides of a cell: `clean` is conf/regime/clean.yaml (no defect at all), an
+    injector's name its own regime (that injector alone on 40% of the pool), trained without curation."""
+    chosen = [f"sim={cell.sim}", f"policy={cell.policy}", f"scale={cell.scale}", f"regime={cell.condition}"]
+    return chosen + [
+        f"metric={NO_CURATION}",
+        f"seed={cell.seed}",
+        "rerun=off",
+        f"paths.outputs={layout.validate_dir(outputs)}",
+    ]
 
 
 def spec_of(cell: Cell, outputs: Path, n_eval: int | None = None) -> JobSpec:
-    sim, policy, scale, defects = composed(cell.sim, cell.policy, cell.scale)
+    """The cell's job, built as `python -m study.run` builds it, in the cell's folder under its name."""
+    overrides = overrides_of(cell, outputs)
     if n_eval is not None:
-        scale = ScaleConfig(scale.name, scale.pool_size, scale.n_train, min(scale.n_rollouts, n_eval), n_eval)
-    regime = regime_of(cell.condition)
-    values = {
-        "sim": asdict(sim),
-        "policy": asdict(policy),
-        "scale": asdict(scale),
-        "defects": asdict(defects),
-        "regime": asdict(regime),
-        "seed": cell.seed,
-        "code": code_digest(JOB_CODE, SIDE_CHANNELS),
-    }
-    return JobSpec(
-        regime=regime,
-        metric_name=NO_CURATION,
-        metric=None,
-        seed=cell.seed,
-        sim=sim,
-        defects=defects,
-        policy=policy,
-        scale=scale,
-        curation=CurationConfig(),
-        rerun=RerunConfig(mode="off"),
-        out_dir=cell.folder(outputs),
-        cache_dir=layout.cache_dir(layout.validate_dir(outputs)),
-        config_hash=config_hash(values),
-        variant=variant_name(cell.variant),
-        variant_values=cell.variant,
-    )
+        n_rollouts = int(composed(overrides).scale.n_rollouts)
+        overrides += [f"scale.n_eval={n_eval}", f"scale.n_rollouts={min(n_rollouts, n_eval)}"]
+    spec = build_spec(composed(overrides), cell.folder(outputs))
+    return dataclasses.replace(spec, variant=variant_name(cell.variant), variant_values=cell.variant)
 
 
 def run_cell(cell: Cell, outputs: Path, n_eval: int | None = None) -> tuple[dict[str, Any], bool]:

@@ -13,10 +13,12 @@ from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
+from omegaconf import OmegaConf
 
 from study.data.defects import Plan, run_expert
 from study.evaluate.outcomes import FAILURE_MODES
-from study.sim.env import PickPlaceEnv, SimConfig
+from study.pipeline.config import composed
+from study.testbed import make_testbed
 
 GROUP = ["sim", "policy", "condition"]
 SD_BAR = 6.0  # the issue's bar on the between-seed sd of clean success (points)
@@ -71,14 +73,18 @@ def meets_bar(table: pd.DataFrame) -> pd.Series:
     return ok.where(table["condition"] == "clean")
 
 
-def expert_table(sims: Sequence[str], configs: Sequence[SimConfig]) -> pd.DataFrame:
+def expert_table(sims: Sequence[str]) -> pd.DataFrame:
     """The scripted expert's success on EXPERT_EPISODES clean episodes under each gripper model."""
     rows = []
-    for name, sim in zip(sims, configs, strict=True):
-        env = PickPlaceEnv(sim)
+    for name in sims:
+        cfg = composed([f"sim={name}"])
+        testbed = make_testbed(OmegaConf.to_object(cfg.testbed), OmegaConf.to_object(cfg.sim))
         rng = np.random.default_rng(EXPERT_SEED)
-        success = run_expert(env, rng, Plan.clean(EXPERT_EPISODES, sim.horizon)).success
+        plan = Plan.clean(EXPERT_EPISODES, testbed.horizon, testbed.layout.action_dim)
+        success = run_expert(testbed, rng, plan).success
         rate = float(success.mean())
-        rows.append({"sim": name, "gripper": sim.gripper, "episodes": len(success), "expert_success": rate})
+        rows.append(
+            {"sim": name, "gripper": str(cfg.sim.gripper), "episodes": len(success), "expert_success": rate}
+        )
     table = pd.DataFrame(rows)
     return table.assign(meets_bar=table["expert_success"] >= EXPERT_BAR)

@@ -2,16 +2,15 @@
 
 Demos are written in demo-id order, so episode i (LeRobot episode_index i,
 robomimic demo_i) is the i-th demo id: the order `study.pipeline.job` scores a
-pool in. A state keeps its column layout (`study.sim.env`); robomimic stores
-it split into named observation keys whose sorted order is that layout, so
-the audit's default state (every low-dim `obs/<key>`, sorted) is the study's.
+pool in. A state keeps its testbed's column layout; robomimic stores it split into the
+observation keys the testbed names (`Testbed.pool_files`), whose sorted order is that
+layout, so the audit's default state (every low-dim `obs/<key>`, sorted) is the study's.
 Labels go to `labels.csv` (episode_id, study_id, label) and, in the robomimic
 file, to filter keys: `clean`, `defective`, and one per injector.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -22,28 +21,13 @@ from study.data.demos import CLEAN, Dataset
 from study.data.formats.episodes import Episodes
 from study.data.formats.lerobot_write import Layout, write_lerobot
 from study.data.formats.robomimic import write_robomimic
-from study.sim.env import ACTION_NAMES, EE_ORIENTATION, EE_POSITION, GRIPPER, OBJECT_POSITION, SimConfig
+from study.testbed import Testbed
 
-# robomimic observation keys of a state, in column order (their sorted order too).
-STATE_KEYS = {
-    "ee_pos": EE_POSITION,
-    "ee_rot": EE_ORIENTATION,
-    "gripper": slice(GRIPPER, GRIPPER + 1),
-    "object_pos": OBJECT_POSITION,
-}
-AXES = {"ee_pos": "xyz", "ee_rot": ("roll", "pitch", "yaw"), "gripper": ("",), "object_pos": "xyz"}
-TASK = "pick up the block and place it in the goal disc"
-ROBOT = "demo-audit pick-and-place arm (simulated)"
 DEFECTIVE = "defective"
 LABELS_CSV = "labels.csv"
 
 
-def state_names() -> list[str]:
-    """One name per state column, from the observation keys: ee_pos_x, ..., gripper, object_pos_z."""
-    return [f"{key}_{axis}" if axis else key for key in STATE_KEYS for axis in AXES[key]]
-
-
-def pool_episodes(dataset: Dataset, fps: float) -> Episodes:
+def pool_episodes(dataset: Dataset, fps: float, action_names: tuple[str, ...]) -> Episodes:
     """The pool's demos as episodes 0..n-1, in demo-id order (states and actions only)."""
     demos = sorted(dataset.demos, key=lambda d: d.demo_id)
     return Episodes(
@@ -55,7 +39,7 @@ def pool_episodes(dataset: Dataset, fps: float) -> Episodes:
         actions=tuple(d.actions for d in demos),
         state_features=("state",),
         action_features=("action",),
-        action_names=ACTION_NAMES,
+        action_names=action_names,
         fps=fps,
     )
 
@@ -85,11 +69,14 @@ def label_masks(labels: pd.DataFrame) -> dict[str, list[str]]:
 
 
 def export_pool(
-    dataset: Dataset, out_dir: Path, name: str, sim: SimConfig, formats: tuple[str, ...], layout: Layout
+    dataset: Dataset, out_dir: Path, name: str, testbed: Testbed, formats: tuple[str, ...], layout: Layout
 ) -> dict[str, Path]:
     """Write the pool in `formats` and its labels under `out_dir`; returns the paths written, by kind."""
-    fps = 1.0 / sim.dt
-    episodes = pool_episodes(dataset, fps)
+    files = testbed.pool_files()
+    if files is None:
+        raise ValueError(f"the {testbed.name} testbed's pools cannot be exported (it declares no pool_files)")
+    fps, action_names = 1.0 / testbed.dt, testbed.layout.action_names
+    episodes = pool_episodes(dataset, fps, action_names)
     labels = label_table(dataset)
     written = {}
     if "lerobot" in formats:
@@ -97,24 +84,18 @@ def export_pool(
             write_lerobot(
                 tmp,
                 episodes,
-                state_names=state_names(),
-                action_names=ACTION_NAMES,
+                state_names=files.state_names(),
+                action_names=action_names,
                 fps=fps,
-                task=TASK,
-                robot_type=ROBOT,
+                task=files.task,
+                robot_type=files.robot,
                 layout=layout,
             )
         written["lerobot"] = out_dir / f"{name}_lerobot"
     if "robomimic" in formats:
-        # robomimic names no env type for a custom simulator; 2 (gym) is the generic one. Training
-        # works from the file alone; rollouts need this testbed's simulator.
-        env_args = {
-            "env_name": "DemoAuditPickPlace",
-            "type": 2,
-            "env_kwargs": {"control_freq": fps, **asdict(sim)},
-        }
         path = out_dir / f"{name}_robomimic.hdf5"
-        write_robomimic(path, episodes, obs_keys=STATE_KEYS, env_args=env_args, masks=label_masks(labels))
+        masks = label_masks(labels)
+        write_robomimic(path, episodes, obs_keys=files.state_keys, env_args=files.env_args, masks=masks)
         written["robomimic"] = path
     write_text(out_dir / LABELS_CSV, labels.to_csv(index=False))
     written["labels"] = out_dir / LABELS_CSV

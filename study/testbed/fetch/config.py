@@ -30,4 +30,4 @@ class FetchConfig:
             "tolerance": (self.tolerance > 0, "> 0"),
             "grasp_steps": (self.grasp_steps >= 1, ">= 1"),
         }
-        require_all("testbed.fetch", self, checks)
+        require_all("testbed.options", self, checks)

@@ -65,7 +65,7 @@ def fetch_env(env_id: str) -> Any:
         wrapped = gym.make(env_id)
     except gym.error.Error as err:
         raise ValueError(
-            f"testbed.fetch.env_id={env_id!r} is not a gymnasium-robotics env ({err}); "
+            f"testbed.options.env_id={env_id!r} is not a gymnasium-robotics env ({err}); "
             "use FetchPickAndPlace-v4"
         ) from err
     env = wrapped.unwrapped

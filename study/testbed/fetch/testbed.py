@@ -3,25 +3,37 @@
 from __future__ import annotations
 
 from dataclasses import asdict
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from study.testbed.fetch.config import FetchConfig
 from study.testbed.fetch.env import LAYOUT, SEED_HIGH, FetchBatch, fetch_env
 from study.testbed.fetch.expert import FetchExpert
-from study.testbed.interface import Scene
+from study.testbed.interface import Layout, Scene
+from study.testbed.registry import register_testbed
 
 SCENE_MARGIN = 0.05  # the recording's box reaches past the block and goal ranges by 5 cm (m)
 AIR = 0.45  # the env draws goals up to 45 cm above the table
 EYE_OFFSET = (-0.9, 0.0, 0.5)  # the camera behind the robot's base, looking over the table
 
 
+@register_testbed
 class FetchTestbed:
-    """Fetch episodes from reset seeds, the scripted expert, and the env's success test."""
+    """Fetch episodes from reset seeds, the scripted expert, and the env's success test.
 
-    name = "fetch"
-    layout = LAYOUT
+    Its goals move per episode and +1 opens the fingers, so the early-release signature (a fixed
+    goal disc, a closure command in [0, 1]) is not defined on it, and its pools are not exported."""
+
+    name: ClassVar[str] = "fetch"
+    layout: ClassVar[Layout] = LAYOUT
+    Options: ClassVar[type] = FetchConfig
+    release_threshold: ClassVar[float | None] = None
+
+    @classmethod
+    def build(cls, options: FetchConfig | None, physics: Any) -> FetchTestbed:
+        """From its options (MuJoCo loads here, when a job asks for it); the `sim` group is not its."""
+        return cls(options if options is not None else FetchConfig())
 
     def __init__(self, config: FetchConfig) -> None:
         self.config = config
@@ -63,3 +75,6 @@ class FetchTestbed:
         eye = tuple(float(t + d) for t, d in zip(target, EYE_OFFSET, strict=True))
         low, high = tuple(map(float, low)), tuple(map(float, high))
         return Scene(low, high, None, float(env.distance_threshold), (eye, target))
+
+    def pool_files(self) -> None:
+        return None
