@@ -66,7 +66,10 @@ for ax, regime in panels:
         ax.plot(part["contamination"], part["success"], marker="o", label=labels[policy])
         ax.fill_between(part["contamination"], part["ci_low"], part["ci_high"], alpha=0.2)
     ax.set(title=regime.replace("_", " "), xlabel="contamination", ylabel="success (%)", ylim=(0, 100))
-    ax.legend(fontsize=8, loc="lower left")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, loc="lower left")
+    else:  # a regime this sweep has no jobs for: a note, not an empty legend
+        report.note_figure(ax, f"no {regime.replace('_', ' ')} jobs in this sweep")
 fig.tight_layout()
 report.figure(fig, OUTPUTS, "policy_class_dose")
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from tqdm.auto import tqdm
+# tqdm.std, not tqdm.auto: inside a Jupyter kernel tqdm.auto warns that ipywidgets is missing (on
+# stderr, in the book's pages), and a bar there would be disabled anyway (stderr is no terminal).
+from tqdm.std import tqdm
 
 
 def progress(total: int, desc: str) -> tqdm:
