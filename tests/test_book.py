@@ -115,3 +115,44 @@ def test_panel_grid_gives_one_panel_per_name_and_notes_an_empty_grid(names: list
     if not names:
         assert [t.get_text() for t in visible[0].texts] == ["nothing swept"]
     matplotlib.pyplot.close(fig)
+
+
+def test_noise_finds_stderr_and_warning_text_and_passes_quiet_outputs() -> None:
+    v4 = nbformat.v4
+    result = v4.new_output("execute_result", data={"text/plain": "0.5"}, execution_count=1)
+    quiet = v4.new_notebook(cells=[v4.new_markdown_cell("# T"), v4.new_code_cell("x", outputs=[result])])
+    assert book.noise(quiet) is None
+    stderr = v4.new_output(
+        "stream", name="stderr", text="\n/x.py:7: UserWarning: empty legend\n  ax.legend()\n"
+    )
+    noisy = v4.new_notebook(cells=[*quiet.cells, v4.new_code_cell("\nax.legend()", outputs=[stderr])])
+    assert book.noise(noisy).startswith(
+        "cell 2 (`ax.legend()`) wrote to stderr: /x.py:7: UserWarning: empty legend;"
+    )
+    printed = v4.new_output("stream", name="stdout", text="FutureWarning: a deprecated call\n")
+    assert "cell 0 (`f()`) printed warning text: FutureWarning" in book.noise(
+        v4.new_notebook(cells=[v4.new_code_cell("f()", outputs=[printed])])
+    )
+
+
+def test_a_cell_writing_to_stderr_fails_the_build_naming_page_cell_and_text(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Two real kernels on two tiny notebooks; the site build is stubbed (test_notebooks builds one)."""
+    notebooks, outputs = tmp_path / "notebooks", tmp_path / "outputs"
+    notebooks.mkdir(), outputs.mkdir()
+    (notebooks / "00_quiet.py").write_text('# %% [markdown]\n# # Quiet\n\n# %%\nprint("a result")\n')
+    noisy = '# %%\nimport sys\n\nTEXT = "the first line\\nthe second"\n\n# %%\nsys.stderr.write(TEXT)\n'
+    (notebooks / "01_noisy.py").write_text(noisy)
+    index = tmp_path / "index.html"
+    monkeypatch.setattr(book, "build_book", lambda outputs, chapters: site.BookBuild(index, 0.0))
+    code = book.main(["--outputs", str(outputs), "--notebooks", str(notebooks), "--jobs", "2"])
+    out, err = capsys.readouterr()
+    assert code == 1 and out.strip().splitlines()[-1] == str(index)
+    assert "00_quiet: ok" in out and "00_quiet" not in err
+    assert "error: page 01_noisy" in err
+    assert "cell 1 (`sys.stderr.write(TEXT)`)" in err and "wrote to stderr: the first line;" in err
+    assert "the second" not in err
+    executed = nbformat.read(outputs / "paper" / "source" / "01_noisy.ipynb", as_version=4)
+    shown = [out.get("name") for cell in executed.cells for out in cell.get("outputs", [])]
+    assert "stderr" in shown  # the page still shows where

@@ -11,7 +11,9 @@ DIR/paper/source/;
 `study.report.site` builds them, after a landing page computed from the sweep, into the
 book DIR/paper/html/ (Sphinx + myst-nb + sphinx-book-theme, offline), in file-name order.
 The last line printed is the path of the book's index.html. Exits 1 naming every notebook
-that failed (the book is still built, showing the error where it happened).
+that failed, and where (the book is still built, showing the error where it happened). A cell
+that writes to stderr or prints warning text fails its notebook too: the book shows results,
+and a warning on a page is a cause left unfixed (a deprecated call, a legend for an empty plot).
 """
 
 from __future__ import annotations
@@ -67,6 +69,30 @@ def write_kernelspec(folder: Path, outputs: Path) -> Path:
     return folder
 
 
+def _output_text(out: nbformat.NotebookNode) -> str:
+    if out.get("output_type") == "stream":
+        text = out.get("text", "")
+    else:
+        text = out.get("data", {}).get("text/plain", "")
+    return "".join(text) if isinstance(text, list) else str(text)
+
+
+def noise(nb: nbformat.NotebookNode) -> str | None:
+    """Where an executed notebook first wrote to stderr or printed warning text, as "cell N
+    (its first line) ...: the text's first line", or None when every output is quiet."""
+    for index, cell in enumerate(nb.cells):
+        for out in cell.get("outputs", []):
+            text = _output_text(out)
+            stderr = out.get("output_type") == "stream" and out.get("name") == "stderr"
+            if not stderr and "Warning" not in text:
+                continue
+            first = next((line.strip() for line in text.splitlines() if line.strip()), "(blank)")
+            code = next((line.strip() for line in cell.source.splitlines() if line.strip()), "")
+            what = "wrote to stderr" if stderr else "printed warning text"
+            return f"cell {index} (`{code[:60]}`) {what}: {first}; fix its cause, a page shows no warnings"
+    return None
+
+
 def execute_one(source: Path, spec_root: Path) -> tuple[nbformat.NotebookNode, Chapter]:
     """Execute one notebook, keeping whatever ran before a failure: (the notebook, its chapter). Its
     kernel's sockets are its own (`ip` is a path per notebook), so kernels may run side by side."""
@@ -93,6 +119,7 @@ def execute_one(source: Path, spec_root: Path) -> tuple[nbformat.NotebookNode, C
         error = str(exc).strip().splitlines()[-1] if str(exc).strip() else repr(exc)
     except Exception as exc:  # noqa: BLE001 - a dead kernel or a timeout is reported, not raised
         error = f"{type(exc).__name__}: {exc}"
+    error = error or noise(nb)
     seconds = time.perf_counter() - started
     return nb, Chapter(source.stem, title_of(nb) or source.stem, seconds, error, source, when)
 
@@ -158,9 +185,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"book warning: {warning}", file=sys.stderr)
     total = time.perf_counter() - started
     print(f"book built in {book.seconds:.1f} s ({len(book.warnings)} warning(s)); all done in {total:.1f} s")
-    failed = [c.stem for c in chapters if c.error]
+    failed = [c for c in chapters if c.error]
+    for chapter in failed:
+        print(f"error: page {chapter.stem} ({chapter.source}) failed: {chapter.error}", file=sys.stderr)
     if failed:
-        print(f"error: notebook(s) failed: {', '.join(failed)} (their pages show where)", file=sys.stderr)
+        names = ", ".join(c.stem for c in failed)
+        print(f"error: notebook(s) failed: {names} (their pages show where)", file=sys.stderr)
     print(book.index)
     return 1 if failed else 0
 
