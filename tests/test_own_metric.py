@@ -72,6 +72,12 @@ def test_the_example_yaml_composes_through_the_searchpath(compose) -> None:
     assert "k" not in cfg.metric  # none of kNN's parameters leak into a user's metric
 
 
+def test_the_example_differentiates_at_the_testbeds_own_rate(compose) -> None:
+    fetch = compose("metric=jerk", "testbed=fetch", SEARCHPATH)
+    assert fetch.testbed.dt != fetch.sim.dt  # else this test could not tell the two apart
+    assert fetch.metric.rate_hz == pytest.approx(1 / fetch.testbed.dt)
+
+
 def test_the_example_runs_with_its_own_folder_and_results_row(sweep: Path) -> None:
     results = pd.read_parquet(layout.results_path(sweep))
     jerk = results[results["metric"] == "jerk"]

@@ -1,4 +1,4 @@
-# Injector parameters (study/defects.py). Chosen for physical sense, not fitted.
+# Injector parameters (study/data/defects.py). Chosen for physical sense, not fitted.
 noise_phi: 0.9                  # AR(1) correlation 0.9 per 50 ms step: drifts of ~0.5 s, like a shaky hand
 noise_sigma_translation: 0.002  # 4 cm/s velocity noise: visibly shaky, yet the expert still finishes ~97%
 noise_sigma_rotation: 0.01      # 0.2 rad/s wrist wobble

@@ -9,8 +9,8 @@ defaults:
   - override /hydra/launcher: batched   # stacks of policies that share a learner: conf/hydra/launcher/batched.yaml
 
 scale:
-  n_eval: 50   # the protocol's 50 episodes are the large set too: a Fetch episode costs ~0.2 CPU s, and
-               #   `make bench` puts the 10-seed grid at 71 min on 2 cores even so (Skylake-SP)
+  n_eval: 50   # the protocol's 50 episodes are the large set too: on Fetch, evaluation and the pools,
+               #   not training, set the grid's cost (docs/decisions.md, the Fetch testbed)
 
 hydra:
   sweeper:

@@ -16,6 +16,6 @@ hydra:
     params:
       seed: range(0,10)
       policy: chunk,diffusion   # the default learner (docs/decisions.md, the instrument) and the generative one
-      regime.contamination: 0.2,0.4,0.6   # the paper's 40% and either side; the dose page's six cost a class ~80 min here
+      regime.contamination: 0.2,0.4,0.6   # the paper's 40% and one rate either side (docs/decisions.md, the policy-class study)
       regime: early_release,action_noise
       metric: none

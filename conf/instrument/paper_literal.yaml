@@ -1,6 +1,7 @@
 # @package _global_
-# The paper-literal learner (one observation -> one action) on the compliant gripper the study used
-# before the instrument screen (docs/decisions.md): the instrument whose seed spread motivated it. Its jobs live in `policy=mlp,sim=default/`.
+# The paper-literal learner (one observation -> one action) on the compliant gripper: kept beside the
+# default instrument because its seed spread is what the instrument screen answers (docs/decisions.md,
+# the instrument). Its jobs live in `policy=mlp,sim=default/`.
 defaults:
   - override /sim: default
   - override /policy: mlp

@@ -1,6 +1,6 @@
 # Physical parameters of the pick-and-place simulator (study/sim/env.py).
-# `sim=default` is the compliant gripper the testbed was first built with; `sim=rigid` and
-# `sim=binary` change only the gripper model (conf/sim/rigid.yaml, binary.yaml).
+# `sim=default` is the compliant gripper, the paper-literal instrument's (conf/instrument/); `sim=rigid`
+# and `sim=binary` change only the gripper model (conf/sim/rigid.yaml, binary.yaml).
 horizon: 100            # 5 s episodes: the expert places by ~step 60, leaving slack for slower policies
 dt: 0.05                # 20 Hz control, a common teleoperation logging rate
 max_translation: 0.02   # 0.4 m/s end-effector speed limit, a safe tabletop speed
