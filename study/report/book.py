@@ -88,6 +88,7 @@ def noise(nb: nbformat.NotebookNode) -> str | None:
                 continue
             first = next((line.strip() for line in text.splitlines() if line.strip()), "(blank)")
             code = next((line.strip() for line in cell.source.splitlines() if line.strip()), "")
+            code = code.replace("`", "'")  # quoted in backticks here and on the page's box
             what = "wrote to stderr" if stderr else "printed warning text"
             return f"cell {index} (`{code[:60]}`) {what}: {first}; fix its cause, a page shows no warnings"
     return None
