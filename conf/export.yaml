@@ -5,6 +5,7 @@ defaults:
   - export_schema
   - sim: rigid      # the study's default gripper (conf/config.yaml), so the pool is the one it trains on
   - defects: default
+  - testbed: numpy   # after defects, as in conf/config.yaml; only a testbed that declares pool_files exports
   - regime: subtle
   - policy: chunk      # unused here; composed so that scale groups (which also set policy, rerun) apply
   - scale: paper

@@ -77,7 +77,7 @@ def study_scores(compose) -> dict[str, pd.Series]:
     for name in PAPER_DETECTORS:
         cfg = compose("regime=subtle", "scale=smoke", f"seed={SEED}", f"metric={name}")
         spec = build_spec(cfg, Path("unused"))
-        pool = make_dataset(spec.regime, spec.defects, spec.sim, spec.scale.pool_size, spec.seed)
+        pool = make_dataset(spec.regime, spec.defects, spec.make_testbed(), spec.scale.pool_size, spec.seed)
         out[name] = pd.Series(score_pool(spec, pool), index=pool.ids)
         out["is_clean"] = pd.Series(pool.labels.is_clean(pool.ids), index=pool.ids)
     return out

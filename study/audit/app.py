@@ -167,12 +167,18 @@ def report(result: dict, out_dir: Path) -> None:
             ", ".join(k for ks in keys.values() for k in ks),
             exports["filter_key_file"],
         )
-    if "lerobot_command" in exports:
-        if exports["lerobot_command"] is None:
+    fmt = result["dataset"]["format"]
+    if "drop_list" in exports:
+        command = exports.get(f"{fmt}_command")
+        if not result["n_dropped"]:
             print("nothing to drop: every episode is kept")
+        elif command is None:
+            print(f"the episode indices to drop are listed in {exports['drop_list']}")
         else:
-            print("drop the other episodes with (lerobot >= 0.5.0):")
-            print(exports["lerobot_command"])
+            print(
+                "drop the other episodes with (lerobot >= 0.5.0):" if fmt == "lerobot" else "drop them with:"
+            )
+            print(command)
 
 
 def _report_length(name: str, r: dict, truncate_t: int | None) -> None:

@@ -15,7 +15,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
 from study.checks import require, require_int
-from study.data.formats import FORMATS
+from study.data.formats import dataset_format
 from study.metrics import METRICS
 from study.pipeline.config import PathsConfig
 from study.pipeline.config import register as register_study
@@ -55,7 +55,7 @@ class LabelsConfig:
 class DatasetConfig:
     """The dataset to audit and how to read it."""
 
-    format: str = "lerobot"  # lerobot | robomimic
+    format: str = "lerobot"  # a registered format: lerobot | robomimic | <module>:<attribute>
     path: str = MISSING  # relative paths are taken from the working directory
     name: str | None = None  # output folder name; null: the file or folder name without suffix
     state: Any = None  # feature name(s); null: observation.state | every low-dim obs/<key>
@@ -66,7 +66,7 @@ class DatasetConfig:
     labels: LabelsConfig = field(default_factory=LabelsConfig)
 
     def __post_init__(self) -> None:
-        require(self.format in FORMATS, "dataset.format", self.format, " | ".join(FORMATS))
+        dataset_format(self.format)  # a known format, or one a <module>:<attribute> path registers
         require(bool(str(self.path).strip()), "dataset.path", self.path, "a dataset folder or file, not ''")
         require(0.0 < self.keep_fraction <= 1.0, "dataset.keep_fraction", self.keep_fraction, "(0, 1]")
         require(self.fps is None or self.fps > 0, "dataset.fps", self.fps, "> 0 or null")

@@ -17,7 +17,6 @@ from __future__ import annotations
 import fcntl
 import json
 import os
-import shlex
 import shutil
 import stat
 from collections.abc import Iterator, Mapping, Sequence
@@ -33,25 +32,6 @@ from study.data.formats.robomimic import write_masks
 
 VALID, TRAIN = "valid", "train"  # robomimic's split names: <filter_key>_train / <filter_key>_valid
 SOURCE_ATTR = "demo_audit_source"  # on the copy's root: the file it copies and that file's size and mtime
-
-
-def lerobot_command(root: Path, name: str, drop: Sequence[int]) -> str:
-    """The `lerobot-edit-dataset` line that writes a copy of `root` without the episodes `drop`.
-
-    For lerobot >= 0.5.0: `--root`/`--new_root` are the input and output folders
-    themselves (0.4.x has no --new_root); the repo ids only name the datasets locally.
-    """
-    return " ".join(
-        [
-            "lerobot-edit-dataset",
-            f"--repo_id local/{shlex.quote(name)}",
-            f"--root {shlex.quote(str(root))}",
-            f"--new_repo_id local/{shlex.quote(name)}_curated",
-            f"--new_root {shlex.quote(str(root) + '_curated')}",
-            "--operation.type delete_episodes",
-            f'--operation.episode_indices "{json.dumps([int(i) for i in drop])}"',
-        ]
-    )
 
 
 def write_drop_list(path: Path, drop: Sequence[int]) -> None:

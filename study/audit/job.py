@@ -25,11 +25,11 @@ from threadpoolctl import threadpool_limits
 from study.atomic import write_text
 from study.audit import columns
 from study.audit.config import DatasetConfig, ExportConfig, dataset_name
-from study.audit.exports import check_writable, lerobot_command, write_drop_list, write_filter_keys
+from study.audit.exports import check_writable, write_drop_list, write_filter_keys
 from study.audit.labels import EpisodeLabels, detection, read_labels
 from study.audit.table import consensus_table, rank_correlations, score_table, wide_table
 from study.checks import ConfigError
-from study.data.formats import Episodes, dataset_error, read_episodes
+from study.data.formats import Episodes, dataset_error, dataset_format, read_episodes
 from study.metrics import confound
 from study.metrics.base import Metric, checked_scores
 from study.pipeline.detection import AUTO, DetectionConfig, truncated_views
@@ -125,7 +125,7 @@ def run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
 
 def _preflight(spec: AuditSpec, episodes: Episodes) -> None:
     """What would fail after scoring, checked before it: a read-only in-place file, one mask for many."""
-    if episodes.format != "robomimic":
+    if dataset_format(episodes.format).keep_list != "filter_keys":
         return
     check_writable(episodes.source, spec.export)
     if spec.members and spec.export.robomimic != "off" and not spec.export.per_metric:
@@ -248,17 +248,20 @@ def _metric_result(
 def _exports(spec: AuditSpec, episodes: Episodes, per_metric: dict[str, dict]) -> dict[str, Any]:
     """drop_episodes.json and the lerobot command(s), or the robomimic masks; as audit.json records them."""
     exports: dict[str, Any] = {}
-    if episodes.format == "lerobot":
+    fmt = dataset_format(episodes.format)
+    if fmt.keep_list == "drop_list":
+        command = fmt.edit_command
         commands = {
-            m: lerobot_command(episodes.source, spec.name, r["dropped_indices"])
-            if r["dropped_indices"]
+            m: command(episodes.source, spec.name, r["dropped_indices"])
+            if r["dropped_indices"] and command
             else None
             for m, r in per_metric.items()
         }
+        key = f"{fmt.name}_command"
         if spec.members:
-            return {"lerobot_commands": commands}
+            return {f"{key}s": commands}
         write_drop_list(spec.out_dir / DROP_LIST, per_metric[spec.metric_name]["dropped_indices"])
-        return {"drop_list": str(spec.out_dir / DROP_LIST), "lerobot_command": commands[spec.metric_name]}
+        return {"drop_list": str(spec.out_dir / DROP_LIST), key: commands[spec.metric_name]}
     kept = {m: r["kept"] for m, r in per_metric.items()}
     written = write_filter_keys(episodes.source, kept, spec.export, spec.curated)
     if written is None:

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from study.audit.config import LabelsConfig
-from study.data.formats import Episodes, dataset_error, filter_keys
+from study.data.formats import Episodes, dataset_error, dataset_format, filter_keys
 from study.metrics.detection import auroc
 
 
@@ -34,10 +34,11 @@ def read_labels(cfg: LabelsConfig, episodes: Episodes) -> EpisodeLabels | None:
     if cfg.source == "none":
         return None
     if cfg.source == "filter_keys":
-        if episodes.format != "robomimic":
+        if not dataset_format(episodes.format).masks:
             raise dataset_error(
                 episodes.source,
-                "dataset.labels.source=filter_keys needs a robomimic file (LeRobot has no filter keys)",
+                f"dataset.labels.source=filter_keys needs a robomimic file ({episodes.format} has no "
+                "filter keys)",
                 "give the labels as a CSV: dataset.labels.source=csv dataset.labels.csv=<path>",
             )
         by_id, source = (

@@ -8,7 +8,6 @@ read, not a result.
 
 from __future__ import annotations
 
-import dataclasses
 import tempfile
 import time
 from pathlib import Path
@@ -16,19 +15,15 @@ from pathlib import Path
 from study.bench.training import bench_spec
 from study.pipeline.config import default_choices
 from study.pipeline.job import finish_job, prepare_job, train_jobs
-from study.recording import RerunConfig
 
 GENERATIVE = "diffusion"  # conf/policy/diffusion.yaml
 
 
 def job_costs(option: str, outputs: Path, seed: int, scale: str = "paper") -> dict[str, float | None]:
     """CPU seconds of one structural job's training and evaluation under `policy=<option>`."""
-    from study.validate.grid import composed
-
-    _, policy, sizes, _ = composed(default_choices()["sim"], option, scale)
+    overrides = [f"policy={option}", f"scale={scale}", "rerun=off"]
     with tempfile.TemporaryDirectory(dir=outputs) as tmp:
-        spec = bench_spec("none", seed, Path(tmp) / "job", outputs / "cache", f"bench-{option}")
-        spec = dataclasses.replace(spec, policy=policy, scale=sizes, rerun=RerunConfig(mode="off"))
+        spec = bench_spec("none", seed, Path(tmp) / "job", outputs / "cache", f"bench-{option}", overrides)
         job = prepare_job(spec)
         start = time.process_time()
         outcome = train_jobs([job])[0]

@@ -12,7 +12,7 @@ import dataclasses
 import statistics
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -143,10 +143,12 @@ def bench_training(repeats: int, steps: int = 400) -> dict[str, object]:
     }
 
 
-def bench_spec(name: str, seed: int, out_dir: Path, cache: Path, tag: str) -> JobSpec:
-    """A paper-scale structural job of the default testbed and learner, built as `study.run` builds it
-    (its cache in `cache`, its hash replaced by `tag`: the bench never resumes)."""
-    cfg = composed(["regime=structural", f"metric={name}", f"seed={seed}"])
+def bench_spec(
+    name: str, seed: int, out_dir: Path, cache: Path, tag: str, overrides: Sequence[str] = ()
+) -> JobSpec:
+    """A paper-scale structural job of the default testbed and learner (or `overrides`), built as
+    `study.run` builds it (its cache in `cache`, its hash replaced by `tag`: the bench never resumes)."""
+    cfg = composed(["regime=structural", f"metric={name}", f"seed={seed}", *overrides])
     return dataclasses.replace(build_spec(cfg, out_dir), cache_dir=cache, config_hash=tag)
 
 

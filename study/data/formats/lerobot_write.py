@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shlex
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -188,4 +189,23 @@ def _write_episode_metadata(root: Path, rows: list[dict], stats: list[dict], lay
 def _all_frames(root: Path, n_files: int, layout: Layout) -> pa.Table:
     return pa.concat_tables(
         [pq.read_table(root / DATA_PATH.format(**layout.place(i))) for i in range(n_files)]
+    )
+
+
+def lerobot_command(root: Path, name: str, drop: Sequence[int]) -> str:
+    """The `lerobot-edit-dataset` line that writes a copy of `root` without the episodes `drop`.
+
+    For lerobot >= 0.5.0: `--root`/`--new_root` are the input and output folders
+    themselves (0.4.x has no --new_root); the repo ids only name the datasets locally.
+    """
+    return " ".join(
+        [
+            "lerobot-edit-dataset",
+            f"--repo_id local/{shlex.quote(name)}",
+            f"--root {shlex.quote(str(root))}",
+            f"--new_repo_id local/{shlex.quote(name)}_curated",
+            f"--new_root {shlex.quote(str(root) + '_curated')}",
+            "--operation.type delete_episodes",
+            f'--operation.episode_indices "{json.dumps([int(i) for i in drop])}"',
+        ]
     )

@@ -1,0 +1,132 @@
+"""One seam per axis: a testbed (and a dataset format) from outside the study is one module and one YAML.
+
+The toy ones live in `tests/seams/` and are found through `hydra.searchpath`, as a user's are."""
+
+from __future__ import annotations
+
+import ast
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from omegaconf import OmegaConf
+
+from study.checks import ConfigError
+from study.pipeline.config import PROJECT_ROOT, composed
+from study.testbed import TestbedConfig, make_testbed
+
+from .conftest import cli, run_main
+
+SEAMS = PROJECT_ROOT / "tests" / "seams"
+SEARCH = f"hydra.searchpath=[file://{SEAMS / 'conf'}]"
+STUDY = PROJECT_ROOT / "study"
+# The packages past the world: none of them may reach into the NumPy simulator.
+PAST_THE_WORLD = (
+    "data", "metrics", "learn", "evaluate", "recording", "pipeline",
+    "report", "audit", "fit", "bench", "validate",
+)  # fmt: skip
+
+
+def test_a_testbed_from_tests_runs_a_smoke_job_through_the_cli(tmp_path: Path) -> None:
+    done = cli(
+        "study.run", "testbed=toy", "regime=structural", "metric=length", "scale=smoke", "stage=detect",
+        "rerun=off", f"paths.outputs={tmp_path}", SEARCH,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    job = tmp_path / "runs" / "smoke" / "structural" / "length" / "testbed=toy,stage=detect" / "seed=42"
+    assert json.loads((job / "result.json").read_text())["status"] == "ok"
+    scores = pd.read_csv(job / "scores.csv")
+    assert len(scores) == 40 and set(scores["score"].abs()) == {60.0}  # the toy's own 60-step horizon
+
+
+def test_a_testbed_options_are_checked_by_its_own_schema() -> None:
+    with pytest.raises(ConfigError, match=r"testbed\.options\.horizn.*takes horizon"):
+        TestbedConfig(_target_="tests.seams.toy_testbed.ToyTestbed", name="toy", options={"horizn": 50})
+    with pytest.raises(ConfigError, match="testbed.name='numpy' but .* is the testbed 'toy'"):
+        TestbedConfig(_target_="tests.seams.toy_testbed.ToyTestbed", name="numpy")
+    with pytest.raises(ConfigError, match="is not a registered testbed"):
+        TestbedConfig(_target_="study.sim.env.PickPlaceEnv", name="numpy")
+    with pytest.raises(ConfigError, match="cannot be imported"):
+        TestbedConfig(_target_="tests.seams.nowhere.Testbed")
+
+
+def test_the_fetch_testbed_declares_what_it_cannot_do() -> None:
+    typed = OmegaConf.to_object(composed(["testbed=fetch"]))
+    fetch = make_testbed(typed.testbed, typed.sim)
+    assert fetch.release_threshold is None and fetch.pool_files() is None
+    numpy = make_testbed(*(lambda t: (t.testbed, t.sim))(OmegaConf.to_object(composed())))
+    assert numpy.release_threshold == typed.sim.contact_closure and numpy.pool_files() is not None
+
+
+def test_an_export_of_a_testbed_that_cannot_be_exported_is_refused(tmp_path: Path, capsys) -> None:
+    from study.export import main
+
+    ran = run_main(main, "testbed=fetch", "scale=smoke", f"paths.outputs={tmp_path}", capture=capsys)
+    assert ran.returncode == 1 and "testbed=fetch: its pools cannot be exported" in ran.stderr
+    assert not (tmp_path / "export").exists()
+
+
+def _imports(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    return names | {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module}
+
+
+def test_only_the_numpy_testbed_imports_the_numpy_simulator() -> None:
+    leaks = [
+        str(path.relative_to(STUDY))
+        for package in PAST_THE_WORLD
+        for path in sorted((STUDY / package).rglob("*.py"))
+        if any(name == "study.sim" or name.startswith("study.sim.") for name in _imports(path))
+    ]
+    assert leaks == []
+
+
+def test_no_module_asks_a_testbed_its_name() -> None:
+    """The NumPy testbed's name is written where it is declared and nowhere else in `study/`."""
+    hits = [
+        f"{path.relative_to(STUDY)}:{n}"
+        for path in sorted(STUDY.rglob("*.py"))
+        for n, line in enumerate(path.read_text().splitlines(), 1)
+        if '"numpy"' in line
+    ]
+    assert hits == ["testbed/numpy_sim.py:" + str(_declared_line())]
+
+
+def _declared_line() -> int:
+    lines = (STUDY / "testbed" / "numpy_sim.py").read_text().splitlines()
+    return next(n for n, line in enumerate(lines, 1) if 'name: ClassVar[str] = "numpy"' in line)
+
+
+def test_a_dataset_format_from_tests_is_audited_through_the_cli(tmp_path: Path) -> None:
+    from tests.seams.toy_format import write_toy
+
+    data = tmp_path / "toy.npz"
+    write_toy(data, [30, 40, 50, 60, 70, 80, 90, 100])
+    done = cli(
+        "study.audit", "dataset.format=tests.seams.toy_format:TOY", f"dataset.path={data}", "metric=length",
+        "dataset.keep_fraction=0.5", "rerun=off", f"paths.outputs={tmp_path / 'out'}",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    [audit] = (tmp_path / "out").rglob("audit.json")
+    result = json.loads(audit.read_text())
+    assert result["dataset"]["format"] == "toy_npz" and result["n_dropped"] == 4
+    assert json.loads(Path(result["exports"]["drop_list"]).read_text()) == [
+        0,
+        1,
+        2,
+        3,
+    ]  # the shortest: length prefers the long
+    assert result["exports"]["toy_npz_command"] is None and "listed in" in done.stdout
+
+
+def test_a_format_that_is_not_registered_is_named_with_the_fix() -> None:
+    from study.data.formats import dataset_format
+
+    with pytest.raises(
+        ValueError, match=r"dataset.format='parquet' is not a known format: allowed lerobot \| robomimic"
+    ):
+        dataset_format("parquet")
+    with pytest.raises(ValueError, match="is not a registered DatasetFormat"):
+        dataset_format("tests.seams.toy_format:write_toy")
