@@ -17,7 +17,9 @@ from study.testbed import NumpyTestbed
 
 from .conftest import STRUCTURAL
 
-PAPER = PolicyConfig()  # the protocol's training: BC needs it to get off the floor
+PAPER = PolicyConfig(
+    chunk=1
+)  # the protocol's training (one action per query): BC needs it to get off the floor
 FAST = PolicyConfig(steps=300)
 
 

@@ -54,7 +54,7 @@ class SimConfig:
     max_rotation: float = 0.1
     gripper_speed: float = 0.25
     contact_closure: float = 0.75
-    gripper: str = "compliant"
+    gripper: str = "rigid"  # conf/config.yaml's sim=rigid; sim=compliant is the motor-reading model
     gripper_threshold: float = 0.5
     grasp_radius: float = 0.04
     object_half_height: float = 0.02
