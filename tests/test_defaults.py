@@ -13,6 +13,10 @@ from omegaconf import OmegaConf
 from study.pipeline.config import StudyConfig, composed
 
 COMPOSED_ONLY = ("regime", "metric")  # no schema default: a group the defaults list must choose
+# A schema whose defaults are the base option every other option of its group extends, not the
+# default choice: PolicyConfig() is the paper's one-step learner (conf/policy/mlp.yaml), which the
+# default `policy: chunk` extends with its chunk of 10 (tests and benches build it by hand).
+BASE_OPTION = {"policy": "mlp"}
 
 
 def _plain(value: Any) -> Any:
@@ -30,7 +34,7 @@ def test_the_composed_defaults_equal_the_schema_defaults() -> None:
     typed = OmegaConf.to_object(composed())
     drift = {}
     for f in dataclasses.fields(StudyConfig):
-        if f.name in COMPOSED_ONLY:
+        if f.name in COMPOSED_ONLY or f.name in BASE_OPTION:
             continue
         default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
         got, want = _plain(getattr(typed, f.name)), _plain(default)
@@ -39,3 +43,10 @@ def test_the_composed_defaults_equal_the_schema_defaults() -> None:
         elif got != want:
             drift[f.name] = (got, want)
     assert drift == {}, "conf/ and the dataclass defaults disagree (composed, schema): " + str(drift)
+
+
+def test_a_schema_that_is_its_groups_base_equals_the_base_option() -> None:
+    for group, option in BASE_OPTION.items():
+        typed = OmegaConf.to_object(composed([f"{group}={option}"]))
+        default = next(f for f in dataclasses.fields(StudyConfig) if f.name == group).default_factory()
+        assert _plain(getattr(typed, group)) == _plain(default), f"conf/{group}/{option}.yaml"

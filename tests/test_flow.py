@@ -36,7 +36,9 @@ FLOW_SMOKE = PolicyConfig(
 
 @pytest.fixture(scope="module")
 def demos() -> list[Demo]:
-    return list(make_dataset(RegimeConfig("clean", [], 0.0), DefectParams(), SIM, 24, seed=5).demos)
+    return list(
+        make_dataset(RegimeConfig("clean", [], 0.0), DefectParams(), NumpyTestbed(SIM), 24, seed=5).demos
+    )
 
 
 @pytest.fixture(scope="module")

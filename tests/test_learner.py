@@ -17,13 +17,13 @@ from study.learn.windows import demo_windows, make_windows
 from study.sim.env import SimConfig
 from study.testbed import NumpyTestbed
 
-FAST = PolicyConfig(steps=100, batch_size=128)
+FAST = PolicyConfig(steps=100, batch_size=128, chunk=1)  # one action per query, as conf/policy/mlp.yaml
 
 
 @pytest.fixture(scope="module")
 def demos() -> list[Demo]:
     pool = make_dataset(
-        RegimeConfig("clean", [], 0.0), DefectParams(), SimConfig(gripper="rigid"), 24, seed=5
+        RegimeConfig("clean", [], 0.0), DefectParams(), NumpyTestbed(SimConfig(gripper="rigid")), 24, seed=5
     )
     return list(pool.demos)
 

@@ -36,7 +36,7 @@ class PolicyConfig:
     warmup_steps: int = 100
     std_floor: float = 1e-3
     history: int = 1  # observation frames the MLP sees: this step's and history - 1 before it
-    chunk: int = 10  # actions predicted per query (ACT's chunk size); conf/policy/mlp.yaml: 1
+    chunk: int = 1  # actions predicted per query (ACT's chunk size)
     ensemble_decay: float = 0.01  # temporal ensembling weight exp(-m * i) of a chunk's i-th newest query
     tanh: bool = False  # bound the outputs with tanh to the training actions' range
     ema_decay: float = 0.0  # EMA of the weights (0: off); the EMA weights are the policy
