@@ -99,7 +99,7 @@ def test_early_release_is_systematic_in_state_space() -> None:
     assert np.all(
         np.abs(at_release[:, 0] - params.release_x) <= params.release_jitter + SimConfig().max_translation
     )
-    assert np.all(at_release[:, 6] == 1.0) and np.all(at_release[:, 9] > 0.1)
+    assert np.all(at_release[:, 6] >= SimConfig().contact_closure) and np.all(at_release[:, 9] > 0.1)  # held
 
 
 def test_detour_loops_back_then_completes() -> None:

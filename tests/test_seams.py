@@ -130,3 +130,30 @@ def test_a_format_that_is_not_registered_is_named_with_the_fix() -> None:
         dataset_format("parquet")
     with pytest.raises(ValueError, match="is not a registered DatasetFormat"):
         dataset_format("tests.seams.toy_format:write_toy")
+
+
+def test_an_injector_from_tests_contaminates_a_pool_through_the_cli(tmp_path: Path) -> None:
+    done = cli(
+        "study.run", "regime=bias", "metric=knn", "scale=smoke", "stage=detect", "rerun=off",
+        f"paths.outputs={tmp_path}", SEARCH,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    job = tmp_path / "runs" / "smoke" / "bias" / "knn" / "stage=detect" / "seed=42"
+    scores = pd.read_csv(job / "scores.csv")
+    assert (scores["defect"] == "bias").sum() == 16 and set(scores["defect"]) == {
+        "bias",
+        "clean",
+    }  # 40% of 40
+    assert json.loads((job / "result.json").read_text())["auroc"] is not None
+
+
+def test_an_injector_named_wrongly_is_refused_with_the_fix() -> None:
+    from study.data.defects import RegimeConfig
+
+    with pytest.raises(
+        ValueError, match=r"unknown injector 'shake'; known: action_noise, .*<module>:<Class>"
+    ):
+        RegimeConfig("r", ["shake"], 0.4)
+    with pytest.raises(ValueError, match="is not a registered injector"):
+        RegimeConfig("r", ["tests.seams.toy_injector:DefectLabel"], 0.4)
+    assert RegimeConfig("r", ["tests.seams.toy_injector:Bias"], 0.4).injectors == ["bias"]

@@ -21,10 +21,11 @@ import numpy as np
 
 from study.checks import require
 from study.data.demos import CLEAN, Dataset, DefectLabel, Demo, LabelTable
-from study.testbed import EpisodeEnd, Layout, Testbed
+from study.data.injectors import RunRecord, injector_name, registered_injectors
+from study.testbed import EpisodeEnd, Testbed
 from study.testbed.episode_end import record_entries
 
-INJECTORS = ("action_noise", "tremor", "truncation", "detour", "early_release")
+INJECTORS: tuple[str, ...] = tuple(i.name for i in registered_injectors())  # the study's own, in plan order
 # The paper's two regimes: which injectors each one mixes (conf/regime/*.yaml compose them).
 PAPER_REGIMES: dict[str, tuple[str, ...]] = {
     "subtle": ("action_noise", "tremor", "truncation", "detour"),
@@ -75,11 +76,7 @@ class RegimeConfig:
 
     def __post_init__(self) -> None:
         require(0 <= self.contamination <= 1, "regime.contamination", self.contamination, "[0, 1]")
-        unknown = [i for i in self.injectors if i not in INJECTORS]
-        if unknown:
-            raise ValueError(
-                f"regime.injectors has unknown injector {unknown[0]!r}; known: {', '.join(INJECTORS)}"
-            )
+        self.injectors = [injector_name(str(entry)) for entry in self.injectors]
         if self.contamination > 0 and not self.injectors:
             raise ValueError("regime.injectors is empty but regime.contamination > 0")
 
@@ -174,50 +171,18 @@ def run_expert(testbed: Testbed, rng: np.random.Generator, plan: Plan) -> Episod
 def make_plan(
     injector: np.ndarray, params: DefectParams, testbed: Testbed, rng: np.random.Generator
 ) -> tuple[Plan, list[dict[str, float]]]:
-    """Perturbation plan for episodes whose injector names are given (CLEAN = none).
-
-    Noise and tremor are set in metres (and radians) and turned into the testbed's action units."""
+    """Perturbation plan for episodes whose injector names are given (CLEAN = none), each registered
+    injector setting its rows in registration order. Noise and tremor are set in metres (and
+    radians) and turned into the testbed's action units."""
     layout, batch, horizon = testbed.layout, len(injector), testbed.horizon
     plan = Plan.clean(batch, horizon, layout.action_dim, params.detour_steps, params.release_steps)
     record: list[dict[str, float]] = [{} for _ in range(batch)]
-    unit = layout.translation_unit
-    for b in np.flatnonzero(injector == "action_noise"):
-        plan.offsets[b, :, layout.motion] = _ar1(rng, horizon, params, layout)
-        record[b] = {"phi": params.noise_phi, "sigma_translation": params.noise_sigma_translation}
-    for b in np.flatnonzero(injector == "tremor"):
-        direction = rng.normal(size=3)
-        direction /= np.linalg.norm(direction)
-        phase = rng.uniform(0, 2 * np.pi)
-        wave = np.sin(2 * np.pi * params.tremor_hz * testbed.dt * np.arange(horizon) + phase)
-        plan.offsets[b, :, layout.translation] = params.tremor_amplitude * wave[:, None] * direction / unit
-        record[b] = {"hz": params.tremor_hz, "amplitude": params.tremor_amplitude, "phase": phase}
-    for b in np.flatnonzero(injector == "detour"):
-        plan.detour_at[b] = params.detour_at
-        record[b] = {"at_progress": params.detour_at, "steps": float(params.detour_steps)}
-    for b in np.flatnonzero(injector == "early_release"):
-        at = params.release_x + rng.uniform(-params.release_jitter, params.release_jitter)
-        plan.release_x[b] = at
-        record[b] = {"at_x": float(at)}
+    for each in registered_injectors():
+        rows = np.flatnonzero(injector == each.name)
+        if len(rows):
+            for b, drawn in zip(rows, each.plan(rows, params, testbed, rng, plan), strict=True):
+                record[b] = drawn
     return plan, record
-
-
-def _ar1(rng: np.random.Generator, horizon: int, params: DefectParams, layout: Layout) -> np.ndarray:
-    """(T, motion columns) stationary AR(1) noise: x_t = phi x_{t-1} + sqrt(1 - phi^2) sigma e_t."""
-    n_rotation = 0 if layout.rotation is None else layout.rotation.stop - layout.rotation.start
-    n_translation = layout.translation.stop - layout.translation.start
-    sigma = np.concatenate(
-        [
-            np.full(n_translation, params.noise_sigma_translation / layout.translation_unit),
-            np.full(n_rotation, params.noise_sigma_rotation),
-        ]
-    )
-    phi = params.noise_phi
-    eps = rng.normal(size=(horizon, len(sigma))) * sigma
-    out = np.empty_like(eps)
-    out[0] = eps[0]
-    for t in range(1, horizon):
-        out[t] = phi * out[t - 1] + np.sqrt(1 - phi**2) * eps[t]
-    return out
 
 
 def assign_defects(regime: RegimeConfig, pool_size: int, rng: np.random.Generator) -> np.ndarray:
@@ -259,21 +224,14 @@ def make_dataset(
     ids = [f"demo-{i:04d}" for i in id_rng.permutation(pool_size)]
     lengths = end.lengths(episodes.first_success, horizon)
     demos, labels = [], {}
+    by_name = {each.name: each for each in registered_injectors()}
     for b, demo_id in enumerate(ids):
         own = int(lengths[b])  # the demo's recorded length: the horizon, or just after its success
         stop, label = own, DefectLabel(CLEAN)
         name = str(injector[b])
-        if name == "truncation":  # keeps its share of the demo's own length
-            lo, hi = params.truncation_keep
-            stop = int(round(own * cut_rng.uniform(lo, hi)))
-            label = DefectLabel(name, stop, own, {"keep": stop / own})
-        elif name == "detour":
-            s = int(episodes.detour_step[b])
-            label = DefectLabel(name, s, s + params.detour_steps, record[b])
-        elif name == "early_release":
-            label = DefectLabel(name, int(episodes.release_step[b]), own, record[b])
-        elif name != CLEAN:
-            label = DefectLabel(name, 0, own, record[b])
+        if name != CLEAN:
+            run = RunRecord(own, int(episodes.detour_step[b]), int(episodes.release_step[b]), record[b])
+            stop, label = by_name[name].label(run, params, cut_rng)
         first = int(episodes.first_success[b])
         demos.append(
             Demo(
@@ -292,9 +250,11 @@ def make_dataset(
 def _rerun_failed_clean(
     testbed: Testbed, rng: np.random.Generator, injector: np.ndarray, episodes: Episodes
 ) -> None:
-    """A clean demo is a successful expert episode: redraw the rare failures."""
+    """A clean demo is a successful expert episode (so is one an injector cuts afterwards): redraw the
+    rare failures."""
+    after_run = [CLEAN, *(each.name for each in registered_injectors() if each.after_run)]
     for _ in range(MAX_CLEAN_RETRIES):
-        failed = np.flatnonzero(((injector == CLEAN) | (injector == "truncation")) & ~episodes.success)
+        failed = np.flatnonzero(np.isin(injector, after_run) & ~episodes.success)
         if len(failed) == 0:
             return
         clean = Plan.clean(len(failed), testbed.horizon, testbed.layout.action_dim)

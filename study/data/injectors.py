@@ -1,0 +1,214 @@
+"""The injector registry: each defect is one class declared once, with how it perturbs a run and labels it.
+
+An injector sets its rows of the batch's `Plan` before the expert runs (`plan`) and, after the run,
+says where its demo stops and what its label records (`label`). The run's mechanisms are the plan's:
+an additive action offset (`offsets`), a detour replay (`detour_at`) and a held-open gripper
+(`release_x`), so an injector that perturbs actions is one class and needs no edit of the run.
+Plans are drawn in registration order from one generator, so the order of this module is part of
+every pool's numbers. A user's injector is named in a regime by its import path,
+`regime.injectors: [<module>:<Class>]`, which imports and registers it (conf/regime/<name>.yaml).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
+
+import numpy as np
+
+from study.data.demos import DefectLabel
+from study.testbed import Layout, Testbed
+
+if TYPE_CHECKING:
+    from study.data.defects import DefectParams, Plan
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """What the run recorded of one perturbed demo, for its label."""
+
+    length: int  # its recorded length (the horizon, or just after its success)
+    detour_step: int  # the step its detour began, -1 none
+    release_step: int  # the step its gripper opened, -1 none
+    record: dict[str, float]  # what `plan` recorded of its draw
+
+
+class Injector(Protocol):
+    name: ClassVar[str]
+    after_run: ClassVar[bool]  # acts on a finished clean run (a cut): its run must succeed as a clean one
+
+    def plan(
+        self, rows: np.ndarray, params: DefectParams, testbed: Testbed, rng: np.random.Generator, plan: Plan
+    ) -> list[dict[str, float]]:
+        """Set `plan` for the episodes `rows`; one record of the draw per row."""
+        ...
+
+    def label(
+        self, run: RunRecord, params: DefectParams, rng: np.random.Generator
+    ) -> tuple[int, DefectLabel]:
+        """(the step the demo stops at, its label); `rng` is the pool's stream for after-run draws."""
+        ...
+
+
+_REGISTRY: dict[str, Injector] = {}
+
+
+def register_injector(cls: type) -> type:
+    """Class decorator: register one instance of the injector under the `name` its class declares."""
+    name = getattr(cls, "name", None)
+    if not isinstance(name, str) or not name or name == "clean":
+        raise TypeError(
+            f"{cls.__name__}: an injector declares its name (not 'clean'): name: ClassVar[str] = '...'"
+        )
+    if name in _REGISTRY and type(_REGISTRY[name]) is not cls:
+        raise ValueError(
+            f"{cls.__name__}: injector name {name!r} is taken by {type(_REGISTRY[name]).__name__}"
+        )
+    for method in ("plan", "label"):
+        if not callable(getattr(cls, method, None)):
+            raise TypeError(f"{cls.__name__}: an injector defines {method}() (study.data.injectors.Injector)")
+    _REGISTRY[name] = cls()
+    return cls
+
+
+def registered_injectors() -> tuple[Injector, ...]:
+    """Every registered injector, in registration order (the order plans are drawn in)."""
+    return tuple(_REGISTRY.values())
+
+
+def injector_name(entry: str) -> str:
+    """A regime's entry as an injector's name: a registered name, or `<module>:<Class>` imported."""
+    if entry in _REGISTRY:
+        return entry
+    module, _, attribute = entry.partition(":")
+    if attribute:
+        try:
+            cls = getattr(importlib.import_module(module), attribute)
+        except (ImportError, AttributeError) as err:
+            raise ValueError(f"regime.injectors entry {entry!r} cannot be imported ({err})") from None
+        name = getattr(cls, "name", None)
+        if _REGISTRY.get(name) is not None and type(_REGISTRY[name]) is cls:
+            return name
+        raise ValueError(
+            f"regime.injectors entry {entry!r} is not a registered injector (@register_injector)"
+        )
+    raise ValueError(
+        f"regime.injectors has unknown injector {entry!r}; known: {', '.join(_REGISTRY)} "
+        "(or <module>:<Class> for an injector of your own)"
+    )
+
+
+def whole_demo(name: str, run: RunRecord) -> tuple[int, DefectLabel]:
+    """A perturbation of every step: the demo keeps its length and is defective throughout."""
+    return run.length, DefectLabel(name, 0, run.length, run.record)
+
+
+def ar1(rng: np.random.Generator, horizon: int, params: DefectParams, layout: Layout) -> np.ndarray:
+    """(T, motion columns) stationary AR(1) noise: x_t = phi x_{t-1} + sqrt(1 - phi^2) sigma e_t."""
+    n_rotation = 0 if layout.rotation is None else layout.rotation.stop - layout.rotation.start
+    n_translation = layout.translation.stop - layout.translation.start
+    sigma = np.concatenate(
+        [
+            np.full(n_translation, params.noise_sigma_translation / layout.translation_unit),
+            np.full(n_rotation, params.noise_sigma_rotation),
+        ]
+    )
+    phi = params.noise_phi
+    eps = rng.normal(size=(horizon, len(sigma))) * sigma
+    out = np.empty_like(eps)
+    out[0] = eps[0]
+    for t in range(1, horizon):
+        out[t] = phi * out[t - 1] + np.sqrt(1 - phi**2) * eps[t]
+    return out
+
+
+@register_injector
+class ActionNoise:
+    """Correlated noise on every motion command: a shaky hand (metres and radians per step)."""
+
+    name: ClassVar[str] = "action_noise"
+    after_run: ClassVar[bool] = False
+
+    def plan(self, rows, params, testbed, rng, plan) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+        layout = testbed.layout
+        for b in rows:
+            plan.offsets[b, :, layout.motion] = ar1(rng, testbed.horizon, params, layout)
+        return [{"phi": params.noise_phi, "sigma_translation": params.noise_sigma_translation} for _ in rows]
+
+    def label(self, run: RunRecord, params: Any, rng: np.random.Generator) -> tuple[int, DefectLabel]:
+        return whole_demo(self.name, run)
+
+
+@register_injector
+class Tremor:
+    """A sinusoidal oscillation of the end effector along one random direction."""
+
+    name: ClassVar[str] = "tremor"
+    after_run: ClassVar[bool] = False
+
+    def plan(self, rows, params, testbed, rng, plan) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+        layout, records = testbed.layout, []
+        for b in rows:
+            direction = rng.normal(size=3)
+            direction /= np.linalg.norm(direction)
+            phase = rng.uniform(0, 2 * np.pi)
+            wave = np.sin(2 * np.pi * params.tremor_hz * testbed.dt * np.arange(testbed.horizon) + phase)
+            offsets = params.tremor_amplitude * wave[:, None] * direction / layout.translation_unit
+            plan.offsets[b, :, layout.translation] = offsets
+            records.append({"hz": params.tremor_hz, "amplitude": params.tremor_amplitude, "phase": phase})
+        return records
+
+    def label(self, run: RunRecord, params: Any, rng: np.random.Generator) -> tuple[int, DefectLabel]:
+        return whole_demo(self.name, run)
+
+
+@register_injector
+class Truncation:
+    """A clean demo cut to a share of its own length (`truncation_keep`)."""
+
+    name: ClassVar[str] = "truncation"
+    after_run: ClassVar[bool] = True
+
+    def plan(self, rows, params, testbed, rng, plan) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+        return [{} for _ in rows]
+
+    def label(self, run: RunRecord, params: Any, rng: np.random.Generator) -> tuple[int, DefectLabel]:
+        lo, hi = params.truncation_keep
+        stop = int(round(run.length * rng.uniform(lo, hi)))
+        return stop, DefectLabel(self.name, stop, run.length, {"keep": stop / run.length})
+
+
+@register_injector
+class Detour:
+    """The carry's last moves replayed backwards from a point of the carry (`detour_at`), then resumed."""
+
+    name: ClassVar[str] = "detour"
+    after_run: ClassVar[bool] = False
+
+    def plan(self, rows, params, testbed, rng, plan) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+        plan.detour_at[rows] = params.detour_at
+        return [{"at_progress": params.detour_at, "steps": float(params.detour_steps)} for _ in rows]
+
+    def label(self, run: RunRecord, params: Any, rng: np.random.Generator) -> tuple[int, DefectLabel]:
+        start = run.detour_step
+        return run.length, DefectLabel(self.name, start, start + params.detour_steps, run.record)
+
+
+@register_injector
+class EarlyRelease:
+    """The gripper opens during the carry, at the same point for every such demo (`release_x`)."""
+
+    name: ClassVar[str] = "early_release"
+    after_run: ClassVar[bool] = False
+
+    def plan(self, rows, params, testbed, rng, plan) -> list[dict[str, float]]:  # type: ignore[no-untyped-def]
+        records = []
+        for b in rows:
+            at = params.release_x + rng.uniform(-params.release_jitter, params.release_jitter)
+            plan.release_x[b] = at
+            records.append({"at_x": float(at)})
+        return records
+
+    def label(self, run: RunRecord, params: Any, rng: np.random.Generator) -> tuple[int, DefectLabel]:
+        return run.length, DefectLabel(self.name, run.release_step, run.length, run.record)
