@@ -133,9 +133,10 @@ def test_a_format_that_is_not_registered_is_named_with_the_fix() -> None:
 
 
 def test_an_injector_from_tests_contaminates_a_pool_through_the_cli(tmp_path: Path) -> None:
+    """In a batched sweep's worker processes too, which import the injector from the regime's entry."""
     done = cli(
-        "study.run", "regime=bias", "metric=knn", "scale=smoke", "stage=detect", "rerun=off",
-        f"paths.outputs={tmp_path}", SEARCH,
+        "study.run", "-m", "regime=bias", "metric=knn,length", "scale=smoke", "stage=detect", "rerun=off",
+        "hydra/launcher=batched", f"paths.outputs={tmp_path}", SEARCH,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     job = tmp_path / "runs" / "smoke" / "bias" / "knn" / "stage=detect" / "seed=42"
@@ -156,4 +157,4 @@ def test_an_injector_named_wrongly_is_refused_with_the_fix() -> None:
         RegimeConfig("r", ["shake"], 0.4)
     with pytest.raises(ValueError, match="is not a registered injector"):
         RegimeConfig("r", ["tests.seams.toy_injector:DefectLabel"], 0.4)
-    assert RegimeConfig("r", ["tests.seams.toy_injector:Bias"], 0.4).injectors == ["bias"]
+    assert RegimeConfig("r", ["tests.seams.toy_injector:Bias"], 0.4).names == ["bias"]

@@ -76,9 +76,15 @@ class RegimeConfig:
 
     def __post_init__(self) -> None:
         require(0 <= self.contamination <= 1, "regime.contamination", self.contamination, "[0, 1]")
-        self.injectors = [injector_name(str(entry)) for entry in self.injectors]
+        self.names  # noqa: B018  (each entry known, or imported and registered, at composition)
         if self.contamination > 0 and not self.injectors:
             raise ValueError("regime.injectors is empty but regime.contamination > 0")
+
+    @property
+    def names(self) -> list[str]:
+        """The injectors' registered names; a `<module>:<Class>` entry is imported here, so a worker
+        process that unpickles the regime registers it before its pool is built."""
+        return [injector_name(str(entry)) for entry in self.injectors]
 
     def n_defective(self, pool_size: int) -> int:
         return int(round(self.contamination * pool_size))
@@ -187,10 +193,10 @@ def make_plan(
 
 def assign_defects(regime: RegimeConfig, pool_size: int, rng: np.random.Generator) -> np.ndarray:
     """(pool,) injector name per episode: equal shares, random positions."""
-    names = np.full(pool_size, CLEAN, dtype=object)
+    names, injectors = np.full(pool_size, CLEAN, dtype=object), regime.names
     chosen = rng.permutation(pool_size)[: regime.n_defective(pool_size)]
     for k, b in enumerate(chosen):
-        names[b] = regime.injectors[k % len(regime.injectors)]
+        names[b] = injectors[k % len(injectors)]
     return names
 
 
