@@ -158,3 +158,41 @@ def test_an_injector_named_wrongly_is_refused_with_the_fix() -> None:
     with pytest.raises(ValueError, match="is not a registered injector"):
         RegimeConfig("r", ["tests.seams.toy_injector:DefectLabel"], 0.4)
     assert RegimeConfig("r", ["tests.seams.toy_injector:Bias"], 0.4).names == ["bias"]
+
+
+def test_a_policy_class_from_tests_trains_and_is_evaluated_through_the_cli(tmp_path: Path) -> None:
+    done = cli(
+        "study.run", "-m", "policy=jittered", "regime=structural", "metric=none", "scale=smoke", "rerun=off",
+        "hydra/launcher=batched", f"paths.outputs={tmp_path}", SEARCH,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    job = tmp_path / "runs" / "smoke" / "structural" / "none" / "policy=jittered" / "seed=42"
+    result = json.loads((job / "result.json").read_text())
+    assert result["status"] == "ok" and 0.0 <= result["success_rate"] <= 1.0 and result["final_loss"] > 0
+
+
+def test_a_policy_class_the_stacked_trainer_cannot_stack_is_refused() -> None:
+    import numpy as np
+    import torch
+
+    from study.learn.factory import build_policy
+    from study.learn.policy import PolicyConfig
+    from tests.seams.toy_policy import JitteredBC
+
+    class Squashed(JitteredBC):
+        def __init__(self, obs, actions, config) -> None:  # type: ignore[no-untyped-def]
+            super().__init__(obs, actions, config)
+            self.net.append(torch.nn.Tanh())
+
+    from study.learn.registry import check_stackable
+
+    policy = build_policy(
+        np.zeros((4, 11)), np.zeros((4, 7)), PolicyConfig(objective="tests.seams.toy_policy:JitteredBC")
+    )
+    check_stackable(policy)  # the toy's own net stacks
+    with pytest.raises(TypeError, match="must be an nn.Sequential of Linear and ReLU layers"):
+        check_stackable(Squashed(np.zeros((4, 11)), np.zeros((4, 7)), PolicyConfig()))
+    with pytest.raises(
+        ValueError, match=r"policy.objective='ddpm' is out of range: allowed regression \| flow"
+    ):
+        PolicyConfig(objective="ddpm")

@@ -35,8 +35,7 @@ from torch import nn
 
 from study.data.demos import Demo
 from study.learn.factory import Policy, build_policy
-from study.learn.flow import TrainingPairs, held_out_pairs
-from study.learn.policy import FLOW, PolicyConfig
+from study.learn.policy import PolicyConfig
 from study.learn.precision import compute_dtype
 from study.learn.train import TrainResult, ema_decay_at, epoch_batches, split_holdout, warmup_cosine
 from study.learn.windows import Windows, make_windows, step_arrays
@@ -172,10 +171,8 @@ class _Member:
         val = (
             _Samples.of(policy, make_windows(val_demos, config.history, config.chunk)) if val_demos else None
         )
-        if val is not None and config.objective == FLOW:  # noisy inputs and their targets, drawn once
-            val = _Samples(
-                *held_out_pairs(val.x, val.y, seed, config.time_features, config.flow_target), val.mask
-            )
+        if val is not None:  # what the class trains on, on the held-out split: drawn once
+            val = _Samples(*type(policy).held_out_pairs(val.x, val.y, seed, config), val.mask)
         return cls(policy, _Samples.of(policy, windows), val, generator, seed)
 
 
@@ -262,12 +259,8 @@ class _Stack:
         y_all, mask_all = torch.cat([d.y for d in data]), torch.cat([d.mask for d in data])
         offsets = np.cumsum([0] + [len(d.x) for d in data[:-1]]).tolist()
         streams = [epoch_batches(len(m.train.x), batch, m.generator) for m in self.members]
-        # flow matching: each policy's noisy inputs and their targets, from its own noise stream
-        pairs = (
-            TrainingPairs(self.seeds, config.time_features, config.flow_target)
-            if config.objective == FLOW
-            else None
-        )
+        # what the class trains on (a flow's noisy inputs and targets, from each policy's own stream)
+        pairs = type(self.members[0].policy).training_pairs(self.seeds, config)
         # fused: one kernel for the whole update of all K policies instead of one per tensor
         optimiser = torch.optim.AdamW([flat], lr=config.lr, weight_decay=config.weight_decay, fused=True)
         group = optimiser.param_groups[0]

@@ -25,12 +25,14 @@ evaluation, sample as they would alone.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import ClassVar
 
 import numpy as np
 import torch
 from torch import nn
 
-from study.learn.policy import Normalizer, PolicyConfig
+from study.learn.policy import FLOW, Normalizer, PolicyConfig
+from study.learn.registry import register_policy
 
 NOISE_SEED_TAG = 6_151  # the training noise and times, apart from the batches' and the init's streams
 HELD_OUT_SEED_TAG = 6_173  # one fixed draw of pairs for the held-out loss, so it compares checkpoints
@@ -92,9 +94,24 @@ def held_out_pairs(
     return training_pair(x, y, generator(seed, HELD_OUT_SEED_TAG), n_features, target)
 
 
+@register_policy
 class FlowPolicy(nn.Module):
     """frames -> (velocity field of) an action chunk; built from the single-step training arrays as
-    `MLPPolicy`, with the same normalisers (standard: unit-variance actions meet N(0, I) noise)."""
+    `MLPPolicy`, with the same normalisers (standard: unit-variance actions meet N(0, I) noise).
+    It trains on noisy chunks and their flow targets, drawn from each policy's own noise stream."""
+
+    objective: ClassVar[str] = FLOW
+    bounded: ClassVar[bool] = False  # a velocity is unbounded
+
+    @staticmethod
+    def training_pairs(seeds: Sequence[int], config: PolicyConfig) -> TrainingPairs:
+        return TrainingPairs(seeds, config.time_features, config.flow_target)
+
+    @staticmethod
+    def held_out_pairs(
+        x: torch.Tensor, y: torch.Tensor, seed: int, config: PolicyConfig
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        return held_out_pairs(x, y, seed, config.time_features, config.flow_target)
 
     def __init__(self, obs: np.ndarray, actions: np.ndarray, config: PolicyConfig) -> None:
         super().__init__()

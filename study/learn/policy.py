@@ -8,19 +8,21 @@ buffer, temporal ensembling of its chunks) is `study.evaluate.control`.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import torch
 from torch import nn
 
-from study.checks import require_all
+from study.checks import require, require_all
 from study.learn.precision import PRECISIONS
+from study.learn.registry import policy_class, register_policy
 
-# What a policy's network is trained for (PolicyConfig.objective): the action itself, or a flow to it.
+# What a policy's network is trained for (PolicyConfig.objective, study.learn.registry): the action
+# itself (this module's MLPPolicy), or a flow to it (study.learn.flow).
 REGRESSION, FLOW = "regression", "flow"
-OBJECTIVES = (REGRESSION, FLOW)
 FLOW_TARGETS = ("velocity", "sample")  # what a flow policy's network outputs (study.learn.flow)
 
 
@@ -43,7 +45,7 @@ class PolicyConfig:
     holdout: float = 0.0  # share of the training demos held out to pick the checkpoint (0: off)
     eval_every: int = 100  # steps between held-out evaluations
     precision: str = "auto"  # matmul precision: auto (bf16 where measured >= 1.5x faster), fp32, bf16
-    objective: str = REGRESSION  # regression: the MLP's MSE; flow: a flow-matching policy (study.learn.flow)
+    objective: str = REGRESSION  # the registered policy class: regression (MLP), flow, or <module>:<Class>
     action_steps: int = 0  # 0: query every step and ensemble; n: execute n actions of each chunk open loop
     denoise_steps: int = 10  # flow only: Euler steps from noise to an action chunk at inference
     time_features: int = 16  # flow only: sinusoidal features of the flow time fed to the denoiser
@@ -61,16 +63,18 @@ class PolicyConfig:
             "ema_decay": (0 <= self.ema_decay < 1, "in [0, 1)"),
             "holdout": (0 <= self.holdout < 0.5, "in [0, 0.5)"),
             "precision": (self.precision in PRECISIONS, " | ".join(PRECISIONS)),
-            "objective": (self.objective in OBJECTIVES, " | ".join(OBJECTIVES)),
             "flow_target": (self.flow_target in FLOW_TARGETS, " | ".join(FLOW_TARGETS)),
             "action_steps": (0 <= self.action_steps <= self.chunk, f"in 0..policy.chunk ({self.chunk})"),
             "time_features": (self.time_features >= 2 and self.time_features % 2 == 0, "even and >= 2"),
-            "tanh": (
-                not (self.tanh and self.objective == FLOW),
-                "false with objective=flow (a velocity is unbounded)",
-            ),
         }
         require_all("policy", self, rules)
+        cls = policy_class(self.objective)
+        require(
+            not self.tanh or cls.bounded,
+            "policy.tanh",
+            self.tanh,
+            f"false with objective={self.objective} (its outputs are unbounded)",
+        )
 
 
 class Normalizer(nn.Module):
@@ -97,12 +101,27 @@ class Normalizer(nn.Module):
         return y * self.std + self.mean
 
 
+@register_policy
 class MLPPolicy(nn.Module):
     """frames -> Linear-ReLU-Linear-ReLU-Linear -> action chunk, normalised both ends.
 
     Built from the single-step training arrays obs (n, d_o) and actions (n, d_a), which fit the
     normalisers; every frame of the history and every action of the chunk shares them.
+    It trains on the frames and chunks as they are (no `training_pairs`).
     """
+
+    objective: ClassVar[str] = REGRESSION
+    bounded: ClassVar[bool] = True
+
+    @staticmethod
+    def training_pairs(seeds: Sequence[int], config: PolicyConfig) -> None:
+        return None
+
+    @staticmethod
+    def held_out_pairs(
+        x: torch.Tensor, y: torch.Tensor, seed: int, config: PolicyConfig
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        return x, y
 
     def __init__(self, obs: np.ndarray, actions: np.ndarray, config: PolicyConfig) -> None:
         super().__init__()
