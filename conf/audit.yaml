@@ -16,7 +16,7 @@ paths:
   outputs: outputs   # relative paths are taken from the project root, as for study.run
 
 dataset:
-  format: lerobot    # lerobot (a v3.0 dataset folder) | robomimic (an .hdf5 file)
+  format: lerobot    # lerobot (a v3.0 dataset folder) | robomimic (an .hdf5 file) | jigsaws (a JIGSAWS root)
   path: ???          # relative paths are taken from the working directory
   name: null         # the output folder's name; null: the folder or file name without its suffix
   state: null        # feature name(s) concatenated into the state; null: observation.state | every low-dim obs/<key>
@@ -24,11 +24,16 @@ dataset:
   fps: null          # frames per second; null: the dataset's (info.json fps, env_args control_freq)
   keep_fraction: 0.8 # keep the best 80%: a first pass that drops the worst fifth; set it to your budget
   xyz_columns: null  # state columns drawn as 3-D paths in the recording; null: the first three
+  jigsaws_task: null     # format=jigsaws: Suturing | Knot_Tying | Needle_Passing (docs/jigsaws.md)
+  jigsaws_missing: null  # format=jigsaws: null (error) | skip: leave out labelled trials without kinematics
   labels:
-    source: none     # none | filter_keys (robomimic mask/<key>) | csv (columns episode_id, label)
+    source: none     # none | filter_keys (robomimic mask/<key>) | csv (columns episode_id, label) | jigsaws (meta file)
     keys: [better, okay, worse]   # the filter keys that are labels: robomimic's multi-human operator grades
     csv: null
-    positive: [better, clean]     # good demos: "better" operators (robomimic MH), "clean" (study exports)
+    positive: null   # good demos; null: [better, clean] ("better" operators of robomimic MH, "clean" study
+                     # exports), or [E] under source=jigsaws target=skill (the self-reported experts)
+    target: skill    # source=jigsaws: skill (E/I/N) | grs (GRS tertiles worse/okay/better)
+    grs_threshold: null   # target=grs: better = GRS above it, worse = at or below; null: the task's tertiles
 
 detection:
   length_control: none   # whole episodes; truncate: every metric scores only the first truncate_t steps of each

@@ -54,8 +54,9 @@ def audit_metric(cfg: DictConfig, source: Path) -> Metric:
 
 
 def build_members(cfg: DictConfig, source: Path) -> dict[str, Metric]:
-    """metric=all: every offline metric, each built from its own config under metric.members."""
-    members = cfg.metric.get("members") or {}
+    """metric=all: every offline metric, each built from its own config under metric.members; a member set
+    to null is left out (the JIGSAWS sweep's gripper timing, which its gripper angles do not fit)."""
+    members = {n: m for n, m in (cfg.metric.get("members") or {}).items() if m is not None}
     need_rate = [n for n, m in members.items() if "rate_hz" in m]
     if need_rate and cfg.dataset.fps is None:
         raise dataset_error(

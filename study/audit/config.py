@@ -22,7 +22,8 @@ from study.pipeline.config import register as register_study
 from study.pipeline.detection import DetectionConfig
 from study.recording.stream import RerunConfig
 
-LABEL_SOURCES = ("none", "filter_keys", "csv")
+LABEL_SOURCES = ("none", "filter_keys", "csv", "jigsaws")
+JIGSAWS_TARGETS = ("skill", "grs")  # source=jigsaws: the self-reported skill code, or the expert-rated GRS
 EXPORT_MODES = ("copy", "in_place", "off")
 ALL = "all"  # metric=all: every offline metric in one audit
 # Metrics an audit can run on a recorded dataset: not those that roll policies out in the simulator.
@@ -35,12 +36,17 @@ OFFLINE_METRICS: tuple[str, ...] = tuple(
 class LabelsConfig:
     """Where real quality labels come from, and which of them mean a good demo."""
 
-    source: str = "none"  # none | filter_keys | csv
+    source: str = "none"  # none | filter_keys | csv | jigsaws (the meta file of dataset.format=jigsaws)
     keys: list[str] = field(
         default_factory=lambda: ["better", "okay", "worse"]
     )  # filter keys that are labels
     csv: str | None = None  # a CSV with columns episode_id, label
-    positive: list[str] = field(default_factory=lambda: ["better", "clean"])  # labels of good demos
+    # labels of good demos; null: [better, clean], or [E] (expert) under source=jigsaws target=skill
+    positive: list[str] | None = None
+    target: str = "skill"  # source=jigsaws: skill (E/I/N) | grs (tertiles: worse, okay, better)
+    grs_threshold: float | None = (
+        None  # target=grs: better = GRS above it, worse = at or below; null: tertiles
+    )
 
     def __post_init__(self) -> None:
         require(self.source in LABEL_SOURCES, "dataset.labels.source", self.source, " | ".join(LABEL_SOURCES))
@@ -48,14 +54,29 @@ class LabelsConfig:
         require(
             self.source != "filter_keys" or bool(self.keys), "dataset.labels.keys", self.keys, "filter keys"
         )
-        require(bool(self.positive), "dataset.labels.positive", self.positive, "at least one label")
+        require(
+            self.positive is None or bool(self.positive),
+            "dataset.labels.positive",
+            self.positive,
+            "at least one label or null",
+        )
+        require(
+            self.target in JIGSAWS_TARGETS, "dataset.labels.target", self.target, " | ".join(JIGSAWS_TARGETS)
+        )
+
+    @property
+    def good(self) -> frozenset[str]:
+        """The labels of good demos: `positive`, or the source's default."""
+        if self.positive is not None:
+            return frozenset(self.positive)
+        return frozenset(["E"] if (self.source, self.target) == ("jigsaws", "skill") else ["better", "clean"])
 
 
 @dataclass
 class DatasetConfig:
     """The dataset to audit and how to read it."""
 
-    format: str = "lerobot"  # lerobot | robomimic
+    format: str = "lerobot"  # lerobot | robomimic | jigsaws (a JIGSAWS root, official or mirror layout)
     path: str = MISSING  # relative paths are taken from the working directory
     name: str | None = None  # output folder name; null: the file or folder name without suffix
     state: Any = None  # feature name(s); null: observation.state | every low-dim obs/<key>
@@ -64,9 +85,21 @@ class DatasetConfig:
     keep_fraction: float = 0.8
     xyz_columns: list[int] | None = None  # state columns drawn as the 3-D path; null: the first three
     labels: LabelsConfig = field(default_factory=LabelsConfig)
+    jigsaws_task: str | None = None  # format=jigsaws: Suturing | Knot_Tying | Needle_Passing
+    jigsaws_missing: str | None = (
+        None  # format=jigsaws: error (null) | skip a labelled trial without kinematics
+    )
 
     def __post_init__(self) -> None:
         require(self.format in FORMATS, "dataset.format", self.format, " | ".join(FORMATS))
+        own = {"jigsaws_task": self.jigsaws_task, "jigsaws_missing": self.jigsaws_missing}
+        for key, value in own.items():
+            require(
+                value is None or self.format == "jigsaws",
+                f"dataset.{key}",
+                value,
+                "null unless dataset.format=jigsaws",
+            )
         require(bool(str(self.path).strip()), "dataset.path", self.path, "a dataset folder or file, not ''")
         require(0.0 < self.keep_fraction <= 1.0, "dataset.keep_fraction", self.keep_fraction, "(0, 1]")
         require(self.fps is None or self.fps > 0, "dataset.fps", self.fps, "> 0 or null")
@@ -76,6 +109,12 @@ class DatasetConfig:
     @property
     def resolved_path(self) -> Path:
         return Path(self.path).expanduser().resolve()
+
+    @property
+    def reader_options(self) -> dict[str, str]:
+        """The format's own reader options that are set (JIGSAWS: task, missing)."""
+        options = {"task": self.jigsaws_task, "missing": self.jigsaws_missing}
+        return {k: v for k, v in options.items() if v is not None}
 
 
 @dataclass

@@ -88,9 +88,15 @@ def _signature(path: Path) -> tuple:
 
 @functools.lru_cache(maxsize=1)
 def _read_cached(
-    fmt: str, path: Path, state: tuple | None, action: tuple | None, fps: float | None, signature: tuple
+    fmt: str,
+    path: Path,
+    state: tuple | None,
+    action: tuple | None,
+    fps: float | None,
+    signature: tuple,
+    options: tuple = (),
 ) -> Episodes:
-    return read_episodes(fmt, path, state, action, fps)
+    return read_episodes(fmt, path, state, action, fps, **dict(options))
 
 
 def _names(value: Any) -> tuple | None:
@@ -105,7 +111,10 @@ def load_dataset(cfg: DatasetConfig) -> Episodes:
     """
     path = cfg.resolved_path
     signature = _signature(path) if path.exists() else ()
-    episodes = _read_cached(cfg.format, path, _names(cfg.state), _names(cfg.action), cfg.fps, signature)
+    options = tuple(sorted(cfg.reader_options.items()))
+    episodes = _read_cached(
+        cfg.format, path, _names(cfg.state), _names(cfg.action), cfg.fps, signature, options
+    )
     width = episodes.states[0].shape[1]
     bad = [c for c in cfg.xyz_columns or [] if c >= width]
     if bad or len(cfg.xyz_columns or []) > 3:
@@ -248,6 +257,8 @@ def _metric_result(
 def _exports(spec: AuditSpec, episodes: Episodes, per_metric: dict[str, dict]) -> dict[str, Any]:
     """drop_episodes.json and the lerobot command(s), or the robomimic masks; as audit.json records them."""
     exports: dict[str, Any] = {}
+    if episodes.format not in ("lerobot", "robomimic"):
+        return exports  # a format no curation tool reads (JIGSAWS): scores.csv and keep.txt are the keep-list
     if episodes.format == "lerobot":
         commands = {
             m: lerobot_command(episodes.source, spec.name, r["dropped_indices"])

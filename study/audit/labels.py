@@ -4,6 +4,12 @@ Labels come from robomimic filter keys (the multi-human datasets list their
 operators' demos under `better`, `okay` and `worse`) or from a CSV with
 columns `episode_id` and `label`. An episode id in the CSV is the format's id
 (LeRobot's episode_index, robomimic's demo_N) or the episode's integer index.
+A JIGSAWS root (`source=jigsaws`, `dataset.format=jigsaws`) labels its trials in
+the task's meta file: `target=skill` gives the self-reported skill code (E, I,
+N; good = E unless `positive` is set), `target=grs` the Global Rating Score cut
+at the task's tertiles (worse = at or below the 1/3 quantile of its labelled
+trials, better = above the 2/3 quantile, okay between) or at `grs_threshold`;
+either way the GRS is kept as a number (`values`) for rank statistics.
 `positive` names the labels of good demos; every other label counts as bad,
 and episodes without a label are left out of the AUROC.
 """
@@ -11,7 +17,7 @@ and episodes without a label are left out of the AUROC.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +25,7 @@ import pandas as pd
 
 from study.audit.config import LabelsConfig
 from study.data.formats import Episodes, dataset_error, filter_keys
+from study.data.formats.jigsaws import read_trials
 from study.metrics.detection import auroc
 
 
@@ -27,6 +34,8 @@ class EpisodeLabels:
     by_id: dict[str, str]  # episode id -> label
     positive: frozenset[str]
     source: str  # where they were read, for the report
+    values: dict[str, float] = field(default_factory=dict)  # episode id -> a number behind the label (GRS)
+    value_name: str = "value"  # its column in scores.csv
 
 
 def read_labels(cfg: LabelsConfig, episodes: Episodes) -> EpisodeLabels | None:
@@ -44,10 +53,17 @@ def read_labels(cfg: LabelsConfig, episodes: Episodes) -> EpisodeLabels | None:
             _from_filter_keys(episodes, cfg.keys),
             f"{episodes.source} mask/{{{','.join(cfg.keys)}}}",
         )
+    elif cfg.source == "jigsaws":
+        return _checked(_from_jigsaws(cfg, episodes))
     else:
         path = Path(str(cfg.csv)).expanduser().resolve()
         by_id, source = _from_csv(path, episodes), str(path)
-    labels = EpisodeLabels(by_id, frozenset(cfg.positive), source)
+    return _checked(EpisodeLabels(by_id, cfg.good, source))
+
+
+def _checked(labels: EpisodeLabels) -> EpisodeLabels:
+    """The labels, if they hold good and bad demos (an AUROC needs both)."""
+    by_id, source = labels.by_id, labels.source
     good = sum(v in labels.positive for v in by_id.values())
     if good == 0 or good == len(by_id):
         found = ", ".join(sorted(set(by_id.values())))
@@ -58,6 +74,33 @@ def read_labels(cfg: LabelsConfig, episodes: Episodes) -> EpisodeLabels | None:
             "set dataset.labels.positive to the labels of good demos",
         )
     return labels
+
+
+def _from_jigsaws(cfg: LabelsConfig, episodes: Episodes) -> EpisodeLabels:
+    """The meta file's skill codes or GRS classes of the trials read, the GRS kept as a number."""
+    if episodes.format != "jigsaws":
+        raise dataset_error(
+            episodes.source,
+            "dataset.labels.source=jigsaws reads a JIGSAWS meta file, which this dataset does not have",
+            "use it with dataset.format=jigsaws, or give the labels as a CSV (dataset.labels.source=csv)",
+        )
+    task = episodes.ids[0].rsplit("_", 1)[0]  # the reader names each episode <Task>_<surgeon><trial>
+    trials = {n: t for n, t in read_trials(episodes.source, task).items() if n in set(episodes.ids)}
+    grs = {n: t.grs for n, t in trials.items()}
+    if cfg.target == "skill":
+        by_id = {n: t.skill for n, t in trials.items()}
+    else:
+        by_id = grs_classes(grs, cfg.grs_threshold)
+    source = f"{episodes.source} meta_file_{task} ({cfg.target})"
+    return EpisodeLabels(by_id, cfg.good, source, values=grs, value_name="grs")
+
+
+def grs_classes(grs: dict[str, float], threshold: float | None = None) -> dict[str, str]:
+    """worse / okay / better by the tertiles of the GRS given (at or below the 1/3 quantile: worse; above the
+    2/3 quantile: better), or worse / better at `threshold` (above it: better)."""
+    values = np.array(list(grs.values()), dtype=np.float64)
+    low, high = (threshold, threshold) if threshold is not None else np.quantile(values, [1 / 3, 2 / 3])
+    return {n: "worse" if g <= low else "better" if g > high else "okay" for n, g in grs.items()}
 
 
 def _from_filter_keys(episodes: Episodes, keys: Sequence[str]) -> dict[str, str]:

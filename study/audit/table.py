@@ -1,7 +1,8 @@
 """The per-metric score tables of an audit, and for `metric=all` the one table that sets them side by side.
 
 One metric: episode_id, score, rank (1 = best), kept (the top keep_fraction)
-and label when labels exist; `scores.csv` of a single-metric audit.
+and label when labels exist (with the number behind it, JIGSAWS's `grs`); `scores.csv`
+of a single-metric audit.
 
 Every offline metric (`metric=all`): one row per episode in episode order,
 columns <metric> (the score), <metric>_rank, <metric>_kept for each metric,
@@ -30,6 +31,8 @@ def score_table(
     table = table.rename(columns={"demo_id": "episode_id"})[["episode_id", "score", "rank", "kept"]]
     if labels is not None:
         table["label"] = [labels.by_id.get(i, "") for i in table["episode_id"]]
+        if labels.values:  # the number behind the label (JIGSAWS's GRS), NaN where an episode has none
+            table[labels.value_name] = [labels.values.get(i, np.nan) for i in table["episode_id"]]
     return table
 
 
@@ -43,8 +46,9 @@ def wide_table(episodes: Episodes, tables: Mapping[str, pd.DataFrame]) -> pd.Dat
         out[f"{name}_kept"] = by_id["kept"].to_numpy()
     out["n_drop"] = sum((~out[f"{name}_kept"]).astype(int) for name in tables)
     first = next(iter(tables.values()))
-    if "label" in first:
-        out["label"] = first.set_index("episode_id").loc[out["episode_id"], "label"].to_numpy()
+    labelled = [c for c in first.columns if c not in ("episode_id", "score", "rank", "kept")]
+    for column in labelled:  # label, and the number behind it where the labels have one
+        out[column] = first.set_index("episode_id").loc[out["episode_id"], column].to_numpy()
     return out
 
 

@@ -1,0 +1,356 @@
+"""Curation metrics on real operators: the JIGSAWS audits (`make jigsaws`), from their saved outputs.
+
+    python -m study.report.jigsaws --outputs outputs   # prints; writes <outputs>/audit/jigsaws/summary.csv
+
+Each (task, label) audit (`+audit_sweep=jigsaws`) saved every metric's score of every trial beside its
+label and GRS. Per (task, label, metric) this module computes the AUROC (good = the positive labels)
+and the Spearman of the score with the GRS, each with a 95% CI from a bootstrap over surgeons (a
+surgeon's trials are drawn together: skill is constant per surgeon, so trials are not independent);
+the Spearman within surgeon (a surgeon with several trials ranks them); the length-only baseline
+(shorter = better, the `length` row); and each metric's length-controlled result: the AUROC within
+length strata and the partial Spearman with the GRS given length. Where the label is constant per
+surgeon (skill), the exact surgeon-permutation p of the AUROC is given: with 8 surgeons of whom 2
+are experts there are only C(8, 2) = 28 ways to choose them, so p cannot go below 1/28.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+from dataclasses import dataclass
+from math import comb
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import OmegaConf
+
+from study.data.formats.jigsaws import TASKS, surgeon
+from study.metrics import METRICS, PAPER_DETECTORS
+from study.metrics.confound import length_strata
+from study.pipeline.layout import AUDIT_RESULT, CONFIG, SCORES, audit_dataset_dir
+
+FOLDER = "jigsaws"  # <outputs>/audit/jigsaws/<Task>_<label>/ (conf/audit_sweep/jigsaws.yaml)
+SUMMARY = "summary.csv"
+LENGTH = "length baseline"  # minus the trial's frames: shorter = better
+N_BOOT, BOOT_SEED = 1000, 0
+MIN_MATCHED_PAIRS = 20  # fewer good x bad pairs inside length strata: no length-matched AUROC
+MIN_SURGEON_TRIALS = 3  # a surgeon's trials ranked within: at least three
+
+
+@dataclass(frozen=True)
+class Audit:
+    """One (task, label) audit: its labelled trials, each metric's scores beside label, GRS and length."""
+
+    task: str
+    target: str  # skill | grs
+    folder: Path
+    trials: pd.DataFrame  # episode_id, surgeon, good, grs, frames, one column per metric
+    metrics: tuple[str, ...]
+    left_out: tuple[
+        str, ...
+    ]  # offline metrics this audit did not run (gripper timing, unless given a threshold)
+
+
+def audits_dir(outputs: Path | str) -> Path:
+    return audit_dataset_dir(Path(outputs), FOLDER)
+
+
+def load_audits(outputs: Path | str) -> list[Audit]:
+    """Every finished JIGSAWS audit under `outputs`, in task then label order."""
+    found = [load_audit(p.parent) for p in sorted(audits_dir(outputs).glob(f"*/{AUDIT_RESULT}"))]
+    order = {t: i for i, t in enumerate(TASKS)}
+    return sorted(found, key=lambda a: (order.get(a.task, len(order)), a.target))
+
+
+def load_audit(folder: Path) -> Audit:
+    """One audit folder: audit.json, config.yaml and scores.csv (metric=all: a column per metric)."""
+    result = json.loads((folder / AUDIT_RESULT).read_text())
+    cfg = OmegaConf.load(folder / CONFIG)
+    metrics = tuple(result["metrics"])
+    if "length" not in metrics or result["per_metric"]["length"]["metric_params"].get("kind") != "steps":
+        raise ValueError(
+            f"{folder}: the length baseline reads metric length (kind=steps), which this audit lacks"
+        )
+    scores = pd.read_csv(folder / SCORES, dtype={"episode_id": str, "label": str}, keep_default_na=False)
+    labelled = scores[scores["label"] != ""].copy()
+    positive = result["per_metric"][metrics[0]]["detection"]["positive"]
+    trials = pd.DataFrame(
+        {
+            "episode_id": labelled["episode_id"],
+            "surgeon": [surgeon(i) for i in labelled["episode_id"]],
+            "label": labelled["label"],
+            "good": labelled["label"].isin(positive),
+            "grs": pd.to_numeric(labelled["grs"]),
+            "frames": labelled["length"].astype(float),
+        }
+    )
+    for m in metrics:
+        trials[m] = labelled[m].astype(float)
+    trials[LENGTH] = -trials["frames"]
+    from study.audit.config import OFFLINE_METRICS  # the audit's list of metrics a recorded dataset can run
+
+    return Audit(
+        task=str(cfg.dataset.jigsaws_task),
+        target=str(cfg.dataset.labels.target),
+        folder=folder,
+        trials=trials.reset_index(drop=True),
+        metrics=(*metrics, LENGTH),
+        left_out=tuple(m for m in OFFLINE_METRICS if m not in metrics),
+    )
+
+
+# ---------------------------------------------------------------- statistics of one sample
+
+
+def ranks(values: np.ndarray) -> np.ndarray:
+    """1-based ranks, ties averaged (scipy's rankdata, at a tenth of its cost on a few dozen values)."""
+    _, inverse, counts = np.unique(values, return_inverse=True, return_counts=True)
+    return (np.cumsum(counts) - (counts - 1) / 2)[inverse]
+
+
+def auroc(scores: np.ndarray, good: np.ndarray) -> float:
+    """Mann-Whitney AUROC of good above bad (ties half); NaN without both classes."""
+    n_good = int(good.sum())
+    if n_good == 0 or n_good == len(good):
+        return float("nan")
+    ranked = ranks(scores)
+    return float((ranked[good].sum() - n_good * (n_good + 1) / 2) / (n_good * (len(good) - n_good)))
+
+
+def spearman(a: np.ndarray, b: np.ndarray) -> float:
+    """Spearman's r (the Pearson r of the ranks, ties averaged; scipy's spearmanr without its overhead,
+    which a thousand resamples of a dozen metrics would feel); NaN below 3 points or for a constant."""
+    if len(a) < 3 or np.ptp(a) == 0 or np.ptp(b) == 0:
+        return float("nan")
+    return float(np.corrcoef(ranks(a), ranks(b))[0, 1])
+
+
+def partial_spearman(score: np.ndarray, grs: np.ndarray, frames: np.ndarray) -> float:
+    """Spearman of score with GRS given length: the partial correlation of their ranks."""
+    r_sg, r_sl, r_gl = spearman(score, grs), spearman(score, frames), spearman(grs, frames)
+    denominator = np.sqrt((1 - r_sl**2) * (1 - r_gl**2))
+    # a score (or GRS) that ranks as length does leaves nothing once length is given: undefined, not 0/0 noise
+    return float((r_sg - r_sl * r_gl) / denominator) if denominator > 1e-6 else float("nan")
+
+
+def matched_auroc(scores: np.ndarray, good: np.ndarray, frames: np.ndarray) -> float:
+    """AUROC within quintile strata of length, weighted by each stratum's good x bad pairs (NaN if few)."""
+    strata = length_strata(frames)
+    values, weights = [], []
+    for stratum in np.unique(strata):
+        inside = strata == stratum
+        pairs = int(good[inside].sum()) * int((~good[inside]).sum())
+        if pairs:
+            values.append(auroc(scores[inside], good[inside]))
+            weights.append(pairs)
+    return float(np.average(values, weights=weights)) if sum(weights) >= MIN_MATCHED_PAIRS else float("nan")
+
+
+def within_surgeon(scores: np.ndarray, grs: np.ndarray, surgeons: np.ndarray) -> float:
+    """Mean over surgeons with several trials of the Spearman of score with GRS among their own trials."""
+    values = [
+        spearman(scores[surgeons == s], grs[surgeons == s])
+        for s in np.unique(surgeons)
+        if (surgeons == s).sum() >= MIN_SURGEON_TRIALS
+    ]
+    values = [v for v in values if not np.isnan(v)]
+    return float(np.mean(values)) if values else float("nan")
+
+
+STATISTICS = ("auroc", "spearman_grs", "within_surgeon", "matched_auroc", "partial_spearman")
+
+
+def statistics(t: pd.DataFrame, metric: str) -> dict[str, float]:
+    """Every statistic of one metric on one sample of trials."""
+    s, good, grs, frames = (t[c].to_numpy(dtype=float) for c in (metric, "good", "grs", "frames"))
+    good = good.astype(bool)
+    return {
+        "auroc": auroc(s, good),
+        "spearman_grs": spearman(s, grs),
+        "within_surgeon": within_surgeon(s, grs, t["surgeon"].to_numpy()),
+        "matched_auroc": matched_auroc(s, good, frames),
+        "partial_spearman": partial_spearman(s, grs, frames),
+    }
+
+
+# ---------------------------------------------------------------- surgeons as the unit
+
+
+def surgeon_resamples(trials: pd.DataFrame, n_boot: int, seed: int) -> list[np.ndarray]:
+    """Row indices of `n_boot` bootstrap samples drawing surgeons with replacement, each with all its trials.
+    A resample whose trials are all good or all bad is drawn again (an AUROC needs both)."""
+    rng = np.random.default_rng(seed)
+    rows = {s: np.flatnonzero(trials["surgeon"].to_numpy() == s) for s in sorted(set(trials["surgeon"]))}
+    names, good, out = list(rows), trials["good"].to_numpy(), []
+    while len(out) < n_boot:
+        picked = np.concatenate([rows[names[k]] for k in rng.integers(0, len(names), len(names))])
+        if 0 < good[picked].sum() < len(picked):
+            out.append(picked)
+    return out
+
+
+def permutation_p(trials: pd.DataFrame, metric: str) -> tuple[float, float] | None:
+    """(p, its floor) of the AUROC under every choice of which surgeons are good, for a label constant per
+    surgeon; None where a surgeon's trials carry different labels (GRS classes)."""
+    by_surgeon = trials.groupby("surgeon")["good"].agg(["min", "max"])
+    if (by_surgeon["min"] != by_surgeon["max"]).any():
+        return None
+    names, k = list(by_surgeon.index), int(by_surgeon["max"].sum())
+    scores, surgeons = trials[metric].to_numpy(dtype=float), trials["surgeon"].to_numpy()
+    observed = auroc(scores, trials["good"].to_numpy())
+    null = [auroc(scores, np.isin(surgeons, chosen)) for chosen in itertools.combinations(names, k)]
+    return float(np.mean(np.array(null) >= observed - 1e-12)), 1 / comb(len(names), k)
+
+
+def audit_table(audit: Audit, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
+    """Per metric (and the length baseline): each statistic, its 95% CI over surgeons, its difference from
+    the length baseline with that difference's CI (paired: the same resamples), and the permutation p."""
+    t = audit.trials
+    point = {m: statistics(t, m) for m in audit.metrics}
+    draws = {m: [] for m in audit.metrics}
+    for rows in surgeon_resamples(t, n_boot, seed):
+        sample = t.iloc[rows]
+        for m in audit.metrics:
+            draws[m].append(statistics(sample, m))
+    frames = {m: pd.DataFrame(d) for m, d in draws.items()}
+    out = []
+    for m in audit.metrics:
+        row = {"task": audit.task, "label": audit.target, "metric": m, "family": _family(m)}
+        row |= {"n_trials": len(t), "n_good": int(t["good"].sum()), "n_surgeons": t["surgeon"].nunique()}
+        for stat in STATISTICS:
+            row[stat] = point[m][stat]
+            row[f"{stat}_low"], row[f"{stat}_high"] = _ci(frames[m][stat])
+            if m != LENGTH:
+                difference = frames[m][stat] - frames[LENGTH][stat]
+                row[f"{stat}_vs_length"] = point[m][stat] - point[LENGTH][stat]
+                row[f"{stat}_vs_length_low"], row[f"{stat}_vs_length_high"] = _ci(difference)
+        perm = permutation_p(t, m)
+        row["perm_p"], row["perm_floor"] = perm if perm is not None else (np.nan, np.nan)
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+def _ci(values: pd.Series) -> tuple[float, float]:
+    finite = values.dropna().to_numpy()
+    if len(finite) < 0.5 * len(values) or len(finite) == 0:  # undefined in most resamples: no interval
+        return float("nan"), float("nan")
+    low, high = np.percentile(finite, [2.5, 97.5])
+    return float(low), float(high)
+
+
+def _family(metric: str) -> str:
+    return "length" if metric == LENGTH else str(getattr(METRICS.get(metric), "family", "other"))
+
+
+def summary(outputs: Path | str, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
+    """Every audit's table, one row per (task, label, metric)."""
+    tables = [audit_table(a, n_boot, seed) for a in load_audits(outputs)]
+    return pd.concat(tables, ignore_index=True) if tables else pd.DataFrame()
+
+
+# ---------------------------------------------------------------- the paper's conclusions, on real operators
+
+
+def family_gap(audit: Audit, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> dict[str, float]:
+    """Mean AUROC of the paper's state-aware metrics minus that of its action-only ones, CI over surgeons."""
+    paper = [m for m in audit.metrics if m in PAPER_DETECTORS]
+    state = [m for m in paper if _family(m) == "state-aware"]
+    action = [m for m in paper if _family(m) == "action-only"]
+
+    def gap(t: pd.DataFrame) -> float:
+        good = t["good"].to_numpy()
+        mean = lambda ms: np.nanmean([auroc(t[m].to_numpy(dtype=float), good) for m in ms])  # noqa: E731
+        return float(mean(state) - mean(action))
+
+    draws = pd.Series([gap(audit.trials.iloc[r]) for r in surgeon_resamples(audit.trials, n_boot, seed)])
+    low, high = _ci(draws)
+    return {"task": audit.task, "label": audit.target, "gap": gap(audit.trials), "low": low, "high": high}
+
+
+def beats_length(table: pd.DataFrame, stat: str = "auroc") -> pd.DataFrame:
+    """The rows whose `stat` minus the length baseline's has a CI above 0."""
+    return table[table[f"{stat}_vs_length_low"] > 0]
+
+
+def everywhere(table: pd.DataFrame) -> pd.DataFrame:
+    """Per (label, metric): whether the metric ranks better trials higher on every task (AUROC CI above 0.5
+    and Spearman-with-GRS CI above 0 on each), and on how many tasks each holds."""
+    rows = []
+    for (label, metric), cell in table.groupby(["label", "metric"], sort=False):
+        auroc_ok = int((cell["auroc_low"] > 0.5).sum())
+        spearman_ok = int((cell["spearman_grs_low"] > 0).sum())
+        rows.append(
+            {"label": label, "metric": metric, "tasks": len(cell), "auroc_above_half": auroc_ok}
+            | {"spearman_above_zero": spearman_ok, "all_tasks": bool(len(cell) == len(TASKS) == auroc_ok)}
+        )
+    return pd.DataFrame(rows)
+
+
+def interval(value: float, low: float, high: float, digits: int = 2) -> str:
+    """`0.71 [0.55, 0.86]`, or the value alone where the CI is undefined, or `—`."""
+    if np.isnan(value):
+        return "—"
+    return f"{value:.{digits}f}" + ("" if np.isnan(low) else f" [{low:.{digits}f}, {high:.{digits}f}]")
+
+
+def shown(table: pd.DataFrame) -> pd.DataFrame:
+    """The page's table of one (task, label): each statistic with its CI, as text."""
+    out = pd.DataFrame({"metric": table["metric"], "family": table["family"]})
+    names = {
+        "auroc": "AUROC",
+        "auroc_vs_length": "AUROC - length",
+        "matched_auroc": "length-matched AUROC",
+        "spearman_grs": "Spearman with GRS",
+        "partial_spearman": "partial Spearman | length",
+        "within_surgeon": "within-surgeon Spearman",
+    }
+    for key, name in names.items():
+        out[name] = [interval(r[key], r[f"{key}_low"], r[f"{key}_high"]) for _, r in table.iterrows()]
+    return out.set_index("metric")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--outputs", default="outputs")
+    parser.add_argument("--n-boot", type=int, default=N_BOOT)
+    args = parser.parse_args(argv)
+    audits = load_audits(args.outputs)
+    if not audits:
+        raise SystemExit(
+            f"no JIGSAWS audits under {audits_dir(args.outputs)}: "
+            f"run `make jigsaws JIGSAWS_ROOT=<root> OUT={args.outputs}`"
+        )
+    table = pd.concat([audit_table(a, args.n_boot) for a in audits], ignore_index=True)
+    table.to_csv(audits_dir(args.outputs) / SUMMARY, index=False)
+    for (task, label), cell in table.groupby(["task", "label"], sort=False):
+        print(
+            f"== {task}, label {label}: {cell['n_trials'].iloc[0]} trials, {cell['n_good'].iloc[0]} good, "
+            f"{cell['n_surgeons'].iloc[0]} surgeons"
+        )
+        print(shown(cell).to_string())
+    for audit in audits:
+        g = family_gap(audit, args.n_boot)
+        print(
+            f"{g['task']} {g['label']}: state-aware minus action-only AUROC "
+            f"{interval(g['gap'], g['low'], g['high'])}"
+        )
+    beating = beats_length(table)
+    print(
+        "beat the length baseline's AUROC (CI of the difference above 0):",
+        ", ".join(f"{r.metric} ({r.task}, {r.label})" for r in beating.itertuples()) or "none",
+    )
+    every = everywhere(table)
+    print(
+        "AUROC CI above 0.5 on all three tasks:",
+        ", ".join(f"{r.metric} ({r.label})" for r in every[every["all_tasks"]].itertuples()) or "none",
+    )
+    print(f"summary written to {audits_dir(args.outputs) / SUMMARY}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
