@@ -17,7 +17,7 @@ else
 SEED_LIST := range(0,$(SEEDS))
 endif
 
-.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch length followup followup-sweep fit readings clean
+.PHONY: help setup test lint bench validate paper sweep aggregate notebooks view headline robustness claims-map severity dose policy-class fetch length followup followup-sweep fit readings jigsaws clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
@@ -138,6 +138,11 @@ readings: fit  ## the claims map under readings ours, author_code, paper_fit at 
 	@echo "== readings: 3 readings x 2 regimes x 9 conditions x seeds 0..9, less the jobs a reading shares -> $(OUT)/runs"
 	$(PY) -m study.fit.shared --outputs $(abspath $(OUT)) > $(OUT)/fit/readings_sweeps.txt
 	while read -r sweep; do time $(PY) -m study.run -m +experiment=readings $$sweep paths.outputs=$(abspath $(OUT)) policy.precision=$(PRECISION) hydra.launcher.n_jobs=$(JOBS) || exit 1; done < $(OUT)/fit/readings_sweeps.txt
+
+jigsaws: setup  ## audit a JIGSAWS root (academic research only): 3 tasks x {skill, GRS} x every offline metric -> $(OUT)/audit/jigsaws
+	@test -n "$(JIGSAWS_ROOT)" || { echo "usage: make jigsaws JIGSAWS_ROOT=<root holding <Task>/kinematics/AllGestures/, or the mirror's raw/ and processed/> (docs/jigsaws.md)"; exit 2; }
+	time $(PY) -m study.audit -m +audit_sweep=jigsaws dataset.path=$(abspath $(JIGSAWS_ROOT)) paths.outputs=$(abspath $(OUT))
+	$(PY) -m study.report.jigsaws --outputs $(abspath $(OUT))
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

@@ -127,10 +127,14 @@ def _outputs_text(nb: nbformat.NotebookNode) -> str:
 
 def test_every_notebook_executes_into_one_book(sweep: Path, book) -> None:  # noqa: ANN001
     html, run, seconds = book
-    assert len(SOURCES) == 13
+    assert len(SOURCES) == 14
     # a sweep without the length study: page 12 says what to run instead of failing
     length = _outputs_text(nbformat.read(layout.book_source_dir(sweep) / "12_length.ipynb", as_version=4))
     assert "No length-study jobs" in length and "make length" in length
+    # a sweep without JIGSAWS audits: page 13 says what it needs and where the data come from
+    real_page = layout.book_source_dir(sweep) / "13_real_operators.ipynb"
+    real = _outputs_text(nbformat.read(real_page, as_version=4))
+    assert "No JIGSAWS audits" in real and "make jigsaws" in real and "CodeRahman/JIGSAWS-DATA" in real
     # a sweep without an instrument check: page 6 says so instead of failing
     assert "No instrument check found" in _outputs_text(
         nbformat.read(layout.book_source_dir(sweep) / "06_instrument.ipynb", as_version=4)

@@ -261,12 +261,111 @@ def family_gap(audit: Audit, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> dic
 
     def gap(t: pd.DataFrame) -> float:
         good = t["good"].to_numpy()
-        mean = lambda ms: np.nanmean([auroc(t[m].to_numpy(dtype=float), good) for m in ms])  # noqa: E731
-        return float(mean(state) - mean(action))
+        state_mean = np.mean([auroc(t[m].to_numpy(dtype=float), good) for m in state])
+        return float(state_mean - np.mean([auroc(t[m].to_numpy(dtype=float), good) for m in action]))
 
     draws = pd.Series([gap(audit.trials.iloc[r]) for r in surgeon_resamples(audit.trials, n_boot, seed)])
     low, high = _ci(draws)
     return {"task": audit.task, "label": audit.target, "gap": gap(audit.trials), "low": low, "high": high}
+
+
+def family_gaps(audits: list[Audit], n_boot: int = N_BOOT) -> pd.DataFrame:
+    return pd.DataFrame(
+        [family_gap(a, n_boot) for a in audits], columns=["task", "label", "gap", "low", "high"]
+    )
+
+
+def side(low: float, high: float) -> str:
+    """A difference's verdict from its CI: above 0, below 0, or inconclusive (or undefined)."""
+    if np.isnan(low):
+        return "undefined"
+    return "above" if low > 0 else "below" if high < 0 else "inconclusive"
+
+
+def load_summary(outputs: Path | str, n_boot: int = N_BOOT) -> pd.DataFrame:
+    """summary.csv where it is newer than every audit's scores, else the summary computed afresh."""
+    saved, scores = audits_dir(outputs) / SUMMARY, list(audits_dir(outputs).glob(f"*/{SCORES}"))
+    if saved.is_file() and scores and all(saved.stat().st_mtime >= p.stat().st_mtime for p in scores):
+        table = pd.read_csv(saved)
+        if set(table["task"] + "_" + table["label"]) == {p.parent.name for p in scores}:
+            return table
+    return summary(outputs, n_boot)
+
+
+def data_note(outputs: Path | str, audits: list[Audit], root: str | None) -> str:
+    """What the chapter found: the audits and their trials, or in two sentences what it needs."""
+    if not audits:
+        given = f" (`JIGSAWS_ROOT` is {root}, but nothing is under {audits_dir(outputs)} yet)" if root else ""
+        return (
+            f"**No JIGSAWS audits in this sweep**{given}: this chapter needs a JIGSAWS root audited by "
+            "`make jigsaws JIGSAWS_ROOT=<root> OUT=<outputs>` (three tasks, both labels, every offline "
+            "metric; docs/jigsaws.md). The data are JIGSAWS (Gao et al. 2014), from the Johns Hopkins "
+            "CIRL release or its GitHub mirror CodeRahman/JIGSAWS-DATA, licensed for academic research "
+            "only and never shipped with this project."
+        )
+    parts = [
+        f"{a.task} ({a.target}): {len(a.trials)} labelled trials of {a.trials['surgeon'].nunique()} "
+        f"surgeons, {int(a.trials['good'].sum())} good"
+        for a in audits
+    ]
+    left = sorted({m for a in audits for m in a.left_out})
+    return (
+        f"{len(audits)} audits under {audits_dir(outputs)}: "
+        + "; ".join(parts)
+        + "."
+        + (f" Not run: {', '.join(left)} (see the sweep config)." if left else "")
+    )
+
+
+def conclusions(table: pd.DataFrame, gaps: pd.DataFrame) -> list[str]:
+    """The paper's three conclusions as they carry over to real operators, each with the CIs deciding it."""
+    lines = []
+    verdicts = [side(r.low, r.high) for r in gaps.itertuples()]
+    cells = "; ".join(f"{r.task} {r.label} {interval(r.gap, r.low, r.high)}" for r in gaps.itertuples())
+    lines.append(
+        f"**Do state-aware metrics beat action-only ones?** Mean AUROC of the paper's state-aware metrics "
+        f"minus its action-only ones, 95% CI over surgeons: {cells}. Above 0 in {verdicts.count('above')} "
+        f"of {len(verdicts)} (task, label) cells, below 0 in {verdicts.count('below')}, "
+        f"inconclusive in {verdicts.count('inconclusive')}."
+    )
+    rows = table[table["metric"] != LENGTH]
+    for stat, name in (("auroc", "AUROC"), ("spearman_grs", "Spearman with GRS")):
+        beating = rows[rows[f"{stat}_vs_length_low"] > 0]
+        below = rows[rows[f"{stat}_vs_length_high"] < 0]
+        key = f"{stat}_vs_length"
+        listed = ", ".join(
+            f"{r['metric']} ({r['task']} {r['label']}: {interval(r[key], r[key + '_low'], r[key + '_high'])})"
+            for _, r in beating.iterrows()
+        )
+        lines.append(
+            f"**Does any metric beat length ({name})?** The length baseline (shorter = better) is beaten, "
+            f"the CI of the paired difference above 0, in {len(beating)} of {len(rows)} (task, label, "
+            f"metric) cells{': ' + listed if listed else ''}; it beats the metric in {len(below)}."
+        )
+    every = everywhere(table)
+    for label, cell in every.groupby("label", sort=False):
+        held = cell[cell["all_tasks"]]["metric"].tolist()
+        best = cell.sort_values("auroc_above_half", ascending=False).iloc[0]
+        lines.append(
+            f"**Does any metric rank better trials higher on all three tasks ({label})?** "
+            + (
+                f"Yes: {', '.join(held)} (AUROC CI above 0.5 on each)."
+                if held
+                else "No metric has its AUROC "
+                f"CI above 0.5 on all three; the most is {best['auroc_above_half']} of {best['tasks']} "
+                f"({best['metric']})."
+            )
+        )
+    floor = table["perm_floor"].dropna()
+    if not floor.empty:
+        p = table.dropna(subset=["perm_p"]).sort_values("perm_p").iloc[0]
+        lines.append(
+            f"**Surgeons, not trials, are the unit.** With skill constant per surgeon, the exact "
+            f"surgeon-permutation p of an AUROC cannot go below {floor.min():.3f} (1 in "
+            f"{round(1 / floor.min())} ways to choose the good surgeons); the smallest measured is "
+            f"{p['perm_p']:.3f} ({p['metric']}, {p['task']})."
+        )
+    return lines
 
 
 def beats_length(table: pd.DataFrame, stat: str = "auroc") -> pd.DataFrame:
