@@ -91,7 +91,7 @@ display(Markdown("\n\n".join(sentences) if sentences else "_No JIGSAWS audits to
 # Spearman among a surgeon's own trials; each with its 95% CI over surgeons.
 
 # %%
-for (task, label), cell in (table.groupby(["task", "label"], sort=False) if audits else []):
+for (task, label), cell in table.groupby(["task", "label"], sort=False) if audits else []:
     first = cell.iloc[0]
     display(
         report.table(
