@@ -346,14 +346,21 @@ def conclusions(table: pd.DataFrame, gaps: pd.DataFrame) -> list[str]:
     for label, cell in every.groupby("label", sort=False):
         held = cell[cell["all_tasks"]]["metric"].tolist()
         best = cell.sort_values("auroc_above_half", ascending=False).iloc[0]
+        ranked = cell[cell["spearman_above_zero"] == len(TASKS)]["metric"].tolist()
+        top = cell.sort_values("spearman_above_zero", ascending=False).iloc[0]
         lines.append(
             f"**Does any metric rank better trials higher on all three tasks ({label})?** "
             + (
-                f"Yes: {', '.join(held)} (AUROC CI above 0.5 on each)."
+                f"By AUROC, yes: {', '.join(held)} (CI above 0.5 on each)."
                 if held
-                else "No metric has its AUROC "
-                f"CI above 0.5 on all three; the most is {best['auroc_above_half']} of {best['tasks']} "
-                f"({best['metric']})."
+                else f"By AUROC, no: none has its CI above 0.5 on all three; the most is "
+                f"{best['auroc_above_half']} of {best['tasks']} ({best['metric']})."
+            )
+            + (
+                f" By Spearman with GRS, yes: {', '.join(ranked)} (CI above 0 on each)."
+                if ranked
+                else f" By Spearman with GRS, no: the most is {top['spearman_above_zero']} of "
+                f"{top['tasks']} ({top['metric']})."
             )
         )
     floor = table["perm_floor"].dropna()
@@ -363,7 +370,7 @@ def conclusions(table: pd.DataFrame, gaps: pd.DataFrame) -> list[str]:
             f"**Surgeons, not trials, are the unit.** With skill constant per surgeon, the exact "
             f"surgeon-permutation p of an AUROC cannot go below {floor.min():.3f} (1 in "
             f"{round(1 / floor.min())} ways to choose the good surgeons); the smallest measured is "
-            f"{p['perm_p']:.3f} ({p['metric']}, {p['task']})."
+            f"{p['perm_p']:.3f} ({p['metric']}, {p['task']} {p['label']})."
         )
     return lines
 
