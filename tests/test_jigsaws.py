@@ -20,10 +20,12 @@ import pandas as pd
 import pytest
 from sklearn.metrics import roc_auc_score
 
+from study.audit import columns
 from study.audit.config import DatasetConfig, LabelsConfig
 from study.audit.labels import read_labels
 from study.checks import ConfigError
 from study.data.formats import DatasetError, read_episodes
+from study.metrics import metric_named
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.layout import AUDIT_RESULT, SCORES
 from study.report import jigsaws as report
@@ -249,6 +251,15 @@ def test_jigsaws_options_belong_to_the_jigsaws_format_only() -> None:
     assert DatasetConfig(format="jigsaws", path="x", jigsaws_task="Suturing").reader_options == {
         "task": "Suturing"
     }
+
+
+def test_gripper_timing_on_a_rotation_column_is_a_warning_naming_the_gripper_columns(root) -> None:  # noqa: ANN001
+    path, _ = root
+    episodes = read_episodes("jigsaws", path, task="Suturing")
+    (note,) = columns.warnings("gripper_timing", metric_named("gripper_timing"), episodes)
+    assert "state column 6 (psm_right_ee_rot_r21)" in note and "12 (psm_right_ee_gripper)" in note
+    assert "metric.state_column" in note
+    assert columns.warnings("smoothness", metric_named("smoothness"), episodes) == []  # its ee is named
 
 
 def test_the_cli_audits_a_root_and_rejects_a_bad_one_leaving_nothing(root, tmp_path: Path) -> None:  # noqa: ANN001

@@ -15,9 +15,11 @@ from collections.abc import Sequence
 from study.data.formats import Episodes
 from study.metrics import Metric
 from study.metrics.ensemble import Ensemble
+from study.metrics.gripper_timing import GripperTiming
 
 # eef / ee / end_effector / tcp / gripper pose as a word of a feature or column name: robomimic's
 # robot0_eef_pos, the study's ee_pos_x, LeRobot's observation.ee_pose or tcp_pose.
+GRIPPER = re.compile(r"gripper|closure|finger", re.IGNORECASE)  # a column gripper timing can read
 END_EFFECTOR = re.compile(r"(^|[^a-z])(eef|ee|end_?effector|tcp)([^a-z]|$)", re.IGNORECASE)
 
 
@@ -46,7 +48,29 @@ def reads(metric: Metric, episodes: Episodes) -> dict[str, object] | None:
 
 
 def warnings(name: str, metric: Metric, episodes: Episodes) -> list[str]:
-    """A warning when the end-effector columns come from a state that names no end effector."""
+    """A warning when the end-effector columns come from a state that names no end effector, or when
+    gripper timing's closure column is named and names no gripper."""
+    return _ee_warnings(name, metric, episodes) + _gripper_warnings(name, metric, episodes)
+
+
+def _gripper_warnings(name: str, metric: Metric, episodes: Episodes) -> list[str]:
+    """Gripper timing thresholds a 0-1 closure read from `state_column`: where the dataset names its
+    gripper columns and that one is not among them (JIGSAWS's column 6 is a rotation entry), say so."""
+    if not isinstance(metric, GripperTiming) or metric.signal != "state":
+        return []
+    names = episodes.state_names
+    grippers = [f"{i} ({n})" for i, n in enumerate(names) if GRIPPER.search(n)]
+    if not grippers or metric.state_column >= len(names) or GRIPPER.search(names[metric.state_column]):
+        return []  # no named gripper to compare with, or the column is one
+    return [
+        f"{name} reads state column {metric.state_column} ({names[metric.state_column]}) as a 0-1 gripper "
+        f"closure, but the gripper columns are {', '.join(grippers)}: choose one with "
+        f"metric.state_column (an angle is no closure: map a command with signal=action, action_open and "
+        "action_closed; docs/jigsaws.md)"
+    ]
+
+
+def _ee_warnings(name: str, metric: Metric, episodes: Episodes) -> list[str]:
     read = reads(metric, episodes)
     if read is None or _names_end_effector([*episodes.state_features, *read["ee_names"]]):
         return []
