@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import OmegaConf
 
+from study.audit.config import OFFLINE_METRICS  # what an audit of a recorded dataset can run
 from study.data.formats.jigsaws import TASKS, surgeon
 from study.metrics import METRICS, PAPER_DETECTORS
 from study.metrics.confound import length_strata
@@ -89,8 +90,6 @@ def load_audit(folder: Path) -> Audit:
     for m in metrics:
         trials[m] = labelled[m].astype(float)
     trials[LENGTH] = -trials["frames"]
-    from study.audit.config import OFFLINE_METRICS  # the audit's list of metrics a recorded dataset can run
-
     return Audit(
         task=str(cfg.dataset.jigsaws_task),
         target=str(cfg.dataset.labels.target),
