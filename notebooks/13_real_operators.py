@@ -59,8 +59,9 @@ for ax, label in panels:
         ax.axhline(cells.loc[jg.LENGTH, "auroc"], color=shown[0].get_color(), ls="--", lw=0.8)
     ax.axhline(0.5, color="0.6", lw=0.8)
     ax.set_xticks(range(len(metrics)), [report.LABELS.get(m, m) for m in metrics], rotation=40, ha="right")
-    ax.set(title=f"label: {label}", ylabel="AUROC", ylim=(-0.02, 1.02))
-    ax.legend(fontsize=7, loc="lower left", ncol=3)
+    ax.set_title(f"label: {label}", loc="left")
+    ax.set(ylabel="AUROC", ylim=(-0.02, 1.02))
+    ax.legend(fontsize=7, loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=3, frameon=False)
 fig.tight_layout()
 report.figure(fig, OUTPUTS, "jigsaws_auroc")
 
