@@ -1,11 +1,12 @@
 """The dataset-format registry: a format is declared once, with its reader and what it can take.
 
 A format the audit reads is a `DatasetFormat` passed to `register_format` in its own module: its
-name (`dataset.format=<name>`), its reader, how a keep-list is applied to it (`drop_list`: a list
-of episode indices to drop, with the format's own edit command if it has one; `filter_keys`: masks
-written into the file) and whether the file holds named subsets that labels may come from. A
-format of a user's own is named by its import path, `dataset.format=<module>:<attribute>`, which
-imports the module that registers it. `study.export` writes only the formats that declare `writes`.
+name (`dataset.format=<name>`), its reader, how a keep-list is applied to it (`drop_list`: a list of
+episode indices to drop, with the format's own edit command if it has one; `filter_keys`: masks
+written into the file; `none`: no tool edits it, scores.csv is the keep-list) and whether the file
+holds named subsets that labels may come from. A format of a user's own is named by its import path,
+`dataset.format=<module>:<attribute>`, which imports the module that registers it. `study.export`
+writes only the formats that declare `writes`.
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ from pathlib import Path
 from study.data.formats.episodes import Episodes
 
 Names = str | Sequence[str] | None
-Reader = Callable[[Path, Names, Names, float | None], Episodes]
-KEEP_LISTS = ("drop_list", "filter_keys")
+Reader = Callable[..., Episodes]  # (path, state, action, fps, **the format's own options)
+KEEP_LISTS = ("drop_list", "filter_keys", "none")
 
 _REGISTRY: dict[str, DatasetFormat] = {}
 
@@ -27,8 +28,8 @@ _REGISTRY: dict[str, DatasetFormat] = {}
 @dataclass(frozen=True)
 class DatasetFormat:
     name: str
-    read: Reader  # (path, state feature(s), action feature(s), fps or None) -> Episodes
-    keep_list: str  # drop_list | filter_keys
+    read: Reader  # (path, state feature(s), action feature(s), fps or None, **options) -> Episodes
+    keep_list: str  # drop_list | filter_keys | none
     masks: bool = False  # named subsets in the file: dataset.labels.source=filter_keys reads them
     writes: bool = False  # `study.export` writes pools in it (study.data.formats.pool)
     edit_command: Callable[[Path, str, Sequence[int]], str] | None = None  # the shell line that drops
