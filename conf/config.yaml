@@ -5,6 +5,7 @@ defaults:
   - sim: rigid      # fingers stop at the block, as a parallel gripper's (docs/decisions.md); sim=compliant is the compliant model
   - defects: default
   - testbed: numpy  # after defects: a testbed may set the injectors' options it reads in its own units (fetch.yaml)
+  - task: pick_place  # what the testbed's world is asked to do (conf/task/)
   - regime: subtle
   - metric: knn
   - policy: chunk    # ACT chunking: the most stable learner on clean demos (docs/decisions.md); policy=mlp is the paper's

@@ -6,6 +6,7 @@ defaults:
   - sim: rigid      # the study's default gripper (conf/config.yaml), so the pool is the one it trains on
   - defects: default
   - testbed: numpy   # after defects, as in conf/config.yaml; only a testbed that declares pool_files exports
+  - task: pick_place
   - regime: subtle
   - policy: chunk      # unused here; composed so that scale groups (which also set policy, rerun) apply
   - scale: paper

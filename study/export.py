@@ -82,7 +82,7 @@ def export(cfg: DictConfig, out_dir: Path) -> None:
     regime, sim, defects = (OmegaConf.to_object(cfg[k]) for k in ("regime", "sim", "defects"))
     scale, export = OmegaConf.to_object(cfg.scale), OmegaConf.to_object(cfg.export)
     testbed_config = OmegaConf.to_object(cfg.testbed)
-    testbed = make_testbed(testbed_config, sim)
+    testbed = make_testbed(testbed_config, sim, OmegaConf.to_object(cfg.task))
     if testbed.pool_files() is None:
         raise ValueError(f"testbed={testbed.name}: its pools cannot be exported; export testbed=numpy pools")
     dataset = make_dataset(regime, defects, testbed, scale.pool_size, int(cfg.seed), testbed_config.end)

@@ -196,3 +196,26 @@ def test_a_policy_class_the_stacked_trainer_cannot_stack_is_refused() -> None:
         ValueError, match=r"policy.objective='ddpm' is out of range: allowed regression \| flow"
     ):
         PolicyConfig(objective="ddpm")
+
+
+def test_a_task_from_tests_changes_what_the_expert_does_through_the_cli(tmp_path: Path) -> None:
+    """Demos that stop once placed are shorter with the goal 10 cm nearer; the folder names the task."""
+    common = ["regime=clean", "metric=length", "scale=smoke", "stage=detect", "rerun=off",
+              "testbed.episode_end=success", f"paths.outputs={tmp_path}", SEARCH]  # fmt: skip
+    for task in ("pick_place", "near"):
+        done = cli("study.run", f"task={task}", *common)
+        assert done.returncode == 0, done.stderr
+    runs = tmp_path / "runs" / "smoke" / "clean" / "length"
+    default = pd.read_csv(runs / "stage=detect,testbed.episode_end=success" / "seed=42" / "scores.csv")
+    near = pd.read_csv(runs / "task=near,stage=detect,testbed.episode_end=success" / "seed=42" / "scores.csv")
+    assert near["length"].mean() < default["length"].mean() - 3
+
+
+def test_a_task_refuses_a_testbed_it_is_not_defined_on() -> None:
+    from study.testbed import TaskConfig
+
+    typed = OmegaConf.to_object(composed(["testbed=fetch"]))
+    with pytest.raises(
+        ConfigError, match="task=near is defined on the NumPy testbed only, not testbed=fetch"
+    ):
+        make_testbed(typed.testbed, typed.sim, TaskConfig(_target_="tests.seams.toy_task.Near", name="near"))

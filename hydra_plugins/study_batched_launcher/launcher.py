@@ -56,7 +56,7 @@ def _key(cfg: DictConfig, keys: Sequence[str]) -> Hashable:
         return object()
 
 
-POOL_KEYS = ("regime", "defects", "sim", "testbed", "scale", "seed")
+POOL_KEYS = ("regime", "defects", "sim", "testbed", "task", "scale", "seed")
 
 
 def learner_key(cfg: DictConfig) -> Hashable:

@@ -34,7 +34,7 @@ class PoolSource:
         typed = OmegaConf.to_object(self.cfg)
         params = replace(typed.defects, **(defects or {}))
         size = typed.scale.pool_size
-        testbed = make_testbed(typed.testbed, typed.sim)
+        testbed = make_testbed(typed.testbed, typed.sim, typed.task)
         return cached_pool(typed.regime, params, testbed, size, seed, self.cache_dir, typed.testbed.end)
 
 

@@ -39,7 +39,7 @@ from study.pipeline.detection import DetectionConfig
 from study.pipeline.reading import ReadingConfig
 from study.pipeline.variant import choices_of, differences, variant_name
 from study.recording.stream import RerunConfig
-from study.testbed import SimConfig, Testbed, TestbedConfig, make_testbed
+from study.testbed import SimConfig, TaskConfig, Testbed, TestbedConfig, make_testbed
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 CONF = PROJECT_ROOT / "conf"
@@ -78,6 +78,7 @@ class StudyConfig:
     stage: str = "full"  # full | detect: stop after scoring, for detection sweeps
     paths: PathsConfig = field(default_factory=PathsConfig)
     testbed: TestbedConfig = field(default_factory=TestbedConfig)  # conf/testbed/: numpy | fetch
+    task: TaskConfig = field(default_factory=TaskConfig)  # conf/task/: what the testbed's world is asked
     sim: SimConfig = field(default_factory=SimConfig)  # the NumPy testbed's physics
     defects: DefectParams = field(default_factory=DefectParams)
     regime: RegimeConfig = MISSING
@@ -157,7 +158,12 @@ def composed(overrides: Sequence[str] = (), hydra: bool = False) -> DictConfig:
 def composed_testbed(overrides: Sequence[str] = ()) -> Testbed:
     """The testbed a job composed with `overrides` runs on (the default one for none)."""
     cfg = composed(overrides)
-    return make_testbed(OmegaConf.to_object(cfg.testbed), OmegaConf.to_object(cfg.sim))
+    return world_of(OmegaConf.to_object(cfg))
+
+
+def world_of(typed: StudyConfig) -> Testbed:
+    """The world a typed study config runs in: its testbed, with its physics, under its task."""
+    return make_testbed(typed.testbed, typed.sim, typed.task)
 
 
 @cache

@@ -60,7 +60,7 @@ from study.pipeline.scoring import Scored, scored
 from study.progress import progress
 from study.recording import RerunConfig
 from study.recording.stream import write_recording
-from study.testbed import SimConfig, Testbed, TestbedConfig, make_testbed
+from study.testbed import SimConfig, TaskConfig, Testbed, TestbedConfig, make_testbed
 
 log = logging.getLogger(__name__)
 CURATION_SEED_TAG = 7_919  # separates the N-sample stream from the data and eval streams
@@ -90,6 +90,7 @@ class JobSpec:
     reading: str = "ours"  # the conf/reading option: whose reading of the paper's open choices
     evaluation: EvalConfig = field(default_factory=EvalConfig)  # where the evaluation episodes come from
     testbed: TestbedConfig = field(default_factory=TestbedConfig)  # which world; `sim` is the NumPy one's
+    task: TaskConfig = field(default_factory=TaskConfig)  # what is asked in it
     detection: DetectionConfig = field(default_factory=DetectionConfig)  # what the metric sees of lengths
 
     def __post_init__(self) -> None:
@@ -111,7 +112,7 @@ class JobSpec:
             )
 
     def make_testbed(self) -> Testbed:
-        return make_testbed(self.testbed, self.sim)
+        return make_testbed(self.testbed, self.sim, self.task)
 
     @property
     def keep_fraction(self) -> float:

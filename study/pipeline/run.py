@@ -135,6 +135,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         reading=typed.reading.name,
         evaluation=typed.evaluation,
         testbed=typed.testbed,
+        task=typed.task,
         detection=typed.detection,
     )
 

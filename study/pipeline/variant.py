@@ -24,6 +24,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 # The sections whose values shape a job's numbers.
 SECTIONS = (
     "testbed",
+    "task",
     "sim",
     "defects",
     "policy",
@@ -36,9 +37,16 @@ SECTIONS = (
     "detection",
 )
 TOP_LEVEL = ("stage",)  # top-level values that shape them too
-IN_PATH = {"regime.name", "metric.name", "scale.name", "reading.name", "testbed.name"}  # or named
+IN_PATH = {
+    "regime.name",
+    "metric.name",
+    "scale.name",
+    "reading.name",
+    "testbed.name",
+    "task.name",
+}  # or named
 # groups whose non-default choice is named in the variant
-NAMED = ("testbed", "sim", "defects", "policy", "reading")
+NAMED = ("testbed", "task", "sim", "defects", "policy", "reading")
 MAX_LENGTH = 120  # longer variants keep their start and end in a hash
 # Options renamed since folders were first written: the old name composes the same config
 # (conf/sim/default.yaml) and an old folder's variant reads as the new one's.

@@ -10,6 +10,7 @@ from study.testbed.fetch import FetchTestbed
 from study.testbed.interface import BatchEnv, BatchState, Expert, Layout, PoolFiles, Scene, Testbed
 from study.testbed.numpy_sim import NumpyTestbed
 from study.testbed.registry import TestbedConfig, make_testbed, register_testbed, registered_testbeds
+from study.testbed.task import TaskConfig, register_task
 
 __all__ = [
     "EPISODE_ENDS",
@@ -24,8 +25,10 @@ __all__ = [
     "Scene",
     "SimConfig",
     "Testbed",
+    "TaskConfig",
     "TestbedConfig",
     "make_testbed",
+    "register_task",
     "register_testbed",
     "registered_testbeds",
 ]

@@ -18,6 +18,7 @@ from study.checks import ConfigError, require
 from study.sim.env import SimConfig
 from study.testbed.episode_end import EpisodeEnd
 from study.testbed.interface import Layout, Scene, Testbed
+from study.testbed.task import TaskConfig, apply_task
 
 T = TypeVar("T", bound=type)
 _REGISTRY: dict[str, type] = {}
@@ -124,10 +125,11 @@ def typed_options(cls: type, options: Any) -> Any:
     return schema(**given)
 
 
-def make_testbed(config: TestbedConfig, physics: SimConfig) -> Testbed:
-    """The testbed `config` names, probed: it has the interface, steps every `config.dt` seconds
-    (the rate the metrics are configured with) and records the fingers where `config.gripper` says."""
-    testbed = testbed_class(config).build(config.options, physics)
+def make_testbed(config: TestbedConfig, physics: SimConfig, task: TaskConfig | None = None) -> Testbed:
+    """The world of `config`'s testbed and `task` (its own task if None), probed: it has the interface,
+    steps every `config.dt` seconds (the rate the metrics are configured with) and records the
+    fingers where `config.gripper` says."""
+    testbed = apply_task(task, testbed_class(config).build(config.options, physics))
     _probe(testbed, config.name)
     if abs(testbed.dt - config.dt) > 1e-12:
         raise ConfigError(

@@ -17,8 +17,7 @@ from omegaconf import OmegaConf
 
 from study.data.defects import Plan, run_expert
 from study.evaluate.outcomes import FAILURE_MODES
-from study.pipeline.config import composed
-from study.testbed import make_testbed
+from study.pipeline.config import composed, world_of
 
 GROUP = ["sim", "policy", "condition"]
 SD_BAR = 6.0  # the bar on the between-seed sd of clean success (points)
@@ -78,7 +77,7 @@ def expert_table(sims: Sequence[str]) -> pd.DataFrame:
     rows = []
     for name in sims:
         cfg = composed([f"sim={name}"])
-        testbed = make_testbed(OmegaConf.to_object(cfg.testbed), OmegaConf.to_object(cfg.sim))
+        testbed = world_of(OmegaConf.to_object(cfg))
         rng = np.random.default_rng(EXPERT_SEED)
         plan = Plan.clean(EXPERT_EPISODES, testbed.horizon, testbed.layout.action_dim)
         success = run_expert(testbed, rng, plan).success
