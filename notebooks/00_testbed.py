@@ -79,8 +79,8 @@ report.table(sizes, "tab-sweep", "The sizes of this sweep, read from its results
 # %% [markdown]
 # ## What the defects look like
 #
-# {numref}`fig-testbed-demos` shows one demonstration of each kind, taken from the cached pools of
-# this sweep.
+# {numref}`fig-testbed-demos` shows one demonstration of each kind, as the jobs of
+# this sweep saved them beside their scores (`examples.npz`).
 
 
 # %%
@@ -88,16 +88,14 @@ def pick_examples(outputs, results):
     """First demo of each label (clean, then every injector) across the pools the regimes' jobs used."""
     picks = []
     for regime in report.REGIMES:
-        pool = report.job_pool(outputs, results, regime)
-        if pool is None:
+        saved = report.job_examples(outputs, results, regime)  # what the job saved of its pool
+        if saved is None:
             continue
         wanted = ([CLEAN] if not picks else []) + list(report.PAPER_REGIMES[regime])
+        kinds = {label.defect: (demo, label) for demo, label in saved}
         for name in wanted:
-            demo = next((d for d in pool.demos if pool.labels[d.demo_id].defect == name), None)
-            if demo is not None:
-                picks.append(
-                    (f"{name} ({regime})" if name != CLEAN else CLEAN, demo, pool.labels[demo.demo_id])
-                )
+            if name in kinds:
+                picks.append((f"{name} ({regime})" if name != CLEAN else CLEAN, *kinds[name]))
     return picks
 
 
@@ -163,9 +161,9 @@ report.figure(fig, OUTPUTS, "testbed_demos")
 # %%
 counts = {}
 for regime in report.REGIMES:
-    pool = report.job_pool(OUTPUTS, results, regime)
-    if pool is not None:
-        counts[regime] = pd.Series([pool.labels[i].defect for i in pool.ids]).value_counts()
+    kinds = report.pool_composition(OUTPUTS, results, regime)
+    if kinds is not None:
+        counts[regime] = kinds
 composition = pd.DataFrame(counts).fillna(0).astype(int) if counts else pd.DataFrame()
 composition.index.name = "kind"
 report.table(composition, "tab-pool-composition", "Demonstrations of each kind in one pool per regime")

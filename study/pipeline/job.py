@@ -33,6 +33,7 @@ from study.atomic import atomic_path, write_text
 from study.checks import ConfigError
 from study.data.defects import DefectParams, RegimeConfig
 from study.data.demos import Dataset
+from study.data.examples import write_examples
 from study.evaluate import EvalConfig, controller, eval_episodes, evaluate, mechanism_fields
 from study.learn.batched import Outcome, train_policies
 from study.learn.curation import (
@@ -53,7 +54,7 @@ from study.metrics.detection import auroc, per_defect_auroc
 from study.metrics.reference import with_reference
 from study.pipeline.config import DETECT, FULL, ScaleConfig
 from study.pipeline.detection import DetectionConfig, length_fields, shown_pool
-from study.pipeline.layout import POLICY, RECORDING, RESULT, SCORES
+from study.pipeline.layout import EXAMPLES, POLICY, RECORDING, RESULT, SCORES
 from study.pipeline.pools import cached_pool, clean_set, pool_key
 from study.pipeline.result import CorruptResult, JobResult
 from study.pipeline.scoring import Scored, scored
@@ -308,6 +309,7 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
     spec, fields = job.spec, job.fields
     if not job.trains:
         write_text(spec.out_dir / SCORES, job.curated.table.to_csv(index=False))
+        write_examples(spec.out_dir / EXAMPLES, job.curated.dataset)
         result = JobResult(**fields, total_seconds=job.prepare_seconds + time.perf_counter() - started)
         result.save(spec.out_dir / RESULT)
         return result
@@ -325,6 +327,7 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
 
     # Outputs only once the policy is evaluated: a job killed in training leaves nothing behind.
     write_text(spec.out_dir / SCORES, table.to_csv(index=False))
+    write_examples(spec.out_dir / EXAMPLES, dataset)
     with atomic_path(spec.out_dir / POLICY) as tmp:
         torch.save(trained.policy.state_dict(), tmp)
     t0 = time.perf_counter()

@@ -24,6 +24,7 @@ RESULT = "result.json"
 FAILURE = "failure.json"
 TRACEBACK = "traceback.txt"
 SCORES = "scores.csv"
+EXAMPLES = "examples.npz"  # one demo of each kind of the job's pool, for the report pages
 POLICY = "policy.pt"
 RECORDING = "recording.rrd"
 CONFIG = "config.yaml"

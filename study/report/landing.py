@@ -21,7 +21,7 @@ from study.metrics import DETECTORS, LABELS
 from study.pipeline.config import PROJECT_ROOT
 from study.report.headline import headline_block, run_date
 from study.report.myst import markdown_table
-from study.report.results import expected_grid, job_pool, run_info, seeds_of
+from study.report.results import expected_grid, pool_composition, run_info, seeds_of
 from study.report.verdicts import check_claims, claim_anchor, evidence_refs
 
 BOX_CLASS = "how-computed"  # the browser test finds the box by this class
@@ -94,8 +94,8 @@ def _defective_share(outputs: Path, results: pd.DataFrame) -> str:
 
     shares = []
     for regime in PAPER_REGIMES:
-        if (pool := job_pool(outputs, results, regime)) is not None:
-            shares.append(sum(pool.labels[i].defect != CLEAN for i in pool.ids) / len(pool.ids))
+        if (kinds := pool_composition(outputs, results, regime)) is not None:
+            shares.append(1.0 - kinds.get(CLEAN, 0) / kinds.sum())
     return " / ".join(sorted({f"{s:.0%}" for s in shares})) or "a fixed share"
 
 

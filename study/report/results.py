@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
 
 from study.data.defects import PAPER_REGIMES
-from study.data.demos import Dataset
+from study.data.demos import DefectLabel, Demo
+from study.data.examples import read_examples
 from study.metrics import DETECTORS, NO_CURATION, ORACLE, PAPER_DETECTORS
 from study.pipeline import layout
 
@@ -192,30 +192,32 @@ def load_scores(
     return pd.read_csv(path) if path.exists() else None
 
 
-def job_pool(outputs: Path, results: pd.DataFrame, regime: str, seed: int | None = None) -> Dataset | None:
-    """The demo pool a finished job of `results` trained on (of `seed` if given), or None.
-
-    Found through the job's own config.yaml, so the pool is that job's testbed and contamination,
-    not whichever pool of the regime was cached last (dose and variant sweeps cache their own).
-    A pool missing from the cache is rebuilt from that config: pools are deterministic for a seed.
-    """
-    from omegaconf import OmegaConf
-
-    from study.pipeline.config import StudyConfig
-    from study.pipeline.job import load_pool
-    from study.pipeline.run import build_spec
-
+def _job_folders(outputs: Path, results: pd.DataFrame, regime: str, seed: int | None) -> list[Path]:
+    """The folders of `regime`'s finished jobs in `results` (of `seed` if given), by seed."""
     if "path" not in results:
-        return None
+        return []
     rows = results[results["regime"] == regime]
     if seed is not None:
         rows = rows[rows["seed"] == seed]
-    for path in rows.sort_values("seed")["path"].dropna():
-        job = Path(outputs) / str(path)
-        if (job / layout.CONFIG).exists():
-            cfg = OmegaConf.merge(OmegaConf.structured(StudyConfig), OmegaConf.load(job / layout.CONFIG))
-            spec = build_spec(cfg, job)
-            return load_pool(replace(spec, cache_dir=layout.cache_dir(Path(outputs))))
+    return [Path(outputs) / str(p) for p in rows.sort_values("seed")["path"].dropna()]
+
+
+def job_examples(
+    outputs: Path, results: pd.DataFrame, regime: str, seed: int | None = None
+) -> list[tuple[Demo, DefectLabel]] | None:
+    """One demo of each kind of the pool a finished job of `regime` scored (clean first), as the job
+    saved them (`examples.npz`), or None if no job of it saved any."""
+    for job in _job_folders(outputs, results, regime, seed):
+        if (job / layout.EXAMPLES).exists():
+            return read_examples(job / layout.EXAMPLES)
+    return None
+
+
+def pool_composition(outputs: Path, results: pd.DataFrame, regime: str) -> pd.Series | None:
+    """How many demos of each kind the pool of a finished job of `regime` holds (its scores.csv)."""
+    for job in _job_folders(outputs, results, regime, None):
+        if (job / layout.SCORES).exists():
+            return pd.read_csv(job / layout.SCORES)["defect"].value_counts()
     return None
 
 
