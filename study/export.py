@@ -23,7 +23,7 @@ from omegaconf.errors import OmegaConfBaseException
 from study.checks import require, require_int
 from study.data.defects import make_dataset
 from study.data.formats import FORMATS
-from study.data.formats.lerobot_write import Layout
+from study.data.formats.lerobot_write import FileLayout
 from study.data.formats.pool import export_pool
 from study.pipeline.config import CONF, StudyConfig, outputs_dir, register
 from study.pipeline.layout import pool_name
@@ -86,7 +86,7 @@ def export(cfg: DictConfig, out_dir: Path) -> None:
     if testbed.pool_files() is None:
         raise ValueError(f"testbed={testbed.name}: its pools cannot be exported; export testbed=numpy pools")
     dataset = make_dataset(regime, defects, testbed, scale.pool_size, int(cfg.seed), testbed_config.end)
-    layout = Layout(episodes_per_file=export.episodes_per_file, chunks_size=export.chunks_size)
+    layout = FileLayout(episodes_per_file=export.episodes_per_file, chunks_size=export.chunks_size)
     name = pool_name(regime.name, int(cfg.seed), scale.pool_size)
     written = export_pool(dataset, out_dir, name, testbed, tuple(export.formats), layout)
     for kind, path in written.items():

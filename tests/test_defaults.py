@@ -50,3 +50,9 @@ def test_a_schema_that_is_its_groups_base_equals_the_base_option() -> None:
         typed = OmegaConf.to_object(composed([f"{group}={option}"]))
         default = next(f for f in dataclasses.fields(StudyConfig) if f.name == group).default_factory()
         assert _plain(getattr(typed, group)) == _plain(default), f"conf/{group}/{option}.yaml"
+
+
+def test_the_ensemble_yaml_and_class_name_the_same_default_members() -> None:
+    from study.metrics.ensemble import DEFAULT_MEMBERS
+
+    assert list(composed(["metric=ensemble"]).metric.members) == list(DEFAULT_MEMBERS)

@@ -21,7 +21,7 @@ import pytest
 
 from study.data.demos import CLEAN, Dataset
 from study.data.formats import DatasetError, filter_keys, read_episodes, read_lerobot, read_robomimic
-from study.data.formats.lerobot_write import Layout
+from study.data.formats.lerobot_write import FileLayout
 from study.data.formats.pool import export_pool, label_masks, label_table
 from study.sim.env import ACTION_DIM, STATE_DIM, SimConfig
 from study.testbed import NumpyTestbed
@@ -71,7 +71,7 @@ EPISODES_PER_FILE, FILES_PER_CHUNK = 7, 2
 def exported(tmp_path_factory: pytest.TempPathFactory, subtle_pool: Dataset) -> dict[str, Path]:
     """The 200-demo subtle pool in both formats: 7 episodes per file, 2 files per chunk."""
     out = tmp_path_factory.mktemp("export")
-    layout = Layout(episodes_per_file=EPISODES_PER_FILE, chunks_size=FILES_PER_CHUNK)
+    layout = FileLayout(episodes_per_file=EPISODES_PER_FILE, chunks_size=FILES_PER_CHUNK)
     return export_pool(subtle_pool, out, POOL, NumpyTestbed(SimConfig()), ("lerobot", "robomimic"), layout)
 
 
@@ -389,7 +389,7 @@ def small(tmp_path_factory: pytest.TempPathFactory, subtle_pool: Dataset) -> dic
     )
     out = tmp_path_factory.mktemp("small")
     return export_pool(
-        pool, out, "small", NumpyTestbed(SimConfig()), ("lerobot", "robomimic"), Layout(episodes_per_file=4)
+        pool, out, "small", NumpyTestbed(SimConfig()), ("lerobot", "robomimic"), FileLayout(episodes_per_file=4)
     )
 
 

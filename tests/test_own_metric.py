@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from study.data.formats.lerobot_write import Layout
+from study.data.formats.lerobot_write import FileLayout
 from study.data.formats.pool import export_pool
 from study.metrics.interface import RULES, InterfaceError, check_behaviour, check_declaration
 from study.pipeline import layout
@@ -296,7 +296,7 @@ def test_scorecard_from_the_audit_of_a_users_dataset(subtle_pool, tmp_path: Path
     """Audit an exported pool with the example and two study metrics (the real audit CLI, through
     the searchpath), then score: the example's AUROC is audit.json's, with a CI and a rank."""
     written = export_pool(
-        subtle_pool, tmp_path / "export", "pool", NumpyTestbed(SimConfig()), ("robomimic",), Layout()
+        subtle_pool, tmp_path / "export", "pool", NumpyTestbed(SimConfig()), ("robomimic",), FileLayout()
     )
     outputs = tmp_path / "outputs"
     done = cli(

@@ -11,7 +11,7 @@ import pytest
 from study.evaluate import FAILURE_MODES
 from study.report import validation
 from study.validate import __main__ as cli
-from study.validate.grid import CONDITIONS, cells, regime_of
+from study.validate.grid import CHECK_CONDITIONS, cells, regime_of
 from study.validate.summary import instrument_table, meets_bar
 
 
@@ -46,7 +46,7 @@ def test_a_condition_is_clean_or_one_injector_on_40_percent() -> None:
     assert regime_of("clean").contamination == 0.0
     detour = regime_of("detour")
     assert (detour.injectors, detour.contamination) == (["detour"], 0.4)
-    assert len(cells(["rigid"], ["mlp"], list(CONDITIONS), range(2), "smoke")) == 12
+    assert len(cells(["rigid"], ["mlp"], list(CHECK_CONDITIONS), range(2), "smoke")) == 12
     with pytest.raises(ValueError, match="unknown policy option.*known: .*mlp"):
         cells(["rigid"], ["nope"], ["clean"], range(2), "smoke")
 

@@ -64,7 +64,7 @@ def learner_key(cfg: DictConfig) -> Hashable:
     return _key(cfg, ("policy", "threads"))
 
 
-def pool_key(cfg: DictConfig) -> str:
+def pool_group(cfg: DictConfig) -> str:
     """What a job's pool depends on (`study.pipeline.job.dataset_key` and the scale): jobs that share a
     pool go side by side, so a group loads one cached pool and two workers rarely build the same one."""
     key = _key(cfg, POOL_KEYS)
@@ -75,7 +75,7 @@ def run_order(cfg: DictConfig) -> tuple[float, str]:
     """Where a job runs in the sweep: seed by seed (an interrupted sweep then holds whole seeds of
     every cell, not every seed of a few cells), jobs of one pool side by side within a seed."""
     seed = OmegaConf.select(cfg, "seed", default=None)
-    return (float(seed) if isinstance(seed, int | float) else float("inf"), pool_key(cfg))
+    return (float(seed) if isinstance(seed, int | float) else float("inf"), pool_group(cfg))
 
 
 def is_detect(cfg: DictConfig) -> bool:

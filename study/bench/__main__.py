@@ -30,14 +30,12 @@ from study.bench.metrics import bench as bench_metrics
 from study.bench.performance import PAGE, write_page
 from study.bench.policy_class import bench_policy_classes
 from study.bench.training import bench_group, bench_spec, bench_training, grid_estimates, profile_step
-from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
+from study.data.defects import DefectParams, Plan, make_dataset, run_expert
 from study.learn import precision
 from study.metrics import PAPER_DETECTORS, POLICY_AWARE_METRICS
-from study.pipeline.config import composed_testbed, project_path
+from study.pipeline.config import composed_regime, composed_testbed, project_path
 from study.pipeline.job import run_job
 from study.pipeline.layout import RECORDING
-
-SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
 
 
 def median_seconds(fn: Callable[[], object], repeats: int) -> float:
@@ -59,7 +57,8 @@ def bench_sim(repeats: int) -> dict[str, float]:
             repeats,
         )
         steps[batch] = batch * horizon / seconds
-    dataset = median_seconds(lambda: make_dataset(SUBTLE, DefectParams(), testbed, 400, 42), repeats)
+    subtle = composed_regime("subtle")
+    dataset = median_seconds(lambda: make_dataset(subtle, DefectParams(), testbed, 400, 42), repeats)
     return {
         "env_steps_per_s_batch1": steps[1],
         "env_steps_per_s_batch400": steps[400],

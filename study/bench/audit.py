@@ -18,16 +18,14 @@ import pandas as pd
 
 from study.audit.config import DatasetConfig, ExportConfig
 from study.audit.job import AuditSpec, load_dataset, run_audit
-from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_dataset
+from study.data.defects import DefectParams, make_dataset
 from study.data.formats import FORMATS
-from study.data.formats.lerobot_write import Layout
+from study.data.formats.lerobot_write import FileLayout
 from study.data.formats.pool import export_pool
 from study.metrics import PAPER_DETECTORS, metric_named
-from study.pipeline.config import composed_testbed
+from study.pipeline.config import composed_regime, composed_testbed
 from study.pipeline.layout import CURATED
 from study.recording import RerunConfig
-
-SUBTLE = RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4)
 
 
 def _metric(name: str, fps: float):
@@ -39,10 +37,10 @@ def bench(workdir: Path, n_episodes: int = 10_000, seed: int = 0) -> tuple[pd.Da
     """Rows (format, metric, seconds, read_seconds) and the one-off costs (simulating, writing the files)."""
     testbed = composed_testbed()
     t0 = time.perf_counter()
-    pool = make_dataset(SUBTLE, DefectParams(), testbed, n_episodes, seed)
+    pool = make_dataset(composed_regime("subtle"), DefectParams(), testbed, n_episodes, seed)
     costs = {"simulate_seconds": time.perf_counter() - t0}
     t0 = time.perf_counter()
-    paths = export_pool(pool, workdir / "data", "bench", testbed, FORMATS, Layout())
+    paths = export_pool(pool, workdir / "data", "bench", testbed, FORMATS, FileLayout())
     costs["export_seconds"] = time.perf_counter() - t0
     del pool
     rows = []

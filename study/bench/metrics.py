@@ -21,15 +21,14 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
-from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_dataset
+from study.data.defects import DefectParams, make_dataset
 from study.data.demos import DemoView
 from study.metrics import METRICS, POLICY_AWARE_METRICS, EnvHandle, metric_named, with_env
-from study.pipeline.config import composed_testbed
+from study.pipeline.config import composed_regime, composed_testbed
 
 STEPS, STATE_DIM, ACTION_DIM = 100, 10, 7
 POLICY_AWARE_SIZES = (400, 1000)
 POLICY_AWARE_BUDGET_SECONDS = 60.0  # each on a 400-demo pool, one core (docs/decisions.md)
-STRUCTURAL = RegimeConfig("structural", list(PAPER_REGIMES["structural"]), 0.4)
 
 
 def synthetic_views(n: int, seed: int = 0) -> list[DemoView]:
@@ -42,7 +41,7 @@ def synthetic_views(n: int, seed: int = 0) -> list[DemoView]:
 
 def simulated_views(n: int, seed: int = 0) -> list[DemoView]:
     """The views of a simulated structural pool of n demos."""
-    return make_dataset(STRUCTURAL, DefectParams(), composed_testbed(), n, seed).views()
+    return make_dataset(composed_regime("structural"), DefectParams(), composed_testbed(), n, seed).views()
 
 
 def _time(name: str, views: Sequence[DemoView]) -> dict[str, float]:

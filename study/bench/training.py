@@ -19,12 +19,12 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 
-from study.data.defects import PAPER_REGIMES, DefectParams, RegimeConfig, make_dataset
+from study.data.defects import DefectParams, make_dataset
 from study.learn.batched import train_policies
 from study.learn.policy import MLPPolicy, PolicyConfig
 from study.learn.precision import DTYPES, auto_precision, stack_matmuls
 from study.metrics import PAPER_CONDITIONS
-from study.pipeline.config import composed, composed_testbed
+from study.pipeline.config import composed, composed_regime, composed_testbed
 from study.pipeline.job import JobSpec, finish_job, prepare_job, train_jobs
 from study.pipeline.layout import RECORDING
 from study.pipeline.run import build_spec
@@ -85,9 +85,7 @@ def matmul_ceiling(widths: tuple[int, ...], k: int, batch: int, steps: int, dtyp
 
 def clean_sets(k: int, testbed: Testbed, seed: int = 42) -> list:
     """k training sets of 150 demos drawn from one 400-demo pool (as k curation conditions would)."""
-    pool = make_dataset(
-        RegimeConfig("subtle", list(PAPER_REGIMES["subtle"]), 0.4), DefectParams(), testbed, 400, seed
-    )
+    pool = make_dataset(composed_regime("subtle"), DefectParams(), testbed, 400, seed)
     rng = np.random.default_rng(seed)
     return [pool.by_id(sorted(rng.choice(pool.ids, 150, replace=False))) for _ in range(k)]
 

@@ -33,6 +33,7 @@ PAPER_REGIMES: dict[str, tuple[str, ...]] = {
 }
 MAX_CLEAN_RETRIES = 20
 INJECTIONS = ("closed_loop", "recorded")
+PAPER_CONTAMINATION = 0.4  # the paper's share of defective demos in a pool (conf/regime/*.yaml)
 HORIZON_END = EpisodeEnd()  # every demo runs the horizon: the paper's and the default
 
 
@@ -72,7 +73,7 @@ class RegimeConfig:
 
     name: str = "subtle"
     injectors: list[str] = field(default_factory=lambda: list(PAPER_REGIMES["subtle"]))
-    contamination: float = 0.4
+    contamination: float = PAPER_CONTAMINATION
 
     def __post_init__(self) -> None:
         require(0 <= self.contamination <= 1, "regime.contamination", self.contamination, "[0, 1]")
@@ -114,7 +115,7 @@ class Plan:
 
 
 @dataclass
-class Episodes:
+class ExpertRun:
     """What a batched expert run recorded, plus where perturbations fired."""
 
     states: np.ndarray  # (B, T, state_dim)
@@ -126,7 +127,7 @@ class Episodes:
     first_success: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # state index; -1 never
 
 
-def run_expert(testbed: Testbed, rng: np.random.Generator, plan: Plan) -> Episodes:
+def run_expert(testbed: Testbed, rng: np.random.Generator, plan: Plan) -> ExpertRun:
     """Run the scripted expert on B fresh episodes at once under `plan`."""
     layout, horizon = testbed.layout, testbed.horizon
     batch = plan.offsets.shape[0]
@@ -171,7 +172,7 @@ def run_expert(testbed: Testbed, rng: np.random.Generator, plan: Plan) -> Episod
 
         actions[:, t] = env.clip_action(action)
         state = env.step(state, actions[:, t])
-    return Episodes(states, obs, actions, env.success(state), detour_step, release_step, first_success)
+    return ExpertRun(states, obs, actions, env.success(state), detour_step, release_step, first_success)
 
 
 def make_plan(
@@ -254,7 +255,7 @@ def make_dataset(
 
 
 def _rerun_failed_clean(
-    testbed: Testbed, rng: np.random.Generator, injector: np.ndarray, episodes: Episodes
+    testbed: Testbed, rng: np.random.Generator, injector: np.ndarray, episodes: ExpertRun
 ) -> None:
     """A clean demo is a successful expert episode (so is one an injector cuts afterwards): redraw the
     rare failures."""

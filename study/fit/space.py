@@ -11,6 +11,7 @@ from itertools import product
 from typing import Any
 
 from study.metrics import PAPER_DETECTORS
+from study.metrics.ensemble import DEFAULT_MEMBERS
 
 Options = dict[str, Any]
 NO_GRIPPER = [0, 1, 2, 3, 4, 5]  # the testbed's action columns less the gripper command (sim/env.py)
@@ -60,7 +61,7 @@ ENSEMBLE_OPTIONS: list[Options] = [
         {"members": ["smoothness", "length", "entropy"], "weights": [0.5, 0.3, 0.2]},
     )
 ]
-ENSEMBLE_DEFAULT_MEMBERS = ("smoothness", "entropy", "length", "iforest")
+ENSEMBLE_DEFAULT_MEMBERS = DEFAULT_MEMBERS  # the ensemble's own (study.metrics.ensemble)
 
 
 def members_of(option: Options) -> tuple[str, ...]:

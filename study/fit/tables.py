@@ -18,12 +18,12 @@ from scipy.stats import rankdata
 
 from study.fit import compose
 from study.fit.space import ENSEMBLE_OPTIONS, METRIC_OPTIONS, POOL_OPTIONS, members_of
-from study.metrics.ensemble import Ensemble
+from study.metrics.ensemble import DEFAULT_MEMBERS, Ensemble
 from study.pipeline.config import composed, hydra_session
 from study.progress import progress
 
 REGIMES = ("subtle", "structural")
-MEMBERS = ("smoothness", "entropy", "length", "iforest")  # the ensemble members, in its axis order
+MEMBERS = DEFAULT_MEMBERS  # the ensemble's default members (study.metrics.ensemble): the fit's axis order
 
 
 def fast_auroc(scores: np.ndarray, clean: np.ndarray) -> float:

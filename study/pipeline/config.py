@@ -161,6 +161,11 @@ def composed_testbed(overrides: Sequence[str] = ()) -> Testbed:
     return world_of(OmegaConf.to_object(cfg))
 
 
+def composed_regime(name: str) -> RegimeConfig:
+    """The regime `conf/regime/<name>.yaml` composes (the paper's two, or one injector alone)."""
+    return OmegaConf.to_object(composed([f"regime={name}"]).regime)
+
+
 def world_of(typed: StudyConfig) -> Testbed:
     """The world a typed study config runs in: its testbed, with its physics, under its task."""
     return make_testbed(typed.testbed, typed.sim, typed.task)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from study.data.defects import INJECTORS
+from study.data.defects import INJECTORS, PAPER_CONTAMINATION
 from study.metrics import NO_CURATION, ORACLE
 from study.pipeline.config import experiment_grid
 from study.pipeline.variant import variant_keys
@@ -27,7 +27,7 @@ ANCHOR = "clean"  # conf/regime/clean.yaml: the contamination-0 pool every curve
 # conf/regime/any_defect.yaml: the oracle trains on a pool's clean demos, the same whichever injector
 # spoils the rest, so its curve is swept once per rate on this regime (`make dose`) and read for all.
 ORACLE_POOL = "any_defect"
-DEFAULT_CONTAMINATION = 0.4  # what a regime file sets; the dose sweep varies it
+DEFAULT_CONTAMINATION = PAPER_CONTAMINATION  # what a regime file sets; the dose sweep varies it
 
 
 def dose_missing(dose: pd.DataFrame) -> pd.DataFrame:

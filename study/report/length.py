@@ -15,6 +15,7 @@ import pandas as pd
 from omegaconf import OmegaConf
 from sklearn.metrics import roc_auc_score
 
+from study.data.demos import CLEAN
 from study.metrics import PAPER_DETECTORS
 from study.pipeline.config import CONF, default_choices
 from study.pipeline.layout import SCORES
@@ -266,12 +267,12 @@ def misaligned(scores: pd.DataFrame) -> tuple[float, float]:
     """(AUROC keyed by id, AUROC as the follow-up's code computes it) of one job's `scores.csv`: its
     demos saved as demo_0, demo_1, ... with the clean ones first (as that code collects them), read
     back in lexicographic key order (demo_0, demo_1, demo_10, ...) and matched to labels by position."""
-    clean = (scores["defect"] == "clean").to_numpy()
+    clean = (scores["defect"] == CLEAN).to_numpy()
     keyed = roc_auc_score(clean, scores["score"])
-    saved = scores.assign(clean=clean).sort_values(["clean", "demo_id"], ascending=[False, True])
+    saved = scores.assign(clean=clean).sort_values([CLEAN, "demo_id"], ascending=[False, True])
     saved = saved.assign(key=[f"demo_{i}" for i in range(len(saved))])
     loaded = saved.sort_values("key")  # the scores in the order the keys load
-    return float(keyed), float(roc_auc_score(saved["clean"].to_numpy(), loaded["score"].to_numpy()))
+    return float(keyed), float(roc_auc_score(saved[CLEAN].to_numpy(), loaded["score"].to_numpy()))
 
 
 def misalignment_table(jobs: pd.DataFrame, outputs: Path) -> pd.DataFrame:

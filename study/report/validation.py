@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from study.data.demos import CLEAN
 from study.evaluate.outcomes import FAILURE_MODES
 from study.pipeline import layout
 from study.pipeline.config import default_choices
@@ -67,13 +68,13 @@ def validation_note(inst: Validation) -> str:
 
 def clean_rows(table: pd.DataFrame) -> pd.DataFrame:
     columns = ["sim", "policy", "n_seeds", "success", "sd_seeds", "sd_binomial", *FAILURE_MODES, "meets_bar"]
-    return table.loc[table["condition"] == "clean", [c for c in columns if c in table]]
+    return table.loc[table["condition"] == CLEAN, [c for c in columns if c in table]]
 
 
 def effect_rows(table: pd.DataFrame) -> pd.DataFrame:
     """Success and effect (points vs clean, paired by seed) of each injector alone at 40%."""
     columns = ["sim", "policy", "condition", "success", "effect", "effect_se", *FAILURE_MODES]
-    return table.loc[table["condition"] != "clean", [c for c in columns if c in table]]
+    return table.loc[table["condition"] != CLEAN, [c for c in columns if c in table]]
 
 
 def validation_sentences(inst: Validation, sim: str, policy: str) -> list[str]:
@@ -88,9 +89,9 @@ def validation_sentences(inst: Validation, sim: str, policy: str) -> list[str]:
             f"`sim={row.sim}` ({row.gripper} gripper): it {holds} the {EXPERT_BAR:.0%} bar."
         )
     rows = inst.table[(inst.table["sim"] == sim) & (inst.table["policy"] == policy)].set_index("condition")
-    if "clean" not in rows.index:
+    if CLEAN not in rows.index:
         return [*out, f"The check holds no clean jobs for `sim={sim} policy={policy}`."]
-    c = rows.loc["clean"]
+    c = rows.loc[CLEAN]
     low, high = MEAN_RANGE
     met = c["sd_seeds"] <= SD_BAR and low <= c["success"] <= high
     out.append(
@@ -98,7 +99,7 @@ def validation_sentences(inst: Validation, sim: str, policy: str) -> list[str]:
         f"seeds (between-seed sd {c['sd_seeds']:.1f} points, binomial sd {c['sd_binomial']:.1f}); the bar "
         f"(sd <= {SD_BAR:g}, mean in [{low:g}, {high:g}]%) is {'met' if met else 'not met'}."
     )
-    for condition, r in rows.drop(index="clean").iterrows():
+    for condition, r in rows.drop(index=CLEAN).iterrows():
         out.append(
             f"40% `{condition}` changes success by {r['effect']:+.1f} ± {r['effect_se']:.1f} points "
             f"(to {r['success']:.1f}%)."

@@ -3,7 +3,7 @@ trustworthy? For each gripper model x learner option: clean-demo success over tr
 (mean, between-seed sd, binomial sd), how the failures end, and the success at 40%
 contamination of each injector alone."""
 
-from study.validate.grid import CONDITIONS, cells, regime_of
+from study.validate.grid import CHECK_CONDITIONS, cells, regime_of
 from study.validate.summary import instrument_table
 
-__all__ = ["CONDITIONS", "cells", "instrument_table", "regime_of"]
+__all__ = ["CHECK_CONDITIONS", "cells", "instrument_table", "regime_of"]

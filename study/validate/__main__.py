@@ -24,7 +24,7 @@ import torch
 from study.atomic import atomic_path
 from study.pipeline import layout
 from study.pipeline.config import default_choices, project_path
-from study.validate.grid import CONDITIONS, Cell, cells, collect, options, run_cells
+from study.validate.grid import CHECK_CONDITIONS, Cell, cells, collect_cells, options, run_cells
 from study.validate.summary import expert_table, instrument_table, meets_bar
 
 DEFAULT_POLICIES = ("mlp",)  # plus the default learner (conf/config.yaml), added in `main`
@@ -58,7 +58,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument(
         "--policies", nargs="+", default=None, help="conf/policy options (default: mlp + default)"
     )
-    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), help="clean and/or injectors")
+    parser.add_argument(
+        "--conditions", nargs="+", default=list(CHECK_CONDITIONS), help="clean and/or injectors"
+    )
     parser.add_argument("--seeds", type=int, default=10, help="training seeds 0..SEEDS-1 (>= 2 for an sd)")
     parser.add_argument("--n-eval", type=int, default=None, help="evaluation episodes (default: the scale's)")
     parser.add_argument("--scale", default="paper", help="conf/scale option: paper, or smoke for a quick run")
@@ -82,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     outputs = Path(project_path(args.outputs))
     folder = layout.validate_dir(outputs)
-    collected = collect(outputs) if args.collect else []
+    collected = collect_cells(outputs) if args.collect else []
     if args.collect and not collected:
         print(
             f"error: --collect found no finished instrument job under {folder}; run it first", file=sys.stderr
@@ -111,10 +113,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _ordered(jobs: pd.DataFrame) -> pd.DataFrame:
-    """Jobs by option as first met, then condition in CONDITIONS order, then seed."""
+    """Jobs by option as first met, then condition in CHECK_CONDITIONS order, then seed."""
     if jobs.empty:
         return jobs
-    rank = {c: k for k, c in enumerate(CONDITIONS)}
+    rank = {c: k for k, c in enumerate(CHECK_CONDITIONS)}
     keys = jobs.assign(
         _sim=pd.factorize(jobs["sim"])[0],
         _policy=pd.factorize(jobs["policy"])[0],

@@ -17,19 +17,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from omegaconf import OmegaConf
-
 from study.data.defects import INJECTORS, RegimeConfig
+from study.data.demos import CLEAN
 from study.metrics import NO_CURATION
 from study.pipeline import layout
-from study.pipeline.config import CONF, composed
+from study.pipeline.config import CONF, composed, composed_regime
 from study.pipeline.job import JobSpec, finished, run_job
 from study.pipeline.result import CorruptResult, JobResult
 from study.pipeline.run import build_spec
 from study.pipeline.variant import RENAMED, current_choice, variant_name
 
-CLEAN = "clean"
-CONDITIONS = (CLEAN, *INJECTORS)
+CHECK_CONDITIONS = (CLEAN, *INJECTORS)
 
 
 @dataclass(frozen=True)
@@ -76,16 +74,16 @@ def cells(
     check_options("sim", sims)
     check_options("policy", policies)
     check_options("scale", [scale])
-    bad = [c for c in conditions if c not in CONDITIONS]
+    bad = [c for c in conditions if c not in CHECK_CONDITIONS]
     if bad:
-        raise ValueError(f"unknown condition(s) {', '.join(bad)}; known: {', '.join(CONDITIONS)}")
+        raise ValueError(f"unknown condition(s) {', '.join(bad)}; known: {', '.join(CHECK_CONDITIONS)}")
     return [Cell(s, p, c, seed, scale) for s in sims for p in policies for c in conditions for seed in seeds]
 
 
 def regime_of(condition: str) -> RegimeConfig:
     """`clean`: no defect at all; an injector's name: that injector alone on 40% of the pool
     (conf/regime/<condition>.yaml)."""
-    return OmegaConf.to_object(composed([f"regime={condition}"]).regime)
+    return composed_regime(condition)
 
 
 def overrides_of(cell: Cell, outputs: Path) -> list[str]:
@@ -124,7 +122,7 @@ def _row(result: JobResult, cell: Cell) -> dict[str, Any]:
     return result.row() | {"sim": cell.sim, "policy": cell.policy, "condition": cell.condition}
 
 
-def collect(outputs: Path) -> list[dict[str, Any]]:
+def collect_cells(outputs: Path) -> list[dict[str, Any]]:
     """The rows of every finished job of the check under `outputs`, whatever run made them."""
     rows = []
     for folder in layout.job_folders(layout.validate_dir(outputs)):

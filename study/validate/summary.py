@@ -16,6 +16,7 @@ import pandas as pd
 from omegaconf import OmegaConf
 
 from study.data.defects import Plan, run_expert
+from study.data.demos import CLEAN
 from study.evaluate.outcomes import FAILURE_MODES
 from study.pipeline.config import composed, world_of
 
@@ -56,9 +57,9 @@ def instrument_table(jobs: pd.DataFrame) -> pd.DataFrame:
 
 def _effect(jobs: pd.DataFrame, sim: str, policy: str, part: pd.DataFrame) -> dict[str, float]:
     """Paired by seed: the contaminated minus the clean success of the same (sim, policy, seed)."""
-    clean = jobs[(jobs["sim"] == sim) & (jobs["policy"] == policy) & (jobs["condition"] == "clean")]
+    clean = jobs[(jobs["sim"] == sim) & (jobs["policy"] == policy) & (jobs["condition"] == CLEAN)]
     paired = part.merge(clean[["seed", "success"]], on="seed", suffixes=("", "_clean"))
-    if part["condition"].iloc[0] == "clean" or paired.empty:
+    if part["condition"].iloc[0] == CLEAN or paired.empty:
         return {"effect": np.nan, "effect_se": np.nan}
     diff = paired["success"] - paired["success_clean"]
     se = diff.std(ddof=1) / np.sqrt(len(diff)) if len(diff) > 1 else np.nan
@@ -69,7 +70,7 @@ def meets_bar(table: pd.DataFrame) -> pd.Series:
     """For clean rows: between-seed sd <= SD_BAR and mean in MEAN_RANGE (NaN for other rows)."""
     low, high = MEAN_RANGE
     ok = (table["sd_seeds"] <= SD_BAR) & table["success"].between(low, high)
-    return ok.where(table["condition"] == "clean")
+    return ok.where(table["condition"] == CLEAN)
 
 
 def expert_table(sims: Sequence[str]) -> pd.DataFrame:

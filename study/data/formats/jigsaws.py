@@ -92,7 +92,7 @@ ACTION_NAMES = tuple(_names("mtm_right", "mtm_right") + _names("mtm_left", "mtm_
 
 
 @dataclass(frozen=True)
-class Layout:
+class TrialFiles:
     """Where one task's files lie under a root: the kinematics folders in the order tried, the meta file."""
 
     name: str  # official | mirror
@@ -100,7 +100,7 @@ class Layout:
     meta: Path
 
 
-def layout(root: Path, task: str) -> Layout:
+def layout(root: Path, task: str) -> TrialFiles:
     """The task's files under `root`, in whichever layout it has; a wrong task or root is an error."""
     if not root.is_dir():
         raise dataset_error(
@@ -117,7 +117,7 @@ def layout(root: Path, task: str) -> Layout:
         meta = root / "raw" / "trial_results" / f"meta_file_{task}.txt"
         if not meta.is_file():
             meta = root / "processed" / "trial_results" / f"meta_file_{task}.csv"
-        return Layout("mirror", (root / "raw" / lower, root / "processed" / lower), meta)
+        return TrialFiles("mirror", (root / "raw" / lower, root / "processed" / lower), meta)
     if not (root / task).is_dir():
         found = [t for t in TASKS if (root / t).is_dir()]
         raise dataset_error(
@@ -126,12 +126,12 @@ def layout(root: Path, task: str) -> Layout:
             "point dataset.path at the JIGSAWS root, which holds <Task>/kinematics/AllGestures/ and "
             "<Task>/meta_file_<Task>.txt (or the mirror's raw/ and processed/)",
         )
-    return Layout(
+    return TrialFiles(
         "official", (root / task / "kinematics" / "AllGestures",), root / task / f"meta_file_{task}.txt"
     )
 
 
-def kinematics_files(where: Layout, task: str) -> dict[str, Path]:
+def kinematics_files(where: TrialFiles, task: str) -> dict[str, Path]:
     """Trial name -> its kinematics file: the first folder's, else a later one's (the mirror's CSV) where the
     first lacks it or holds an empty file. Files not named <Task>_<letter><3 digits> are not trials."""
     pattern, found = trial_pattern(task), {}

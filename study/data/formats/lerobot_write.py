@@ -29,7 +29,7 @@ from study.data.formats.lerobot import (
 
 
 @dataclass(frozen=True)
-class Layout:
+class FileLayout:
     """How a written dataset is split: episodes per data file, files per chunk (lerobot's chunks_size)."""
 
     episodes_per_file: int = 100
@@ -52,7 +52,7 @@ def write_lerobot(
     fps: float,
     task: str,
     robot_type: str | None = None,
-    layout: Layout = Layout(),
+    layout: FileLayout = FileLayout(),
 ) -> None:
     """Write `episodes` as a LeRobot v3.0 dataset into `root`, a new or empty folder.
 
@@ -165,7 +165,7 @@ def _episode_row(e: int, task: str, length: int, bounds: np.ndarray, place: dict
     }
 
 
-def _write_episode_metadata(root: Path, rows: list[dict], stats: list[dict], layout: Layout) -> None:
+def _write_episode_metadata(root: Path, rows: list[dict], stats: list[dict], layout: FileLayout) -> None:
     """meta/episodes/chunk-000/file-XXX.parquet, `episodes_per_file` rows per file, with flattened stats."""
     for number in range(-(-len(rows) // layout.episodes_per_file)):
         place = layout.place(number)
@@ -186,7 +186,7 @@ def _write_episode_metadata(root: Path, rows: list[dict], stats: list[dict], lay
         pq.write_table(pa.table(columns), path)
 
 
-def _all_frames(root: Path, n_files: int, layout: Layout) -> pa.Table:
+def _all_frames(root: Path, n_files: int, layout: FileLayout) -> pa.Table:
     return pa.concat_tables(
         [pq.read_table(root / DATA_PATH.format(**layout.place(i))) for i in range(n_files)]
     )

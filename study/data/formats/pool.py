@@ -19,7 +19,7 @@ import pandas as pd
 from study.atomic import atomic_dir, write_text
 from study.data.demos import CLEAN, Dataset
 from study.data.formats.episodes import Episodes
-from study.data.formats.lerobot_write import Layout, write_lerobot
+from study.data.formats.lerobot_write import FileLayout, write_lerobot
 from study.data.formats.robomimic import write_robomimic
 from study.testbed import Testbed
 
@@ -69,7 +69,7 @@ def label_masks(labels: pd.DataFrame) -> dict[str, list[str]]:
 
 
 def export_pool(
-    dataset: Dataset, out_dir: Path, name: str, testbed: Testbed, formats: tuple[str, ...], layout: Layout
+    dataset: Dataset, out_dir: Path, name: str, testbed: Testbed, formats: tuple[str, ...], layout: FileLayout
 ) -> dict[str, Path]:
     """Write the pool in `formats` and its labels under `out_dir`; returns the paths written, by kind."""
     files = testbed.pool_files()
