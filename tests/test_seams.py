@@ -45,7 +45,7 @@ def test_a_testbed_options_are_checked_by_its_own_schema() -> None:
         TestbedConfig(_target_="tests.seams.toy_testbed.ToyTestbed", name="toy", options={"horizn": 50})
     with pytest.raises(ConfigError, match="testbed.name='numpy' but .* is the testbed 'toy'"):
         TestbedConfig(_target_="tests.seams.toy_testbed.ToyTestbed", name="numpy")
-    with pytest.raises(ConfigError, match="is not a registered testbed"):
+    with pytest.raises(ConfigError, match="is not registered: decorate it with @study.testbed.register_testbed"):
         TestbedConfig(_target_="study.sim.env.PickPlaceEnv", name="numpy")
     with pytest.raises(ConfigError, match="cannot be imported"):
         TestbedConfig(_target_="tests.seams.nowhere.Testbed")
@@ -128,7 +128,7 @@ def test_a_format_that_is_not_registered_is_named_with_the_fix() -> None:
         ValueError, match=r"dataset.format='parquet' is not a known format: allowed lerobot \| robomimic"
     ):
         dataset_format("parquet")
-    with pytest.raises(ValueError, match="is not a registered DatasetFormat"):
+    with pytest.raises(ValueError, match="is not registered: make it a DatasetFormat"):
         dataset_format("tests.seams.toy_format:write_toy")
 
 
@@ -155,7 +155,7 @@ def test_an_injector_named_wrongly_is_refused_with_the_fix() -> None:
         ValueError, match=r"unknown injector 'shake'; known: action_noise, .*<module>:<Class>"
     ):
         RegimeConfig("r", ["shake"], 0.4)
-    with pytest.raises(ValueError, match="is not a registered injector"):
+    with pytest.raises(ValueError, match="is not registered: decorate its class with @study.data.injectors.register_injector"):
         RegimeConfig("r", ["tests.seams.toy_injector:DefectLabel"], 0.4)
     assert RegimeConfig("r", ["tests.seams.toy_injector:Bias"], 0.4).names == ["bias"]
 

@@ -11,13 +11,13 @@ every pool's numbers. A user's injector is named in a regime by its import path,
 
 from __future__ import annotations
 
-import importlib
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
-from study.data.demos import DefectLabel
+from study.data.demos import CLEAN, DefectLabel
+from study.registries import add_declared, registered
 from study.testbed import Layout, Testbed
 
 if TYPE_CHECKING:
@@ -56,19 +56,12 @@ _REGISTRY: dict[str, Injector] = {}
 
 def register_injector(cls: type) -> type:
     """Class decorator: register one instance of the injector under the `name` its class declares."""
-    name = getattr(cls, "name", None)
-    if not isinstance(name, str) or not name or name == "clean":
-        raise TypeError(
-            f"{cls.__name__}: an injector declares its name (not 'clean'): name: ClassVar[str] = '...'"
-        )
-    if name in _REGISTRY and type(_REGISTRY[name]) is not cls:
-        raise ValueError(
-            f"{cls.__name__}: injector name {name!r} is taken by {type(_REGISTRY[name]).__name__}"
-        )
+    if getattr(cls, "name", None) == CLEAN:
+        raise TypeError(f"{cls.__name__}: {CLEAN!r} names the demos no injector touched; choose another name")
     for method in ("plan", "label"):
         if not callable(getattr(cls, method, None)):
             raise TypeError(f"{cls.__name__}: an injector defines {method}() (study.data.injectors.Injector)")
-    _REGISTRY[name] = cls()
+    add_declared(_REGISTRY, cls, cls(), "injector")
     return cls
 
 
@@ -81,18 +74,14 @@ def injector_name(entry: str) -> str:
     """A regime's entry as an injector's name: a registered name, or `<module>:<Class>` imported."""
     if entry in _REGISTRY:
         return entry
-    module, _, attribute = entry.partition(":")
-    if attribute:
-        try:
-            cls = getattr(importlib.import_module(module), attribute)
-        except (ImportError, AttributeError) as err:
-            raise ValueError(f"regime.injectors entry {entry!r} cannot be imported ({err})") from None
-        name = getattr(cls, "name", None)
-        if _REGISTRY.get(name) is not None and type(_REGISTRY[name]) is cls:
-            return name
-        raise ValueError(
-            f"regime.injectors entry {entry!r} is not a registered injector (@register_injector)"
+    if ":" in entry:
+        cls = registered(
+            entry,
+            "regime.injectors entry",
+            lambda c: type(_REGISTRY.get(getattr(c, "name", None))) is c,
+            "decorate its class with @study.data.injectors.register_injector",
         )
+        return cls.name
     raise ValueError(
         f"regime.injectors has unknown injector {entry!r}; known: {', '.join(_REGISTRY)} "
         "(or <module>:<Class> for an injector of your own)"

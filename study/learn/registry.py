@@ -13,10 +13,11 @@ Its `net` must be a Linear/ReLU `nn.Sequential` (what `StackedNet` stacks), chec
 
 from __future__ import annotations
 
-import importlib
 from typing import Any, TypeVar
 
 from torch import nn
+
+from study.registries import add_declared, registered
 
 T = TypeVar("T", bound=type)
 _REGISTRY: dict[str, type] = {}
@@ -25,22 +26,13 @@ _METHODS = ("training_pairs", "held_out_pairs", "sampler", "flops_per_sample")
 
 def register_policy(cls: T) -> T:
     """Class decorator: register a policy class under the `objective` it declares."""
-    objective = getattr(cls, "objective", None)
-    if not isinstance(objective, str) or not objective:
-        raise TypeError(
-            f"{cls.__name__}: a policy class declares its objective: objective: ClassVar[str] = '...'"
-        )
-    if objective in _REGISTRY and _REGISTRY[objective] is not cls:
-        raise ValueError(
-            f"{cls.__name__}: objective {objective!r} is taken by {_REGISTRY[objective].__name__}"
-        )
     missing = [m for m in _METHODS if not callable(getattr(cls, m, None))]
     if missing or not isinstance(getattr(cls, "bounded", None), bool):
         raise TypeError(
             f"{cls.__name__}: a policy class defines {', '.join(_METHODS)} and bounded: ClassVar[bool] "
             "(study.learn.registry)"
         )
-    _REGISTRY[objective] = cls
+    add_declared(_REGISTRY, cls, cls, "policy class", "objective")
     return cls
 
 
@@ -52,16 +44,12 @@ def policy_class(objective: str) -> type:
     """The class registered under `objective`, or the one a `<module>:<Class>` path names (imported)."""
     if objective in _REGISTRY:
         return _REGISTRY[objective]
-    module, _, attribute = objective.partition(":")
-    if attribute:
-        try:
-            cls = getattr(importlib.import_module(module), attribute)
-        except (ImportError, AttributeError) as err:
-            raise ValueError(f"policy.objective={objective!r} cannot be imported ({err})") from None
-        if _REGISTRY.get(getattr(cls, "objective", None)) is cls:
-            return cls
-        raise ValueError(
-            f"policy.objective={objective!r} is not a registered policy class (@register_policy)"
+    if ":" in objective:
+        return registered(
+            objective,
+            "policy.objective",
+            lambda c: _REGISTRY.get(getattr(c, "objective", None)) is c,
+            "decorate its class with @study.learn.registry.register_policy",
         )
     raise ValueError(
         f"policy.objective={objective!r} is out of range: allowed {' | '.join(_REGISTRY)}, "

@@ -12,9 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any, TypeVar
 
-from hydra.utils import get_class
-
 from study.checks import ConfigError, require
+from study.registries import add_declared, target_class
 from study.sim.env import SimConfig
 from study.testbed.episode_end import EpisodeEnd
 from study.testbed.interface import Layout, Scene, Testbed
@@ -28,15 +27,10 @@ _METHODS = ("key", "sample_starts", "sample_noise", "env", "expert", "scene", "p
 
 def register_testbed(cls: T) -> T:
     """Class decorator: register a testbed under the `name` its class declares."""
-    name = getattr(cls, "name", None)
-    if not isinstance(name, str) or not name:
-        raise TypeError(f"{cls.__name__}: a testbed declares its name as a class attribute, name = '...'")
-    if name in _REGISTRY and _REGISTRY[name] is not cls:
-        raise ValueError(f"{cls.__name__}: testbed name {name!r} is taken by {_REGISTRY[name].__name__}")
     for method in ("build", *_METHODS):
         if not callable(getattr(cls, method, None)):
             raise TypeError(f"{cls.__name__}: a testbed defines {method}() (study.testbed.interface.Testbed)")
-    _REGISTRY[name] = cls
+    add_declared(_REGISTRY, cls, cls, "testbed")
     return cls
 
 
@@ -83,26 +77,9 @@ class TestbedConfig:
 
 
 def testbed_class(config: TestbedConfig) -> type:
-    """The registered class `config._target_` names, held to `config.name`."""
-    try:
-        cls = get_class(config._target_)
-    except (ImportError, ValueError, AttributeError) as err:
-        raise ConfigError(
-            f"testbed._target_={config._target_!r} cannot be imported ({err}); "
-            "name a testbed class (conf/testbed/*.yaml, or your own module on the Python path)"
-        ) from None
-    if _REGISTRY.get(getattr(cls, "name", None)) is not cls:
-        raise ConfigError(
-            f"testbed._target_={config._target_!r} is not a registered testbed: "
-            "decorate its class with @study.testbed.register_testbed"
-        )
-    if not config.name:
-        config.name = cls.name
-    if cls.name != config.name:
-        raise ConfigError(
-            f"testbed.name={config.name!r} but {config._target_} is the testbed {cls.name!r}; "
-            f"set testbed.name={cls.name} (conf/testbed/{cls.name}.yaml)"
-        )
+    """The registered class `config._target_` names, held to `config.name` (set from it if empty)."""
+    cls = target_class("testbed", config._target_, config.name, _REGISTRY, "@study.testbed.register_testbed")
+    config.name = cls.name
     return cls
 
 

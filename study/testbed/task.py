@@ -15,9 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
-from hydra.utils import get_class
-
 from study.checks import ConfigError
+from study.registries import add_declared, target_class
 from study.testbed.interface import Testbed
 
 T = TypeVar("T", bound=type)
@@ -26,14 +25,9 @@ _REGISTRY: dict[str, type] = {}
 
 def register_task(cls: T) -> T:
     """Class decorator: register a task under the `name` its class declares."""
-    name = getattr(cls, "name", None)
-    if not isinstance(name, str) or not name:
-        raise TypeError(f"{cls.__name__}: a task declares its name as a class attribute, name = '...'")
-    if name in _REGISTRY and _REGISTRY[name] is not cls:
-        raise ValueError(f"{cls.__name__}: task name {name!r} is taken by {_REGISTRY[name].__name__}")
     if not callable(getattr(cls, "build", None)):
         raise TypeError(f"{cls.__name__}: a task defines build(testbed, options) -> Testbed")
-    _REGISTRY[name] = cls
+    add_declared(_REGISTRY, cls, cls, "task")
     return cls
 
 
@@ -52,23 +46,7 @@ class TaskConfig:
 
 def task_class(config: TaskConfig) -> type:
     """The registered class `config._target_` names, held to `config.name`."""
-    try:
-        cls = get_class(config._target_)
-    except (ImportError, ValueError, AttributeError) as err:
-        raise ConfigError(
-            f"task._target_={config._target_!r} cannot be imported ({err}); name a task class "
-            "(conf/task/*.yaml, or your own module on the Python path)"
-        ) from None
-    if _REGISTRY.get(getattr(cls, "name", None)) is not cls:
-        raise ConfigError(
-            f"task._target_={config._target_!r} is not a registered task: decorate it with @register_task"
-        )
-    if cls.name != config.name:
-        raise ConfigError(
-            f"task.name={config.name!r} but {config._target_} is the task {cls.name!r}; "
-            f"set task.name={cls.name}"
-        )
-    return cls
+    return target_class("task", config._target_, config.name, _REGISTRY, "@study.testbed.register_task")
 
 
 def apply_task(config: TaskConfig | None, testbed: Testbed) -> Testbed:

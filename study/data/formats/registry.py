@@ -11,12 +11,12 @@ writes only the formats that declare `writes`.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from study.data.formats.episodes import Episodes
+from study.registries import registered
 
 Names = str | Sequence[str] | None
 Reader = Callable[..., Episodes]  # (path, state, action, fps, **the format's own options)
@@ -58,15 +58,13 @@ def dataset_format(name: str) -> DatasetFormat:
     """The registered format `name`, or the one a `<module>:<attribute>` path names (imported)."""
     if name in _REGISTRY:
         return _REGISTRY[name]
-    module, _, attribute = name.partition(":")
-    if attribute:
-        try:
-            fmt = getattr(importlib.import_module(module), attribute)
-        except (ImportError, AttributeError) as err:
-            raise ValueError(f"dataset.format={name!r} cannot be imported ({err})") from None
-        if isinstance(fmt, DatasetFormat) and _REGISTRY.get(fmt.name) is fmt:
-            return fmt
-        raise ValueError(f"dataset.format={name!r} is not a registered DatasetFormat (register_format)")
+    if ":" in name:
+        return registered(
+            name,
+            "dataset.format",
+            lambda f: isinstance(f, DatasetFormat) and _REGISTRY.get(f.name) is f,
+            "make it a DatasetFormat passed to study.data.formats.register_format",
+        )
     raise ValueError(
         f"dataset.format={name!r} is not a known format: allowed {' | '.join(_REGISTRY)}, "
         "or <module>:<attribute> for a format of your own"
