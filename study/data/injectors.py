@@ -12,16 +12,69 @@ every pool's numbers. A user's injector is named in a regime by its import path,
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from study.checks import require
 from study.data.demos import CLEAN, DefectLabel
 from study.registries import add_declared, registered
 from study.testbed import Layout, Testbed
 
-if TYPE_CHECKING:
-    from study.data.defects import DefectParams, Plan
+INJECTIONS = ("closed_loop", "recorded")
+
+
+@dataclass
+class DefectParams:
+    """Injector parameters; `conf/defects/default.yaml` gives the reason for each."""
+
+    noise_phi: float = 0.9
+    noise_sigma_translation: float = 0.002
+    noise_sigma_rotation: float = 0.01
+    tremor_hz: float = 6.0
+    tremor_amplitude: float = 0.005
+    truncation_keep: tuple[float, float] = (0.45, 0.55)
+    detour_at: float = 0.5
+    detour_steps: int = 6
+    release_x: float = 0.05
+    release_jitter: float = 0.01
+    injection: str = "closed_loop"
+    release_steps: int = 0
+
+    def __post_init__(self) -> None:
+        require(self.injection in INJECTIONS, "defects.injection", self.injection, " | ".join(INJECTIONS))
+        require(self.release_steps >= 0, "defects.release_steps", self.release_steps, ">= 0 (0 = hold open)")
+        require(0 <= self.noise_phi < 1, "defects.noise_phi", self.noise_phi, "[0, 1)")
+        for key in ("noise_sigma_translation", "noise_sigma_rotation", "tremor_amplitude", "release_jitter"):
+            require(getattr(self, key) >= 0, f"defects.{key}", getattr(self, key), ">= 0")
+        require(self.tremor_hz > 0, "defects.tremor_hz", self.tremor_hz, "> 0")
+        lo, hi = self.truncation_keep
+        require(0 < lo <= hi < 1, "defects.truncation_keep", self.truncation_keep, "0 < lo <= hi < 1")
+        require(0 < self.detour_at < 1, "defects.detour_at", self.detour_at, "(0, 1)")
+        require(self.detour_steps >= 1, "defects.detour_steps", self.detour_steps, ">= 1")
+
+
+@dataclass
+class Plan:
+    """Per-episode perturbations for one batched expert run."""
+
+    offsets: np.ndarray  # (B, T, action_dim) additive action perturbation
+    detour_at: np.ndarray  # (B,) carry progress that starts a detour, nan = none
+    detour_steps: int
+    release_x: np.ndarray  # (B,) x the carrying arm crosses when it opens the gripper, nan = none
+    release_steps: int = 0  # how long it stays open; 0 = to the end
+
+    @classmethod
+    def clean(
+        cls,
+        batch: int,
+        horizon: int,
+        action_dim: int,
+        detour_steps: int = 1,
+        release_steps: int = 0,
+    ) -> Plan:
+        nan = np.full(batch, np.nan)
+        return cls(np.zeros((batch, horizon, action_dim)), nan, detour_steps, nan.copy(), release_steps)
 
 
 @dataclass(frozen=True)
