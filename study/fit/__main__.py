@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
+import tempfile
 from pathlib import Path
 
 import pandas as pd
@@ -30,6 +32,7 @@ from study.pipeline.config import CONF, project_path
 FIT_SEEDS = (1000, 1001, 1002, 1003, 1004)  # kept apart from the study's seeds 0..9 and the paper's 42, 0, 7
 HELDOUT_SEEDS = tuple(range(10))
 COMPARED = ("ours", "author_code")  # the readings judged beside the fitted one
+NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]*")  # a config option's file stem: no path, no dot, not empty
 
 
 def seeds(text: str) -> tuple[int, ...]:
@@ -68,7 +71,52 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         )
     if not 0 < args.tolerance < 1:
         parser.error(f"--tolerance={args.tolerance} is out of range: allowed (0, 1)")
+    problem = (
+        name_problem(args.name)
+        or unwritable(Path(args.conf_dir).resolve() / "reading", "--conf-dir")
+        or unwritable(Path(project_path(args.outputs)) / "fit", "--outputs")
+    )
+    if problem:  # checked before the search, which takes minutes: the fit must not end in a refusal
+        parser.error(problem)
     return args
+
+
+def built_in(name: str) -> bool:
+    """A hand-written reading shipped in conf/reading/ (ours, author_code, followup). `paper_fit`
+    (`fitted: true`) is the fit's own output, which `make fit` rewrites."""
+    shipped = CONF / "reading" / f"{name}.yaml"
+    if not shipped.is_file():
+        return False
+    reading = (yaml.safe_load(shipped.read_text()) or {}).get("reading", {})
+    return reading.get("fitted") is not True
+
+
+def name_problem(name: str) -> str | None:
+    """Why `--name` cannot name a fitted reading, or None."""
+    if not NAME.fullmatch(name):
+        return (
+            f"--name {name!r} is not a reading name: use letters, digits, '_' and '-' only (no path "
+            "separators, not empty); the file is always <conf-dir>/reading/<name>.yaml"
+        )
+    if built_in(name):
+        return (
+            f"--name {name}: conf/reading/{name}.yaml is a built-in reading, written by hand; a fit never "
+            "overwrites it. Choose another name, e.g. --name paper_fit_2"
+        )
+    return None
+
+
+def unwritable(folder: Path, flag: str) -> str | None:
+    """Why files cannot be written into `folder` (created if missing), or None: tried with a real file,
+    since permission bits do not tell of a read-only mount or a full disk."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".probe-"):
+            pass
+    except OSError as err:
+        reason = err.strerror or str(err)
+        return f"{flag}: cannot write into {folder} ({reason}); make it writable or choose another {flag}"
+    return None
 
 
 def reading_yaml(fit: Fit, args: argparse.Namespace) -> str:
