@@ -24,7 +24,8 @@ from omegaconf import DictConfig
 from study.atomic import atomic_path
 from study.pipeline import layout
 from study.pipeline.config import project_path
-from study.pipeline.result import CorruptResult, JobResult
+from study.pipeline.integrity import whole_result
+from study.pipeline.result import CorruptResult
 
 log = logging.getLogger("study")
 KEYS = ["scale", "regime", "metric", "variant", "seed"]
@@ -41,7 +42,8 @@ def _failure(job: Path) -> dict[str, Any] | None:
 def collect(outputs: Path) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     """(results table, problems): a problem is a failed, rejected, corrupt or unfinished job folder.
 
-    A result.json that does not parse counts as unfinished: it is warned about, and the rest aggregate.
+    A result.json that is not a whole result of its folder's job (`integrity.whole_result`) counts as
+    unfinished: it is warned about, naming the folder and what is wrong, and the rest aggregate.
     """
     rows, problems = [], []
     for job in layout.job_folders(outputs):
@@ -53,7 +55,7 @@ def collect(outputs: Path) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
                 problems.append({"path": str(job), "status": "unfinished"})
             continue
         try:
-            result = JobResult.load(job / layout.RESULT)
+            result = whole_result(job)
         except CorruptResult as err:
             problems.append({"path": str(job), "status": "corrupt", "error": str(err)})
             continue

@@ -301,15 +301,20 @@ def _training_key(job: PreparedJob) -> tuple[int, tuple[str, ...], int]:
     return id(job.curated.dataset), tuple(job.curated.train_ids), job.spec.seed
 
 
-def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
+def finish_job(
+    job: PreparedJob, trained: TrainResult | None, before_commit: Callable[[], None] | None = None
+) -> JobResult:
     """Evaluate the trained policy and write the job's files; result.json last.
 
-    A detect job (trained is None) writes its scores and detection fields only."""
+    A detect job (trained is None) writes its scores and detection fields only. `before_commit` runs
+    just before result.json is written; an error it raises leaves the job unfinished."""
+    commit = before_commit or (lambda: None)
     started = time.perf_counter()
     spec, fields = job.spec, job.fields
     if not job.trains:
         write_text(spec.out_dir / SCORES, job.curated.table.to_csv(index=False))
         result = JobResult(**fields, total_seconds=job.prepare_seconds + time.perf_counter() - started)
+        commit()
         result.save(spec.out_dir / RESULT)
         return result
     if trained is None:
@@ -362,6 +367,7 @@ def finish_job(job: PreparedJob, trained: TrainResult | None) -> JobResult:
         train_group_size=trained.group_size,
         **(mechanism_fields(large, spec.sim, spec.defects) if spec.testbed.name == "numpy" else UNMEASURED),
     )
+    commit()
     result.save(spec.out_dir / RESULT)
     return result
 

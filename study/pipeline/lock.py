@@ -55,3 +55,8 @@ def unlock(folder: Path) -> None:
     fd = _held.pop(Path(folder).resolve(), None)
     if fd is not None:
         os.close(fd)  # closing the one descriptor that holds it releases the flock
+
+
+def held(folder: Path) -> bool:
+    """Whether this process holds `folder`'s lock (or runs it unlocked where flock is refused)."""
+    return Path(folder).resolve() in _held
