@@ -24,6 +24,7 @@ import functools
 import io
 import json
 import logging
+import os
 import pickle
 import sys
 import time
@@ -162,11 +163,20 @@ def _slim(ret: JobReturn) -> JobReturn:
     return dataclasses.replace(ret, cfg=None, hydra_cfg=None)
 
 
-def run_group(pickled: list[bytes], context: HydraContext, state: dict[Any, Any]) -> list[JobReturn]:
+def run_group(
+    pickled: list[bytes], context: HydraContext, state: dict[Any, Any], parent: int | None = None
+) -> list[JobReturn]:
     """One group: begin every job, train the prepared ones together, end each (in a worker process).
-    A detect job begins and ends in one job context (Hydra copies the whole config for each)."""
+    A detect job begins and ends in one job context (Hydra copies the whole config for each).
+
+    `parent`: the sweep's pid, for a local worker; the worker ends if the sweep dies before it does
+    (`study.pipeline.parent`). None where the group runs apart from the sweep (submitit)."""
     setup_globals()
     Singleton.set_state(state)
+    if parent is not None and parent != os.getpid():
+        from study.pipeline.parent import watch
+
+        watch(parent)
     from study.pipeline.run import begin_job, end_job, train_group  # heavy: only where jobs run
 
     configs: list[DictConfig] = [pickle.loads(p) for p in pickled]
@@ -245,8 +255,8 @@ class BatchedLauncher(Launcher):
             )
             calls = [([composed[i].config for i in group], self.hydra_context, state) for group in groups]
             decide_precision()
-            if self.executor == "loky":
-                results = run(run_group, calls)
+            if self.executor == "loky":  # its workers are this process's children: they die with it
+                results = run(run_group, [(*call, os.getpid()) for call in calls])
         if self.executor != "loky":
             folder = Path(str(self.config.hydra.sweep.dir)) / ".submitit"
             results = submit_groups(self.executor, calls, folder, self.submitit, self.n_jobs)

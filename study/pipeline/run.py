@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import json
 import logging
 import time
@@ -38,12 +39,13 @@ from study.metrics import CONDITIONS, DETECTORS, METRICS
 from study.metrics.base import EnvHandle, with_env
 from study.metrics.interface import PROBE_SIZE, check_behaviour, check_declaration
 from study.pipeline import layout, lock
+from study.pipeline import parent as sweep_parent
 from study.pipeline.config import CONF, StudyConfig, job_variant, outputs_dir, register
+from study.pipeline.integrity import unfinished_reason
 from study.pipeline.job import (
     JobSpec,
     PreparedJob,
     finish_job,
-    finished,
     job_threads,
     prepare_job,
     train_jobs,
@@ -68,13 +70,17 @@ SIDE_CHANNELS = ("study.recording", "study.progress", "study.atomic")
 PROBE_SEED_TAG = 271_828  # the interface probe's pool shares no random stream with the job's pool
 
 
-def job_code(values: Mapping[str, Any]) -> dict[str, str]:
-    """Code digest per module root a job runs: `JOB_CODE` and each `_target_`'s module."""
+def job_code(values: Mapping[str, Any], fresh: bool = False) -> dict[str, str]:
+    """Code digest per module root a job runs: `JOB_CODE` and each `_target_`'s module.
+
+    `fresh`: read the source files again, past the per-process cache (and without refilling it:
+    the jobs this process runs next still run the code it imported)."""
+    digest = code_digest.__wrapped__ if fresh else code_digest
     roots = dict.fromkeys([JOB_CODE, *target_modules(values)])
-    return {root: code_digest(root, SIDE_CHANNELS) for root in roots}
+    return {root: digest(root, SIDE_CHANNELS) for root in roots}
 
 
-def job_hash(cfg: DictConfig) -> str:
+def job_hash(cfg: DictConfig, fresh: bool = False) -> str:
     """Hash of every config value and source file that can change a job's numbers.
 
     `policy.precision: auto` counts as what it resolves to on this CPU: a bf16 result made
@@ -85,7 +91,26 @@ def job_hash(cfg: DictConfig) -> str:
     policy = values.get("policy")
     if isinstance(policy, dict) and "precision" in policy:
         policy["precision"] = resolve_precision(str(policy["precision"]))
-    return config_hash({"config": values, "code": job_code(values)})
+    return config_hash({"config": values, "code": job_code(values, fresh)})
+
+
+class CodeChanged(RuntimeError):
+    """The study's source changed on disk while a job ran: its numbers are of neither version."""
+
+
+def check_commit(cfg: DictConfig, spec: JobSpec) -> None:
+    """Just before a job commits result.json: it still holds its folder's lock, and the code on disk is
+    the code it started with (a result filed under a hash its code does not have would be skipped as
+    done by every later resume)."""
+    if not lock.held(spec.out_dir):
+        raise RuntimeError(f"{spec.out_dir}: this process no longer holds {layout.LOCK}; result not written")
+    if sweep_parent.gone():  # the watchdog polls; this closes the gap between its polls
+        raise RuntimeError("the sweep that launched this worker is gone; result not written")
+    if job_hash(cfg, fresh=True) != spec.config_hash:
+        raise CodeChanged(
+            f"the study's code changed on disk while this job ran (config hash {spec.config_hash} at its "
+            "start); its result is not committed: run the same command again to redo it on the new code"
+        )
 
 
 def unknown_keys(node: DictConfig, schema: type = StudyConfig, prefix: str = "") -> list[str]:
@@ -265,7 +290,11 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
         # Rejected before any work: never touch a finished result that lives in this folder.
         if multirun:
             log.error("%s: config rejected: %s", name, err)
-            _record_failure(out_dir, cfg, err, keep_result=True)
+            if lock.try_lock(out_dir):  # else the process that holds it records what it makes of the job
+                try:
+                    _record_failure(out_dir, cfg, err, keep_result=True)
+                finally:
+                    lock.unlock(out_dir)
             return "failed"
         _discard_if_empty(out_dir, outputs_dir(cfg))  # `RejectBeforeRun` has usually refused it already
         raise SystemExit(f"config rejected: {err}") from err
@@ -284,10 +313,13 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
 
 def _begin_locked(spec: JobSpec, cfg: DictConfig, overrides: list[str]) -> PreparedJob | str:
     out_dir, name = spec.out_dir, _name(cfg)
-    if finished(out_dir, spec.config_hash):
+    reason = unfinished_reason(out_dir, spec.config_hash)
+    if reason is None:
         log.info("%s: already finished with this config, skipped (%s)", name, out_dir / layout.RESULT)
         (out_dir / layout.FAILURE).unlink(missing_ok=True)
         return "skipped"
+    if (out_dir / layout.RESULT).exists():
+        log.warning("%s: redone: %s", name, reason)
     (out_dir / layout.RESULT).unlink(missing_ok=True)  # a result of another config is stale
     _write_config(out_dir, cfg, overrides)
     try:
@@ -331,7 +363,7 @@ def _end_locked(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception 
         return _failed(out_dir, cfg, trained)
     try:
         with job_threads(job.spec.threads):
-            result = finish_job(job, trained)
+            result = finish_job(job, trained, before_commit=functools.partial(check_commit, cfg, job.spec))
     except Exception as err:
         return _failed(out_dir, cfg, err)
     (out_dir / layout.FAILURE).unlink(missing_ok=True)
