@@ -37,7 +37,7 @@ from nbclient.exceptions import CellExecutionError
 from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT, project_path
 from study.report.landing import Chapter, chapter_facts, landing_page, provenance_box, sweep_facts
-from study.report.results import OUTPUTS_ENV, load_results, paper_grid
+from study.report.results import OUTPUTS_ENV, load_results, paper_grid, prepare_sweep
 from study.report.site import BookBuild, build_html, prepare, title_of
 
 KERNEL_NAME = "demo-audit-python"
@@ -150,6 +150,12 @@ def main(argv: list[str] | None = None) -> int:
     outputs = Path(project_path(args.outputs)).resolve()
     if not outputs.is_dir():
         print(f"error: outputs folder {outputs} does not exist; run a sweep first", file=sys.stderr)
+        return 2
+    error, notes = prepare_sweep(outputs)  # a stale table refreshed, missing jobs named, none refused
+    for note in notes:
+        print(note, flush=True)
+    if error:
+        print(f"error: {error}", file=sys.stderr)
         return 2
     started = time.perf_counter()
     chapters = run_notebooks(outputs, Path(args.notebooks).resolve(), args.only, args.jobs)

@@ -23,7 +23,7 @@ from study.pipeline.config import project_path
 from study.report import length, readings
 from study.report import reference as ref
 from study.report.claims import claims
-from study.report.results import load_results, paper_grid, reported_conditions, seeds_of
+from study.report.results import load_results, paper_grid, reported_conditions, seeds_of, stale_note
 from study.report.robustness import claims_map
 from study.report.tables import fmt_mean_sd, summary
 
@@ -225,6 +225,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--length", action="store_true", help="rewrite only the length claims (make length)")
     args = parser.parse_args(argv)
     outputs = Path(project_path(args.outputs))
+    if note := stale_note(outputs):  # the blocks are computed from the job folders then
+        print(note, file=sys.stderr)
     try:
         if args.length:
             update_length(outputs, Path(args.readme))

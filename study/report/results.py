@@ -28,6 +28,68 @@ def resolve_outputs(default: str | Path) -> Path:
     return Path(os.environ.get(OUTPUTS_ENV) or default).expanduser().resolve()
 
 
+def _saved_table(outputs: Path) -> tuple[Path, pd.DataFrame] | None:
+    """(path, table) of results.parquet, else results.csv; None if neither was written."""
+    for suffix, reader in ((".parquet", pd.read_parquet), (".csv", pd.read_csv)):
+        path = layout.results_path(outputs, suffix)
+        if path.exists():
+            return path, reader(path)
+    return None
+
+
+def _mtime_ns(path: Path) -> int | None:
+    try:
+        return path.stat().st_mtime_ns
+    except OSError:  # removed since it was listed: a job being redone
+        return None
+
+
+def staleness(outputs: Path, path: Path, table: pd.DataFrame) -> str | None:
+    """Why the saved table `path` does not describe the job folders of `outputs`, or None: a job's
+    result.json written after it, or a row naming a job whose folder no longer holds a result.
+    A table without any runs folder beside it (copied apart from its sweep) is all there is: None."""
+    written, runs = _mtime_ns(path) or 0, layout.runs_dir(outputs)
+    if not runs.is_dir():
+        return None
+    times = {r.parent: _mtime_ns(r) or 0 for r in runs.rglob(layout.RESULT)}
+    newer = sorted((job for job, time in times.items() if time > written), key=times.__getitem__)
+    if newer:
+        return f"{len(newer)} job(s) finished after it was written, the last {newer[-1]}"
+    rows = table["path"].dropna().astype(str) if "path" in table else pd.Series(dtype=str)
+    gone = [Path(outputs) / row for row in rows if not (Path(outputs) / row / layout.RESULT).exists()]
+    if gone:
+        return f"it names {len(gone)} job(s) whose folder holds no result now, e.g. {gone[0]}"
+    return None
+
+
+def stale_note(outputs: Path) -> str | None:
+    """One line for a report's user where the saved table is stale (what the report reads instead and
+    the command that rewrites it), or None."""
+    saved = _saved_table(Path(outputs))
+    reason = staleness(Path(outputs), *saved) if saved is not None else None
+    if reason is None:
+        return None
+    return (
+        f"note: {saved[0]} is stale ({reason}); read from the job folders instead. "
+        f"`python -m study.aggregate --outputs {outputs}` rewrites it"
+    )
+
+
+def results_table(outputs: Path) -> pd.DataFrame | None:
+    """The results table of `outputs`: the saved one, or the job folders collected afresh where it is
+    missing or stale (`staleness`), so a report never shows a job that is gone or misses one that
+    finished. None where there is neither a table nor a runs folder."""
+    outputs = Path(outputs)
+    saved = _saved_table(outputs)
+    if saved is not None and staleness(outputs, *saved) is None:
+        return saved[1]
+    if not layout.runs_dir(outputs).is_dir():
+        return None
+    from study.pipeline.aggregate import collect  # reads saved result.json files only
+
+    return collect(outputs)[0]
+
+
 def load_results(outputs: Path, scale: str | None = None, variant: str | None = "") -> pd.DataFrame:
     """Finished jobs of one (scale, variant) of a sweep: results.parquet, results.csv or the job folders.
 
@@ -36,15 +98,7 @@ def load_results(outputs: Path, scale: str | None = None, variant: str | None = 
     least the key columns, `auroc` and `success`, so an empty or partial sweep never raises downstream.
     """
     outputs = Path(outputs)
-    table: pd.DataFrame | None = None
-    for suffix, reader in ((".parquet", pd.read_parquet), (".csv", pd.read_csv)):
-        if layout.results_path(outputs, suffix).exists():
-            table = reader(layout.results_path(outputs, suffix))
-            break
-    if table is None and layout.runs_dir(outputs).is_dir():
-        from study.pipeline.aggregate import collect  # reads saved result.json files only
-
-        table, _ = collect(outputs)
+    table = results_table(outputs)
     if table is None:
         table = pd.DataFrame()
     for column in ["regime", "metric", "scale", "status", "variant"]:
@@ -162,6 +216,30 @@ def missing_note(results: pd.DataFrame, outputs: Path | None = None) -> str:
         )
     listed = ", ".join(f"{r}/{m}/seed={s} ({st})" for r, m, s, st in missing.itertuples(index=False))
     return head + f" **{len(missing)} job(s) missing** — the report covers what is there: {listed}."
+
+
+def prepare_sweep(outputs: Path) -> tuple[str | None, list[str]]:
+    """(error, notes) before a book is built on `outputs`: an error where it holds no finished job;
+    notes where its saved table was stale (rewritten here, as `python -m study.aggregate` would, so
+    every chapter reads the same fresh table) and where jobs of the paper grid are missing."""
+    notes = []
+    if (note := stale_note(outputs)) is not None:
+        from study.pipeline.aggregate import aggregate
+
+        aggregate(Path(outputs))
+        notes.append(note.replace("read from the job folders instead", "rewritten from the job folders"))
+    table = results_table(outputs)
+    if table is None or table.empty:
+        return (
+            f"no finished jobs under {layout.runs_dir(outputs)}: run a sweep into it first, e.g. "
+            f"`python -m study.run -m +experiment=paper paths.outputs={outputs}`"
+        ), notes
+    grid = paper_grid(load_results(outputs))
+    missing = missing_jobs(grid, outputs) if not grid.empty else pd.DataFrame()
+    if not missing.empty:
+        listed = ", ".join(f"{r}/{m}/seed={s} ({st})" for r, m, s, st in missing.itertuples(index=False))
+        notes.append(f"note: {len(missing)} job(s) of the paper grid missing: {listed}")
+    return None, notes
 
 
 def run_info(outputs: Path, results: pd.DataFrame) -> dict[str, object]:

@@ -28,7 +28,7 @@ from study.metrics import LABELS, METRICS, NO_CURATION, ORACLE, family_of
 from study.pipeline import layout
 from study.pipeline.config import project_path
 from study.report.bootstrap import BOOT_SEED, N_BOOT, ci, gap_recovered, resampled_means
-from study.report.results import load_results
+from study.report.results import load_results, results_table, stale_note
 
 AXES = ("reading", "testbed", "policy")  # sweep axes, grouped by where the results table has them
 SPLITS = ("variant", "stage")  # further splits, shown only where a table holds more than one value
@@ -283,17 +283,8 @@ def scorecard_markdown(
 
 def _scales(outputs: Path, target: str) -> list[str]:
     """The scales the target ran at, most jobs first (from the results table, else the job folders)."""
-    table = pd.DataFrame()
-    for suffix, reader in ((".parquet", pd.read_parquet), (".csv", pd.read_csv)):
-        if layout.results_path(outputs, suffix).exists():
-            table = reader(layout.results_path(outputs, suffix))
-            break
-    else:
-        if layout.runs_dir(outputs).is_dir():
-            from study.pipeline.aggregate import collect  # reads saved result.json files only
-
-            table, _ = collect(outputs)
-    if table.empty or "metric" not in table:
+    table = results_table(outputs)
+    if table is None or table.empty or "metric" not in table:
         return []
     return [str(s) for s in table.loc[table["metric"] == target, "scale"].value_counts().index]
 
@@ -336,8 +327,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--n-boot", type=int, default=N_BOOT, help="bootstrap resamples")
     args = parser.parse_args(argv)
+    outputs = Path(project_path(args.outputs))
+    if note := stale_note(outputs):
+        print(f"scorecard: {note}", file=sys.stderr)
     try:
-        written = build(Path(project_path(args.outputs)), args.metric, args.scale, args.n_boot)
+        written = build(outputs, args.metric, args.scale, args.n_boot)
     except ScorecardError as err:
         print(f"scorecard: {err}", file=sys.stderr)
         return 2
