@@ -117,10 +117,10 @@ def test_missing_jobs_lists_the_holes_of_the_grid(tmp_path: Path) -> None:
     full = synthetic()
     holes = (full["regime"] == "structural") & (full["metric"] == "knn") & (full["seed"] == 0)
     holes |= (full["regime"] == "subtle") & (full["metric"] == "oracle")
+    table = as_loaded(full[~holes], tmp_path)  # before runs/ exists: its rows name no job folder there
     failed = layout.job_dir(tmp_path, "paper", "structural", "knn", 0)
     failed.mkdir(parents=True)
     (failed / layout.FAILURE).write_text(json.dumps({"regime": "structural", "metric": "knn", "seed": 0}))
-    table = as_loaded(full[~holes], tmp_path)
     missing = report.missing_jobs(table, tmp_path)
     assert len(missing) == 4
     assert set(zip(missing["regime"], missing["metric"], missing["seed"], strict=True)) == {
