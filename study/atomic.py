@@ -1,17 +1,28 @@
 """Atomic file writes: write a temporary sibling, then rename it onto the target.
 
 A reader, or the next run after a job killed midway, never sees half a file:
-the target holds the old content, the new content, or nothing.
+the target holds the old content, the new content, or nothing. A write that fails for want of
+space or permission is told to a user in one line (`write_problem`, `one_line_write_errors`):
+the path, the free space there and the fix, not a traceback.
 """
 
 from __future__ import annotations
 
+import errno
+import functools
 import os
 import shutil
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import ParamSpec, TypeVar
+
+P = ParamSpec("P")
+R = TypeVar("R")
+FULL = (errno.ENOSPC, errno.EDQUOT)
+UNWRITABLE = (errno.EROFS, errno.EACCES, errno.EPERM)
+WRITE_ERRORS = (*FULL, *UNWRITABLE, errno.EIO)
 
 
 @contextmanager
@@ -22,6 +33,10 @@ def atomic_path(path: Path) -> Iterator[Path]:
     try:
         yield tmp
         os.replace(tmp, path)
+    except OSError as err:
+        if err.filename is None:  # a writer deep inside (torch.save, to_parquet) may name no file
+            err.filename = str(path)
+        raise
     finally:
         tmp.unlink(missing_ok=True)
 
@@ -50,3 +65,59 @@ def atomic_dir(path: Path) -> Iterator[Path]:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         shutil.rmtree(old, ignore_errors=True)
+
+
+def _free_space(path: Path) -> str:
+    """Free space on the file system holding `path` (its nearest existing folder), for a person."""
+    for folder in (path, *path.parents):
+        try:
+            free = shutil.disk_usage(folder).free
+        except OSError:
+            continue
+        for unit in ("B", "KiB", "MiB", "GiB"):
+            if free < 1024 or unit == "GiB":
+                return f"{free:.0f} {unit}" if unit == "B" else f"{free:.1f} {unit}"
+            free /= 1024
+    return "unknown"
+
+
+def write_problem(error: BaseException) -> str | None:
+    """One line for a write refused for want of space or permission, found anywhere in the chain of
+    `error`'s causes: the path, the free space there, the fix. None for any other error."""
+    while error is not None and not (isinstance(error, OSError) and error.errno in WRITE_ERRORS):
+        error = error.__cause__ or error.__context__
+    if error is None:
+        return None
+    if error.filename is None:
+        return (
+            f"cannot write a file: {error.strerror or error}; check the disk and the outputs folder's rights"
+        )
+    path = Path(str(error.filename))
+    if error.errno in FULL:
+        fix = "free some space there, or write the outputs elsewhere (paths.outputs=... or --outputs ...)"
+    elif error.errno in UNWRITABLE:
+        fix = "make that folder writable, or write the outputs elsewhere (paths.outputs=... or --outputs ...)"
+    else:
+        fix = "check that disk (a full or failing disk), or write the outputs elsewhere"
+    verb = "no permission for" if error.errno in (errno.EACCES, errno.EPERM) else "cannot write"
+    return f"{verb} {path}: {error.strerror or error} ({_free_space(path)} free there); {fix}"
+
+
+def one_line_write_errors(prog: str) -> Callable[[Callable[P, R]], Callable[P, R]]:
+    """Decorate a command's `main`: a full disk or an unwritable folder exits 1 with `write_problem`'s
+    line, prefixed by `prog`, instead of a traceback. Any other error is raised as it was."""
+
+    def decorate(main: Callable[P, R]) -> Callable[P, R]:
+        @functools.wraps(main)
+        def run(*args: P.args, **kwargs: P.kwargs) -> R:
+            try:
+                return main(*args, **kwargs)
+            except OSError as err:
+                line = write_problem(err)
+                if line is None:
+                    raise
+                raise SystemExit(f"{prog}: error: {line}") from err
+
+        return run
+
+    return decorate

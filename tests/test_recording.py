@@ -294,3 +294,25 @@ def test_spawn_without_display_warns_and_still_saves(
     monkeypatch.setenv("DISPLAY", ":99")
     recording.write_recording(path, caps=RerunConfig("spawn", 3, 1), **job_inputs)
     assert started and started[0][0][-1] == str(path)
+
+
+def test_a_recording_cut_short_by_a_full_disk_is_never_moved_into_place(
+    tmp_path: Path, job_inputs: dict, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Rerun's file sink does not raise when the disk fills: it logs, and the file ends early. What a
+    full disk leaves is simulated by cutting the temporary file after the sink closes."""
+    path = tmp_path / "recording.rrd"
+    path.write_bytes(b"previous recording")
+    disconnect = recording.rr.RecordingStream.disconnect
+
+    def disk_full(rec: object) -> None:
+        disconnect(rec)
+        for part in tmp_path.glob("*.part"):
+            part.write_bytes(part.read_bytes()[: part.stat().st_size // 2])
+
+    monkeypatch.setattr(recording.rr.RecordingStream, "disconnect", disk_full)
+    with pytest.raises(OSError, match="the recording came out incomplete") as err:
+        recording.write_recording(path, caps=RerunConfig("save", 100, 2), **job_inputs)
+    assert err.value.filename == str(path)
+    assert path.read_bytes() == b"previous recording"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["recording.rrd"], "no temporary file may remain"

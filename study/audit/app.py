@@ -19,6 +19,7 @@ from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from study.atomic import one_line_write_errors
 from study.audit.config import ALL, OFFLINE_METRICS, register
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.audit.sweep import OK
@@ -114,6 +115,7 @@ def audit(cfg: DictConfig, out_dir: Path) -> dict:
 
 # An absolute config path: the audit runs from wherever the user's data is, not only the project root.
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="audit")
+@one_line_write_errors("study.audit")
 def main(cfg: DictConfig) -> str:
     """One audit. In a sweep a failed audit is reported and the sweep goes on (exit 1 at its end)."""
     out_dir = Path(HydraConfig.get().runtime.output_dir)

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from study.atomic import one_line_write_errors
 from study.bench.audit import bench as bench_audit
 from study.bench.fetch import bench as bench_fetch
 from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
@@ -125,6 +126,7 @@ def bench_precision() -> dict[str, object]:
     }
 
 
+@one_line_write_errors("study.bench")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

@@ -30,7 +30,7 @@ from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from study.atomic import write_text
+from study.atomic import one_line_write_errors, write_problem, write_text
 from study.checks import ConfigError
 from study.data.defects import make_dataset
 from study.learn.batched import Outcome
@@ -252,6 +252,7 @@ def _write_config(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> None:
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="config")
+@one_line_write_errors("study.run")
 def main(cfg: DictConfig) -> str:
     """Run one job. In a multirun a failure is recorded and the sweep goes on
     (the aggregate callback then exits non-zero); a single run re-raises.
@@ -298,7 +299,10 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
             return "failed"
         _discard_if_empty(out_dir, outputs_dir(cfg))  # `RejectBeforeRun` has usually refused it already
         raise SystemExit(f"config rejected: {err}") from err
-    if not lock.try_lock(out_dir):
+    locked = _try_lock(out_dir, name, multirun)
+    if locked == "failed":
+        return "failed"
+    if not locked:
         log.info("%s: running in another process, skipped (%s is locked)", name, out_dir / layout.LOCK)
         return "skipped"
     try:
@@ -311,6 +315,20 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
     return job
 
 
+def _try_lock(out_dir: Path, name: str, multirun: bool) -> bool | str:
+    """`lock.try_lock`, or "failed" where a read-only or full folder refuses even the lock file (a single
+    run then exits with `write_problem`'s line; nothing can be recorded in that folder)."""
+    try:
+        return lock.try_lock(out_dir)
+    except OSError as err:
+        if (line := write_problem(err)) is None:
+            raise
+        log.error("%s: FAILED: %s", name, line)
+        if not multirun:
+            raise SystemExit(f"{name}: FAILED: {line}") from err
+        return "failed"
+
+
 def _begin_locked(spec: JobSpec, cfg: DictConfig, overrides: list[str]) -> PreparedJob | str:
     out_dir, name = spec.out_dir, _name(cfg)
     reason = unfinished_reason(out_dir, spec.config_hash)
@@ -321,8 +339,8 @@ def _begin_locked(spec: JobSpec, cfg: DictConfig, overrides: list[str]) -> Prepa
     if (out_dir / layout.RESULT).exists():
         log.warning("%s: redone: %s", name, reason)
     (out_dir / layout.RESULT).unlink(missing_ok=True)  # a result of another config is stale
-    _write_config(out_dir, cfg, overrides)
     try:
+        _write_config(out_dir, cfg, overrides)
         with job_threads(spec.threads):
             return prepare_job(spec)
     except Exception as err:
@@ -372,10 +390,18 @@ def _end_locked(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception 
 
 
 def _failed(out_dir: Path, cfg: DictConfig, err: Exception) -> str:
-    """Record a job that failed after it was accepted; a single run re-raises, a multirun goes on."""
-    _record_failure(out_dir, cfg, err, keep_result=False)
-    log.error("%s: FAILED: %s", _name(cfg), err)
+    """Record a job that failed after it was accepted; a single run re-raises, a multirun goes on.
+    A full disk or an unwritable folder is one line (`write_problem`), in the log and on exit."""
+    try:
+        _record_failure(out_dir, cfg, err, keep_result=False)
+    except OSError as unrecorded:  # the disk that failed the job may refuse its failure record too
+        why = write_problem(unrecorded) or unrecorded
+        log.error("%s: its failure could not be recorded: %s", _name(cfg), why)
+    line = write_problem(err)
+    log.error("%s: FAILED: %s", _name(cfg), line or err)
     if not _is_multirun():
+        if line is not None:
+            raise SystemExit(f"{_name(cfg)}: FAILED: {line}") from err
         raise err
     return "failed"
 

@@ -24,7 +24,9 @@ moved onto `path` only once it is complete, so a killed job leaves no half file.
 from __future__ import annotations
 
 import contextlib
+import errno
 import logging
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +36,7 @@ import pandas as pd
 import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.chunk import RrdReader
 
 from study.atomic import atomic_path
 from study.checks import require, require_all
@@ -135,6 +138,20 @@ def recording_file(path: Path, name: str, default_blueprint: rrb.Blueprint) -> I
                 rec.disconnect()
             raise
         rec.disconnect()  # closes the file sink, so the rename sees a complete file
+        check_complete(tmp, Path(path))
+
+
+def check_complete(written: Path, target: Path) -> None:
+    """Refuse a recording the file sink could not finish: on a full disk it logs and goes on, and the
+    file is cut short, without the footer a finished one ends with. Raised as an OSError naming
+    `target`, so the job's failure and the command's one line say where (`study.atomic.write_problem`)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # rerun warns of a file without its footer and reads on
+        try:
+            RrdReader(written)
+        except (RuntimeError, OSError, Warning) as err:
+            reason = str(err).split(". ")[0]
+            raise OSError(errno.EIO, f"the recording came out incomplete ({reason})", str(target)) from err
 
 
 def _curation_frame(table: pd.DataFrame, dataset: Dataset) -> pd.DataFrame:
