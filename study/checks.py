@@ -22,9 +22,11 @@ def require(ok: bool, key: str, value: object, allowed: str) -> None:
 
 
 def require_int(key: str, value: object, low: int, high: int | None = None) -> int:
-    """`value` as an int if it is integral and in [low, high], else a `ConfigError`."""
+    """`value` as an int if it is integral and in [low, high], else a `ConfigError`. A bool is refused:
+    Python counts True as 1, so `metric.k=true` would run as k=1 without a word."""
     allowed = f"integers >= {low}" if high is None else f"integers {low}..{high}"
-    integral = isinstance(value, (int, float, np.integer, np.floating)) and float(value).is_integer()
+    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    integral = number and float(value).is_integer()
     require(integral and low <= value and (high is None or value <= high), key, value, allowed)
     return int(value)
 

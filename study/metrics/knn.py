@@ -96,8 +96,17 @@ class KNN(ReferenceFit):
         self.seed = require_int("seed", self.seed, 0)
 
     def check_pool_size(self, pool_size: int) -> None:
-        """A demo's score is its distance to other demos: the pool needs two at least."""
-        require_pool(pool_size, 2, f"metric {self.name!r} (distances to a demo's nearest other demos)")
+        """A demo's score is its mean distance to its k nearest other demos: the pool needs k + 1 (a
+        smaller one would be scored with fewer neighbours than metric.k says, without a word)."""
+        if self.needs_clean_set:  # the neighbours are clean demos, not the pool's: the pool needs two
+            require_pool(pool_size, 2, f"metric {self.name!r} (distances to a demo's nearest other demos)")
+            return
+        require_pool(
+            pool_size,
+            self.k + 1,
+            f"metric {self.name!r} with metric.k={self.k} (each demo's k nearest other demos)",
+            fix="raise scale.pool_size or lower metric.k",
+        )
 
     def score(self, views: Sequence[DemoView]) -> np.ndarray:
         if self.needs_clean_set:

@@ -28,7 +28,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from study.checks import require, require_all, require_int
+from study.checks import ConfigError, require, require_all, require_int
 from study.data.defects import DefectParams, RegimeConfig
 from study.evaluate.rollouts import EvalConfig
 from study.learn.curation import CurationConfig
@@ -102,7 +102,7 @@ def register() -> None:
     store = ConfigStore.instance()
     store.store(name="study_schema", node=StudyConfig)
     resolvers = {
-        "project_path": project_path,
+        "project_path": _project_path_or_exit,
         "job_subdir": job_subdir,
         "reciprocal": lambda x: 1.0 / float(x),  # a sample rate from a period: rate_hz = 1 / sim.dt
         "metrics": sweep_list,  # a sweep's metric list from the registry (conf/experiment/*.yaml)
@@ -118,14 +118,29 @@ def register() -> None:
 
 
 def project_path(path: str) -> str:
-    """Absolute path; a relative one is taken from the project root."""
+    """Absolute path; a relative one is taken from the project root. An empty one is refused: it
+    would be the project root itself, and a sweep would write runs/ into the repository."""
+    if not str(path).strip():
+        raise ConfigError(
+            f"paths.outputs (or --outputs) = {path!r} is empty: name the outputs folder, e.g. "
+            "paths.outputs=outputs (relative paths are taken from the project root)"
+        )
     p = Path(path).expanduser()
     return str(p if p.is_absolute() else PROJECT_ROOT / p)
 
 
+def _project_path_or_exit(path: str) -> str:
+    """`project_path` as a resolver: a refusal ends the command with its one line. OmegaConf wraps a
+    resolver's error, and Hydra prints the whole traceback of one raised outside the task."""
+    try:
+        return project_path(path)
+    except ConfigError as err:
+        raise SystemExit(f"config rejected: {err}") from None
+
+
 def _under_outputs(folder: Callable[..., Path]) -> Callable[..., str]:
     """A resolver for a layout folder: `${name:${paths.outputs},<its other arguments>}`."""
-    return lambda outputs, *parts: str(folder(Path(project_path(outputs)), *parts))
+    return lambda outputs, *parts: str(folder(Path(_project_path_or_exit(outputs)), *parts))
 
 
 def _export_dir(outputs: Path, regime: str, seed: int, pool_size: int) -> Path:

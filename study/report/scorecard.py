@@ -35,6 +35,7 @@ SPLITS = ("variant", "stage")  # further splits, shown only where a table holds 
 REFERENCES = (ORACLE, NO_CURATION)
 QUANTITIES = ("auroc", "success")
 CHUNK = 250  # bootstrap resamples of an audit's AUROC computed at once (memory: CHUNK x episodes)
+MIN_BOOT = 100  # fewer resamples than this give no 95% interval worth printing
 
 
 class ScorecardError(ValueError):
@@ -326,8 +327,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--scale", default=None, help="the sweep's scale; default: the one the metric ran most"
     )
-    parser.add_argument("--n-boot", type=int, default=N_BOOT, help="bootstrap resamples")
+    parser.add_argument("--n-boot", type=int, default=N_BOOT, help=f"bootstrap resamples (>= {MIN_BOOT})")
     args = parser.parse_args(argv)
+    if args.n_boot < MIN_BOOT:  # 0 gives [nan, nan], 1 a CI that can exclude its own point estimate
+        parser.error(f"--n-boot {args.n_boot} is out of range: allowed integers >= {MIN_BOOT}")
     outputs = Path(project_path(args.outputs))
     if note := stale_note(outputs):
         print(f"scorecard: {note}", file=sys.stderr)
