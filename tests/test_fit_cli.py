@@ -88,3 +88,13 @@ def test_a_read_only_or_full_conf_dir_is_refused_before_the_search(
     err = _refusal([*SMOKE, "--name", "mine", "--outputs", str(tmp_path), "--conf-dir", str(conf)], capsys)
     assert f"--conf-dir: cannot write into {conf / 'reading'} (simulated)" in err
     assert "choose another --conf-dir" in err
+
+
+def test_a_fit_into_another_conf_dir_takes_a_name_no_shipped_reading_has(
+    tmp_path: Path, no_search: None, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """conf/ comes first on Hydra's search path: a paper_fit written elsewhere would be judged as the
+    shipped paper_fit by the held-out check, without a word."""
+    err = _refusal([*SMOKE, "--outputs", str(tmp_path), "--conf-dir", str(tmp_path / "conf")], capsys)
+    assert "--name paper_fit: conf/reading/paper_fit.yaml would shadow the fit" in err
+    assert fit_cli.parse([*SMOKE, "--outputs", str(tmp_path), "--conf-dir", str(tmp_path), "--name", "mine"])

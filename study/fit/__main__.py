@@ -72,7 +72,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     if not 0 < args.tolerance < 1:
         parser.error(f"--tolerance={args.tolerance} is out of range: allowed (0, 1)")
     problem = (
-        name_problem(args.name)
+        name_problem(args.name, Path(args.conf_dir).resolve())
         or unwritable(Path(args.conf_dir).resolve() / "reading", "--conf-dir")
         or unwritable(Path(project_path(args.outputs)) / "fit", "--outputs")
     )
@@ -91,8 +91,8 @@ def built_in(name: str) -> bool:
     return reading.get("fitted") is not True
 
 
-def name_problem(name: str) -> str | None:
-    """Why `--name` cannot name a fitted reading, or None."""
+def name_problem(name: str, conf_dir: Path) -> str | None:
+    """Why `--name` cannot name a fitted reading written into `conf_dir`, or None."""
     if not NAME.fullmatch(name):
         return (
             f"--name {name!r} is not a reading name: use letters, digits, '_' and '-' only (no path "
@@ -102,6 +102,11 @@ def name_problem(name: str) -> str | None:
         return (
             f"--name {name}: conf/reading/{name}.yaml is a built-in reading, written by hand; a fit never "
             "overwrites it. Choose another name, e.g. --name paper_fit_2"
+        )
+    if conf_dir != CONF.resolve() and (CONF / "reading" / f"{name}.yaml").is_file():
+        return (  # the study's conf/ comes first on the search path: the held-out check would judge it
+            f"--name {name}: conf/reading/{name}.yaml would shadow the fit written into --conf-dir "
+            f"{conf_dir}, and the held-out check would judge the shipped reading; choose another name"
         )
     return None
 
