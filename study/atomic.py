@@ -2,24 +2,19 @@
 
 A reader, or the next run after a job killed midway, never sees half a file:
 the target holds the old content, the new content, or nothing. A write that fails for want of
-space or permission is told to a user in one line (`write_problem`, `one_line_write_errors`):
-the path, the free space there and the fix, not a traceback.
+space or permission is told in one line (`write_problem`): the path, the free space there, the fix.
 """
 
 from __future__ import annotations
 
 import errno
-import functools
 import os
 import shutil
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import ParamSpec, TypeVar
 
-P = ParamSpec("P")
-R = TypeVar("R")
 FULL = (errno.ENOSPC, errno.EDQUOT)
 UNWRITABLE = (errno.EROFS, errno.EACCES, errno.EPERM)
 WRITE_ERRORS = (*FULL, *UNWRITABLE, errno.EIO)
@@ -101,23 +96,3 @@ def write_problem(error: BaseException) -> str | None:
         fix = "check that disk (a full or failing disk), or write the outputs elsewhere"
     verb = "no permission for" if error.errno in (errno.EACCES, errno.EPERM) else "cannot write"
     return f"{verb} {path}: {error.strerror or error} ({_free_space(path)} free there); {fix}"
-
-
-def one_line_write_errors(prog: str) -> Callable[[Callable[P, R]], Callable[P, R]]:
-    """Decorate a command's `main`: a full disk or an unwritable folder exits 1 with `write_problem`'s
-    line, prefixed by `prog`, instead of a traceback. Any other error is raised as it was."""
-
-    def decorate(main: Callable[P, R]) -> Callable[P, R]:
-        @functools.wraps(main)
-        def run(*args: P.args, **kwargs: P.kwargs) -> R:
-            try:
-                return main(*args, **kwargs)
-            except OSError as err:
-                line = write_problem(err)
-                if line is None:
-                    raise
-                raise SystemExit(f"{prog}: error: {line}") from err
-
-        return run
-
-    return decorate

@@ -20,8 +20,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from study.atomic import one_line_write_errors
 from study.checks import require, require_int
+from study.cli import one_line_errors
 from study.data.defects import make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import Layout
@@ -57,7 +57,7 @@ ConfigStore.instance().store(name="export_schema", node=ExportAppConfig)
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="export")
-@one_line_write_errors("study.export")
+@one_line_errors("study.export")
 def main(cfg: DictConfig) -> None:
     """Export the pool; a rejected config is one message, exit status 1, and no output folder."""
     out_dir = Path(HydraConfig.get().runtime.output_dir)

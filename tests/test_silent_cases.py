@@ -85,3 +85,14 @@ def test_an_empty_outputs_folder_is_refused_and_nothing_lands_in_the_project(
     assert {p.name for p in PROJECT_ROOT.iterdir()} == before
     with pytest.raises(ConfigError, match="is empty"):
         project_path("  ")
+
+
+def test_an_empty_outputs_option_is_refused_by_a_command_in_one_line() -> None:
+    """`--outputs ''` was the project root too; now the command's one line names the option."""
+    from study.pipeline import aggregate
+
+    with pytest.raises(SystemExit) as done:
+        aggregate.main(["--outputs", ""])
+    assert str(done.value.code).startswith(
+        "study.aggregate: error: paths.outputs (or --outputs) = '' is empty"
+    )

@@ -23,7 +23,6 @@ import numpy as np
 import pandas as pd
 import torch
 
-from study.atomic import one_line_write_errors
 from study.bench.audit import bench as bench_audit
 from study.bench.fetch import bench as bench_fetch
 from study.bench.metrics import POLICY_AWARE_BUDGET_SECONDS
@@ -31,6 +30,7 @@ from study.bench.metrics import bench as bench_metrics
 from study.bench.performance import PAGE, write_page
 from study.bench.policy_class import bench_policy_classes
 from study.bench.training import bench_group, bench_spec, bench_training, grid_estimates, profile_step
+from study.cli import one_line_errors
 from study.data.defects import PAPER_REGIMES, DefectParams, Plan, RegimeConfig, make_dataset, run_expert
 from study.learn import precision
 from study.metrics import PAPER_DETECTORS, POLICY_AWARE_METRICS
@@ -126,7 +126,7 @@ def bench_precision() -> dict[str, object]:
     }
 
 
-@one_line_write_errors("study.bench")
+@one_line_errors("study.bench")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

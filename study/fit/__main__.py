@@ -22,7 +22,8 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
-from study.atomic import one_line_write_errors, write_text
+from study.atomic import write_text
+from study.cli import one_line_errors
 from study.fit.heldout import reading_aurocs, residuals
 from study.fit.search import TOLERANCE, Fit, option_effects, search
 from study.fit.tables import auroc_tables
@@ -150,7 +151,7 @@ class _PlainDumper(yaml.SafeDumper):
         return True
 
 
-@one_line_write_errors("study.fit")
+@one_line_errors("study.fit")
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
     outputs = Path(project_path(args.outputs))

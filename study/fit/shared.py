@@ -22,7 +22,7 @@ import pandas as pd
 from omegaconf import OmegaConf
 
 from study import atomic
-from study.atomic import one_line_write_errors
+from study.cli import one_line_errors
 from study.data.defects import PAPER_REGIMES
 from study.metrics import DETECTORS, PAPER_CONDITIONS
 from study.pipeline.config import composed, hydra_session
@@ -75,7 +75,7 @@ def sources_table(sources: dict[tuple[str, str], str]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["reading", "condition", "source"])
 
 
-@one_line_write_errors("study.fit.shared")
+@one_line_errors("study.fit.shared")
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m study.fit.shared", description=__doc__.split("\n\n")[0])
     parser.add_argument("--outputs", type=Path, help="write <outputs>/fit/job_sources.csv for the claims map")

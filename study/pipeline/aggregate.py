@@ -21,7 +21,8 @@ import pandas as pd
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from study.atomic import atomic_path, one_line_write_errors
+from study.atomic import atomic_path
+from study.cli import one_line_errors
 from study.pipeline import layout
 from study.pipeline.config import project_path
 from study.pipeline.integrity import whole_result
@@ -107,7 +108,7 @@ class AggregateOnMultirunEnd(Callback):
             raise SystemExit(1)
 
 
-@one_line_write_errors("study.aggregate")
+@one_line_errors("study.aggregate")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

@@ -30,8 +30,9 @@ from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from study.atomic import one_line_write_errors, write_problem, write_text
+from study.atomic import write_problem, write_text
 from study.checks import ConfigError
+from study.cli import one_line_errors
 from study.data.defects import make_dataset
 from study.learn.batched import Outcome
 from study.learn.precision import resolve_precision
@@ -252,7 +253,7 @@ def _write_config(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> None:
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="config")
-@one_line_write_errors("study.run")
+@one_line_errors("study.run")
 def main(cfg: DictConfig) -> str:
     """Run one job. In a multirun a failure is recorded and the sweep goes on
     (the aggregate callback then exits non-zero); a single run re-raises.

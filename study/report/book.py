@@ -34,7 +34,7 @@ from jupyter_client.manager import KernelManager
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError
 
-from study.atomic import one_line_write_errors
+from study.cli import one_line_errors
 from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT, project_path
 from study.report.landing import Chapter, chapter_facts, landing_page, provenance_box, sweep_facts
@@ -136,7 +136,7 @@ def build_book(outputs: Path, chapters: list[Chapter]) -> BookBuild:
     return build_html(outputs, landing)
 
 
-@one_line_write_errors("study.report.book")
+@one_line_errors("study.report.book")
 def main(argv: list[str] | None = None) -> int:
     fmt = argparse.RawDescriptionHelpFormatter
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=fmt)

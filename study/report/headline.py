@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from study.atomic import one_line_write_errors
+from study.cli import one_line_errors
 from study.metrics import DETECTORS, LABELS
 from study.pipeline.config import project_path
 from study.report import length, readings
@@ -216,7 +216,7 @@ def update_readings(outputs: Path, readme: Path) -> str:
     return block
 
 
-@one_line_write_errors("study.report.headline")
+@one_line_errors("study.report.headline")
 def main(argv: list[str] | None = None) -> int:
     fmt = argparse.RawDescriptionHelpFormatter
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=fmt)

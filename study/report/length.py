@@ -15,7 +15,7 @@ import pandas as pd
 from omegaconf import OmegaConf
 from sklearn.metrics import roc_auc_score
 
-from study.atomic import one_line_write_errors
+from study.cli import one_line_errors
 from study.metrics import PAPER_DETECTORS
 from study.pipeline.config import CONF
 from study.pipeline.layout import SCORES
@@ -283,7 +283,7 @@ def misalignment_table(jobs: pd.DataFrame, outputs: Path) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index(["testbed", "metric"]) if rows else pd.DataFrame()
 
 
-@one_line_write_errors("study.report.length")
+@one_line_errors("study.report.length")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from study.atomic import one_line_write_errors, write_text
+from study.atomic import write_text
+from study.cli import one_line_errors
 from study.metrics import LABELS, METRICS, NO_CURATION, ORACLE, family_of
 from study.pipeline import layout
 from study.pipeline.config import project_path
@@ -315,7 +316,7 @@ def build(outputs: Path, target: str, scale: str | None = None, n_boot: int = N_
     return written
 
 
-@one_line_write_errors("study.report.scorecard")
+@one_line_errors("study.report.scorecard")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

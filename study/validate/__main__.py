@@ -21,7 +21,8 @@ from typing import Any
 import pandas as pd
 import torch
 
-from study.atomic import atomic_path, one_line_write_errors
+from study.atomic import atomic_path
+from study.cli import one_line_errors
 from study.pipeline import layout
 from study.pipeline.config import default_choices, project_path
 from study.validate.grid import CONDITIONS, Cell, cells, collect, composed, options, run_cells
@@ -67,7 +68,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
-@one_line_write_errors("study.validate")
+@one_line_errors("study.validate")
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
     sims = args.sims or options("sim")
