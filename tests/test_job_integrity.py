@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 
 from study import provenance
-from study.pipeline import aggregate, integrity, layout, lock
+from study.pipeline import aggregate, fingerprint, integrity, layout, lock
 from study.pipeline import run as pipeline_run
 from study.pipeline.result import CorruptResult, JobResult
 from tests.conftest import run_main
@@ -193,7 +193,7 @@ def test_a_result_whose_code_changed_while_it_ran_is_not_committed(
 def test_a_job_commits_only_while_it_holds_its_folders_lock(tmp_path: Path) -> None:
     spec = SimpleNamespace(out_dir=tmp_path, config_hash="h")
     with pytest.raises(RuntimeError, match="no longer holds .lock; result not written"):
-        pipeline_run.check_commit(None, spec)  # type: ignore[arg-type]  # the lock is checked first
+        fingerprint.check_commit(None, spec)  # type: ignore[arg-type]  # the lock is checked first
 
 
 def test_a_rejected_job_writes_nothing_into_a_folder_another_process_holds(

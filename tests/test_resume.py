@@ -12,7 +12,7 @@ from omegaconf import OmegaConf
 
 from study import provenance
 from study.learn import precision
-from study.pipeline.run import job_code, job_hash
+from study.pipeline.fingerprint import job_code, job_hash
 
 
 @pytest.fixture
