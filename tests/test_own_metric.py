@@ -219,7 +219,8 @@ def test_the_cli_rejects_a_broken_class_before_any_work(tmp_path: Path) -> None:
     assert "rule 'order-invariant'" in log and "rule 'one score per demo'" in log
     for name, rule in (("positional", "order-invariant"), ("shapeless", "one score per demo")):
         folder = layout.job_dir(outputs, "smoke", "subtle", name, 42)
-        assert {p.name for p in folder.iterdir()} <= {"failure.json", "traceback.txt", "run.log"}
+        # .lock: a rejection is recorded only while holding the folder (study.pipeline.run.begin_job)
+        assert {p.name for p in folder.iterdir()} <= {"failure.json", "traceback.txt", "run.log", ".lock"}
         failure = json.loads((folder / layout.FAILURE).read_text())
         assert failure["status"] == "rejected" and f"rule '{rule}'" in failure["error"]
     assert not layout.cache_dir(outputs).exists()  # the job's pool was never built
