@@ -389,7 +389,12 @@ def small(tmp_path_factory: pytest.TempPathFactory, subtle_pool: Dataset) -> dic
     )
     out = tmp_path_factory.mktemp("small")
     return export_pool(
-        pool, out, "small", NumpyTestbed(SimConfig()), ("lerobot", "robomimic"), FileLayout(episodes_per_file=4)
+        pool,
+        out,
+        "small",
+        NumpyTestbed(SimConfig()),
+        ("lerobot", "robomimic"),
+        FileLayout(episodes_per_file=4),
     )
 
 

@@ -22,9 +22,11 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
 from study.atomic import atomic_path
+from study.cli import one_line_errors
 from study.pipeline import layout
 from study.pipeline.config import project_path
-from study.pipeline.result import CorruptResult, JobResult
+from study.pipeline.integrity import whole_result
+from study.pipeline.result import CorruptResult
 
 log = logging.getLogger("study")
 KEYS = ["scale", "regime", "metric", "variant", "seed"]
@@ -41,7 +43,8 @@ def _failure(job: Path) -> dict[str, Any] | None:
 def collect(outputs: Path) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
     """(results table, problems): a problem is a failed, rejected, corrupt or unfinished job folder.
 
-    A result.json that does not parse counts as unfinished: it is warned about, and the rest aggregate.
+    A result.json that is not a whole result of its folder's job (`integrity.whole_result`) counts as
+    unfinished: it is warned about, naming the folder and what is wrong, and the rest aggregate.
     """
     rows, problems = [], []
     for job in layout.job_folders(outputs):
@@ -53,7 +56,7 @@ def collect(outputs: Path) -> tuple[pd.DataFrame, list[dict[str, Any]]]:
                 problems.append({"path": str(job), "status": "unfinished"})
             continue
         try:
-            result = JobResult.load(job / layout.RESULT)
+            result = whole_result(job)
         except CorruptResult as err:
             problems.append({"path": str(job), "status": "corrupt", "error": str(err)})
             continue
@@ -105,6 +108,7 @@ class AggregateOnMultirunEnd(Callback):
             raise SystemExit(1)
 
 
+@one_line_errors("study.aggregate")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import json
 import logging
 import time
@@ -29,21 +30,22 @@ from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
-from study.atomic import write_text
+from study.atomic import write_problem, write_text
 from study.checks import ConfigError
+from study.cli import one_line_errors
 from study.data.defects import make_dataset
 from study.learn.batched import Outcome
-from study.learn.precision import resolve_precision
 from study.metrics import CONDITIONS, DETECTORS, METRICS
 from study.metrics.base import EnvHandle, with_env
 from study.metrics.interface import PROBE_SIZE, check_behaviour, check_declaration
 from study.pipeline import layout, lock
 from study.pipeline.config import CONF, StudyConfig, job_variant, outputs_dir, register
+from study.pipeline.fingerprint import check_commit, job_hash
+from study.pipeline.integrity import unfinished_reason
 from study.pipeline.job import (
     JobSpec,
     PreparedJob,
     finish_job,
-    finished,
     job_threads,
     prepare_job,
     train_jobs,
@@ -52,40 +54,14 @@ from study.pipeline.reading import metric_config
 from study.pipeline.result import JobResult
 from study.pipeline.variant import variant_name
 from study.progress import progress
-from study.provenance import code_digest, config_hash, target_modules
 
 log = logging.getLogger("study")
 HYDRA_MADE = {"run.log"}  # what Hydra writes into a job folder before our code runs
 METRIC_KEYS = {"_target_", "name"}  # all that `oracle` and `none` may hold: they have no parameters
 
-register()
-
-
-# The code a job's numbers come from is the import closure of `run_job`, less the Rerun side channel,
-# and that of every class or function its config builds from a `_target_` (a metric, its helpers).
-JOB_CODE = "study.pipeline.job"
-SIDE_CHANNELS = ("study.recording", "study.progress", "study.atomic")
 PROBE_SEED_TAG = 271_828  # the interface probe's pool shares no random stream with the job's pool
 
-
-def job_code(values: Mapping[str, Any]) -> dict[str, str]:
-    """Code digest per module root a job runs: `JOB_CODE` and each `_target_`'s module."""
-    roots = dict.fromkeys([JOB_CODE, *target_modules(values)])
-    return {root: code_digest(root, SIDE_CHANNELS) for root in roots}
-
-
-def job_hash(cfg: DictConfig) -> str:
-    """Hash of every config value and source file that can change a job's numbers.
-
-    `policy.precision: auto` counts as what it resolves to on this CPU: a bf16 result made
-    where bf16 is fast is not a finished fp32 job on a CPU where auto chose fp32."""
-    values = OmegaConf.to_container(cfg, resolve=True)
-    for key in ("paths", "rerun", "threads"):
-        values.pop(key, None)
-    policy = values.get("policy")
-    if isinstance(policy, dict) and "precision" in policy:
-        policy["precision"] = resolve_precision(str(policy["precision"]))
-    return config_hash({"config": values, "code": job_code(values)})
+register()
 
 
 def unknown_keys(node: DictConfig, schema: type = StudyConfig, prefix: str = "") -> list[str]:
@@ -228,6 +204,7 @@ def _write_config(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> None:
 
 
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="config")
+@one_line_errors("study.run")
 def main(cfg: DictConfig) -> str:
     """Run one job. In a multirun a failure is recorded and the sweep goes on
     (the aggregate callback then exits non-zero); a single run re-raises.
@@ -266,11 +243,18 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
         # Rejected before any work: never touch a finished result that lives in this folder.
         if multirun:
             log.error("%s: config rejected: %s", name, err)
-            _record_failure(out_dir, cfg, err, keep_result=True)
+            if lock.try_lock(out_dir):  # else the process that holds it records what it makes of the job
+                try:
+                    _record_failure(out_dir, cfg, err, keep_result=True)
+                finally:
+                    lock.unlock(out_dir)
             return "failed"
         _discard_if_empty(out_dir, outputs_dir(cfg))  # `RejectBeforeRun` has usually refused it already
         raise SystemExit(f"config rejected: {err}") from err
-    if not lock.try_lock(out_dir):
+    locked = _try_lock(out_dir, name, multirun)
+    if locked == "failed":
+        return "failed"
+    if not locked:
         log.info("%s: running in another process, skipped (%s is locked)", name, out_dir / layout.LOCK)
         return "skipped"
     try:
@@ -283,15 +267,32 @@ def begin_job(cfg: DictConfig) -> PreparedJob | str:
     return job
 
 
+def _try_lock(out_dir: Path, name: str, multirun: bool) -> bool | str:
+    """`lock.try_lock`, or "failed" where a read-only or full folder refuses even the lock file (a single
+    run then exits with `write_problem`'s line; nothing can be recorded in that folder)."""
+    try:
+        return lock.try_lock(out_dir)
+    except OSError as err:
+        if (line := write_problem(err)) is None:
+            raise
+        log.error("%s: FAILED: %s", name, line)
+        if not multirun:
+            raise SystemExit(f"{name}: FAILED: {line}") from err
+        return "failed"
+
+
 def _begin_locked(spec: JobSpec, cfg: DictConfig, overrides: list[str]) -> PreparedJob | str:
     out_dir, name = spec.out_dir, _name(cfg)
-    if finished(out_dir, spec.config_hash):
+    reason = unfinished_reason(out_dir, spec.config_hash)
+    if reason is None:
         log.info("%s: already finished with this config, skipped (%s)", name, out_dir / layout.RESULT)
         (out_dir / layout.FAILURE).unlink(missing_ok=True)
         return "skipped"
+    if (out_dir / layout.RESULT).exists():
+        log.warning("%s: redone: %s", name, reason)
     (out_dir / layout.RESULT).unlink(missing_ok=True)  # a result of another config is stale
-    _write_config(out_dir, cfg, overrides)
     try:
+        _write_config(out_dir, cfg, overrides)
         with job_threads(spec.threads):
             return prepare_job(spec)
     except Exception as err:
@@ -332,7 +333,7 @@ def _end_locked(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception 
         return _failed(out_dir, cfg, trained)
     try:
         with job_threads(job.spec.threads):
-            result = finish_job(job, trained)
+            result = finish_job(job, trained, before_commit=functools.partial(check_commit, cfg, job.spec))
     except Exception as err:
         return _failed(out_dir, cfg, err)
     (out_dir / layout.FAILURE).unlink(missing_ok=True)
@@ -341,10 +342,18 @@ def _end_locked(cfg: DictConfig, job: PreparedJob, trained: Outcome | Exception 
 
 
 def _failed(out_dir: Path, cfg: DictConfig, err: Exception) -> str:
-    """Record a job that failed after it was accepted; a single run re-raises, a multirun goes on."""
-    _record_failure(out_dir, cfg, err, keep_result=False)
-    log.error("%s: FAILED: %s", _name(cfg), err)
+    """Record a job that failed after it was accepted; a single run re-raises, a multirun goes on.
+    A full disk or an unwritable folder is one line (`write_problem`), in the log and on exit."""
+    try:
+        _record_failure(out_dir, cfg, err, keep_result=False)
+    except OSError as unrecorded:  # the disk that failed the job may refuse its failure record too
+        why = write_problem(unrecorded) or unrecorded
+        log.error("%s: its failure could not be recorded: %s", _name(cfg), why)
+    line = write_problem(err)
+    log.error("%s: FAILED: %s", _name(cfg), line or err)
     if not _is_multirun():
+        if line is not None:
+            raise SystemExit(f"{_name(cfg)}: FAILED: {line}") from err
         raise err
     return "failed"
 

@@ -36,10 +36,11 @@ from jupyter_client.manager import KernelManager
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError
 
+from study.cli import one_line_errors
 from study.pipeline import layout
 from study.pipeline.config import PROJECT_ROOT, project_path
 from study.report.landing import Chapter, chapter_facts, landing_page, provenance_box, sweep_facts
-from study.report.results import OUTPUTS_ENV, load_results, paper_grid
+from study.report.results import OUTPUTS_ENV, load_results, paper_grid, prepare_sweep
 from study.report.site import BookBuild, build_html, prepare, title_of
 
 KERNEL_NAME = "demo-audit-python"
@@ -163,6 +164,7 @@ def build_book(outputs: Path, chapters: list[Chapter]) -> BookBuild:
     return build_html(outputs, landing)
 
 
+@one_line_errors("study.report.book")
 def main(argv: list[str] | None = None) -> int:
     fmt = argparse.RawDescriptionHelpFormatter
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=fmt)
@@ -178,6 +180,12 @@ def main(argv: list[str] | None = None) -> int:
     outputs = Path(project_path(args.outputs)).resolve()
     if not outputs.is_dir():
         print(f"error: outputs folder {outputs} does not exist; run a sweep first", file=sys.stderr)
+        return 2
+    error, notes = prepare_sweep(outputs)  # a stale table refreshed, missing jobs named, none refused
+    for note in notes:
+        print(note, flush=True)
+    if error:
+        print(f"error: {error}", file=sys.stderr)
         return 2
     started = time.perf_counter()
     chapters = run_notebooks(outputs, Path(args.notebooks).resolve(), args.only, args.jobs)

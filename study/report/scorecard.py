@@ -24,17 +24,19 @@ import numpy as np
 import pandas as pd
 
 from study.atomic import write_text
+from study.cli import one_line_errors
 from study.metrics import LABELS, METRICS, NO_CURATION, ORACLE, family_of
 from study.pipeline import layout
 from study.pipeline.config import project_path
 from study.report.bootstrap import BOOT_SEED, N_BOOT, ci, gap_recovered, resampled_means
-from study.report.results import load_results
+from study.report.results import load_results, results_table, stale_note
 
 AXES = ("reading", "testbed", "policy")  # sweep axes, grouped by where the results table has them
 SPLITS = ("variant", "stage")  # further splits, shown only where a table holds more than one value
 REFERENCES = (ORACLE, NO_CURATION)
 QUANTITIES = ("auroc", "success")
 CHUNK = 250  # bootstrap resamples of an audit's AUROC computed at once (memory: CHUNK x episodes)
+MIN_BOOT = 100  # fewer resamples than this give no 95% interval worth printing
 
 
 class ScorecardError(ValueError):
@@ -283,17 +285,8 @@ def scorecard_markdown(
 
 def _scales(outputs: Path, target: str) -> list[str]:
     """The scales the target ran at, most jobs first (from the results table, else the job folders)."""
-    table = pd.DataFrame()
-    for suffix, reader in ((".parquet", pd.read_parquet), (".csv", pd.read_csv)):
-        if layout.results_path(outputs, suffix).exists():
-            table = reader(layout.results_path(outputs, suffix))
-            break
-    else:
-        if layout.runs_dir(outputs).is_dir():
-            from study.pipeline.aggregate import collect  # reads saved result.json files only
-
-            table, _ = collect(outputs)
-    if table.empty or "metric" not in table:
+    table = results_table(outputs)
+    if table is None or table.empty or "metric" not in table:
         return []
     return [str(s) for s in table.loc[table["metric"] == target, "scale"].value_counts().index]
 
@@ -323,6 +316,7 @@ def build(outputs: Path, target: str, scale: str | None = None, n_boot: int = N_
     return written
 
 
+@one_line_errors("study.report.scorecard")
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -334,10 +328,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--scale", default=None, help="the sweep's scale; default: the one the metric ran most"
     )
-    parser.add_argument("--n-boot", type=int, default=N_BOOT, help="bootstrap resamples")
+    parser.add_argument("--n-boot", type=int, default=N_BOOT, help=f"bootstrap resamples (>= {MIN_BOOT})")
     args = parser.parse_args(argv)
+    if args.n_boot < MIN_BOOT:  # 0 gives [nan, nan], 1 a CI that can exclude its own point estimate
+        parser.error(f"--n-boot {args.n_boot} is out of range: allowed integers >= {MIN_BOOT}")
+    outputs = Path(project_path(args.outputs))
+    if note := stale_note(outputs):
+        print(f"scorecard: {note}", file=sys.stderr)
     try:
-        written = build(Path(project_path(args.outputs)), args.metric, args.scale, args.n_boot)
+        written = build(outputs, args.metric, args.scale, args.n_boot)
     except ScorecardError as err:
         print(f"scorecard: {err}", file=sys.stderr)
         return 2

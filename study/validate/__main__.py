@@ -22,6 +22,7 @@ import pandas as pd
 import torch
 
 from study.atomic import atomic_path
+from study.cli import one_line_errors
 from study.pipeline import layout
 from study.pipeline.config import default_choices, project_path
 from study.validate.grid import CHECK_CONDITIONS, Cell, cells, collect_cells, options, run_cells
@@ -69,6 +70,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     return parser.parse_args(argv)
 
 
+@one_line_errors("study.validate")
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
     sims = args.sims or options("sim")
