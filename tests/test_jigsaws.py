@@ -29,6 +29,7 @@ from study.metrics import metric_named
 from study.pipeline.config import PROJECT_ROOT
 from study.pipeline.layout import AUDIT_RESULT, SCORES
 from study.report import jigsaws as report
+from study.report import trial_stats as stats
 from tests.conftest import cli
 
 # 1-based official columns, from the JIGSAWS readme
@@ -318,22 +319,22 @@ def test_surgeon_statistics_keep_a_surgeons_trials_together_and_state_the_floor(
     trials["grs"] = list(GRS.values())
     trials["frames"] = [100 + 10 * k for k in range(len(GRS))]
     trials["perfect"] = trials["grs"].astype(float)
-    for rows in report.surgeon_resamples(trials, 30, seed=1):
+    for rows in stats.surgeon_resamples(trials, 30, seed=1):
         picked = trials.iloc[rows]
         counts = picked.groupby("surgeon").size()
         assert (counts % 2 == 0).all(), "each surgeon's two trials are drawn together"
-    p, floor = report.permutation_p(trials, "perfect")
+    p, floor = stats.permutation_p(trials, "perfect")
     assert floor == pytest.approx(1 / 10) and p == pytest.approx(floor)  # C(5, 2) = 10 choices of experts
     graded = trials.assign(good=trials["grs"] > 23)  # a label that varies within a surgeon: no permutation
-    assert report.permutation_p(graded, "perfect") is None
+    assert stats.permutation_p(graded, "perfect") is None
     score = trials["frames"].to_numpy(float)  # a score that is length only
-    assert np.isnan(report.partial_spearman(score, trials["grs"].to_numpy(float), score))
+    assert np.isnan(stats.partial_spearman(score, trials["grs"].to_numpy(float), score))
     noise = np.random.default_rng(0).normal(0, 1, len(score))
-    mixed = report.partial_spearman(
+    mixed = stats.partial_spearman(
         trials["grs"].to_numpy(float) + noise, trials["grs"].to_numpy(float), score
     )
     assert mixed > 0.5  # what the GRS explains beyond length stays
-    assert report.auroc(trials["perfect"].to_numpy(), trials["good"].to_numpy()) == 1.0
+    assert stats.auroc(trials["perfect"].to_numpy(), trials["good"].to_numpy()) == 1.0
 
 
 def test_no_jigsaws_data_is_in_the_repository() -> None:
