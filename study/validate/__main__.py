@@ -4,7 +4,8 @@
                              [--seeds 10] [--n-eval 500] [--conditions clean action_noise ...]
                              [--scale paper] [--jobs 1] [--collect]
 
-Runs (or reads back) one job per gripper model x learner option x condition x seed, then writes
+Runs (or reads back) one job per gripper model x learner option x condition x seed, as one sweep
+of the batched launcher (`+experiment=validate`, jobs under <outputs>/validate/runs/), then writes
 <outputs>/validate/instrument.{parquet,csv} (the summary), jobs.{parquet,csv} (one row per job)
 and expert.{parquet,csv}, and prints the summary. Exits 1 if a job failed, 2 on bad arguments.
 `--collect` runs nothing: it rebuilds the tables from every finished job under the folder.
@@ -25,7 +26,7 @@ from study.atomic import atomic_path
 from study.cli import one_line_errors
 from study.pipeline import layout
 from study.pipeline.config import default_choices, project_path
-from study.validate.grid import CHECK_CONDITIONS, Cell, cells, collect_cells, options, run_cells
+from study.validate.grid import CHECK_CONDITIONS, Cell, cells, collect_cells, options, run_sweep
 from study.validate.summary import expert_table, instrument_table, meets_bar
 
 DEFAULT_POLICIES = ("mlp",)  # plus the default learner (conf/config.yaml), added in `main`
@@ -37,14 +38,18 @@ def _write(table: pd.DataFrame, folder: Path, name: str) -> None:
             table.to_parquet(tmp, index=False) if suffix == ".parquet" else table.to_csv(tmp, index=False)
 
 
-def _report(started: float) -> Any:
-    def report(k: int, total: int, cell: Cell, row: dict[str, Any] | None, note: str) -> None:
-        elapsed = time.perf_counter() - started
-        result = note if row is None else f"{100 * row['success_rate_large']:.1f}% of {row['n_eval_large']}"
-        extra = f" ({note})" if row is not None and note else ""
-        print(f"[{k}/{total}] {cell.name()}: {result}{extra}  [{elapsed / 60:.1f} min]", flush=True)
-
-    return report
+def _report(todo: list[Cell], rows: list[dict[str, Any]], root: Path, started: float) -> None:
+    """One line per cell: its success, and whether it was finished before this run (its result older)."""
+    found = {(r["sim"], r["policy"], r["condition"], int(r["seed"])): r for r in rows}
+    for k, cell in enumerate(todo, 1):
+        row = found.get((cell.sim, cell.policy, cell.condition, cell.seed))
+        if row is None:
+            print(f"[{k}/{len(todo)}] {cell.name()}: not finished", flush=True)
+            continue
+        before = " (done before)" if (root / row["path"] / layout.RESULT).stat().st_mtime < started else ""
+        print(
+            f"[{k}/{len(todo)}] {cell.name()}: {100 * row['success_rate_large']:.1f}% of {row['n_eval_large']}{before}"
+        )
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
@@ -65,7 +70,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--seeds", type=int, default=10, help="training seeds 0..SEEDS-1 (>= 2 for an sd)")
     parser.add_argument("--n-eval", type=int, default=None, help="evaluation episodes (default: the scale's)")
     parser.add_argument("--scale", default="paper", help="conf/scale option: paper, or smoke for a quick run")
-    parser.add_argument("--jobs", type=int, default=1, help="processes (each on one thread)")
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes of the batched launcher")
     parser.add_argument("--collect", action="store_true", help="only rebuild the tables from finished jobs")
     return parser.parse_args(argv)
 
@@ -86,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     outputs = Path(project_path(args.outputs))
     folder = layout.validate_dir(outputs)
-    collected = collect_cells(outputs) if args.collect else []
+    collected = collect_cells(outputs)[0] if args.collect else []
     if args.collect and not collected:
         print(
             f"error: --collect found no finished instrument job under {folder}; run it first", file=sys.stderr
@@ -98,7 +103,15 @@ def main(argv: list[str] | None = None) -> int:
         rows, failures = collected, []
         sims = list(dict.fromkeys(row["sim"] for row in rows)) or sims
     else:
-        rows, failures = run_cells(todo, outputs, args.n_eval, args.jobs, _report(time.perf_counter()))
+        started = time.time()
+        status = run_sweep(todo, outputs, args.n_eval, args.jobs)
+        rows, problems = collect_cells(outputs)
+        wanted = {(c.sim, c.policy, c.condition, c.seed) for c in todo}
+        rows = [r for r in rows if (r["sim"], r["policy"], r["condition"], int(r["seed"])) in wanted]
+        _report(todo, rows, folder, started)
+        failures = [(p["path"], p.get("error") or p.get("status")) for p in problems]
+        if status != 0 and not failures:
+            failures = [("the sweep", f"exited with status {status}")]
     expert = expert_table(sims)
     jobs = _ordered(pd.DataFrame(rows))
     table = instrument_table(jobs)
@@ -109,8 +122,8 @@ def main(argv: list[str] | None = None) -> int:
         print(expert.to_string(index=False))
         print(table.round(2).to_string(index=False))
     print(f"written {folder / 'instrument.parquet'} (and .csv, jobs, expert)")
-    for cell, error in failures:
-        print(f"error: {cell.name()}: {error}", file=sys.stderr)
+    for where, error in failures:
+        print(f"error: {where}: {error}", file=sys.stderr)
     return 1 if failures else 0
 
 

@@ -2,17 +2,16 @@
 
 A condition is `clean` (a pool of expert demos only) or one injector alone on 40% of the pool;
 each job trains on N demos drawn from the whole pool (no curation), so a contaminated condition
-measures what that defect does to the learner. Jobs are ordinary study jobs (`run_job`, rerun off)
-under `<outputs>/validate/runs/`, keyed by a hash of their values and code, so a rerun of the
-check skips the jobs it already finished.
+measures what that defect does to the learner. The check is a sweep of ordinary study jobs,
+`+experiment=validate` on the batched launcher under `<outputs>/validate/`: the study's own
+folders, hashes, resume and integrity checks, read back through `study.pipeline.aggregate`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import multiprocessing
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import subprocess
+import sys
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,13 +20,12 @@ from study.data.defects import INJECTORS, RegimeConfig
 from study.data.demos import CLEAN
 from study.metrics import NO_CURATION
 from study.pipeline import layout
-from study.pipeline.config import CONF, composed, composed_regime
-from study.pipeline.job import JobSpec, finished, run_job
-from study.pipeline.result import CorruptResult, JobResult
-from study.pipeline.run import build_spec
-from study.pipeline.variant import RENAMED, current_choice, variant_name
+from study.pipeline.aggregate import collect
+from study.pipeline.config import CONF, PROJECT_ROOT, composed, composed_regime, default_choices
+from study.pipeline.variant import RENAMED, current_choice
 
 CHECK_CONDITIONS = (CLEAN, *INJECTORS)
+EXPERIMENT = "validate"  # conf/experiment/validate.yaml: the whole check's sweep
 
 
 @dataclass(frozen=True)
@@ -39,16 +37,6 @@ class Cell:
     condition: str
     seed: int
     scale: str = "paper"
-
-    @property
-    def variant(self) -> dict[str, str]:
-        return {"sim": self.sim, "policy": self.policy}
-
-    def folder(self, outputs: Path) -> Path:
-        root = layout.validate_dir(outputs)
-        return layout.job_dir(
-            root, self.scale, self.condition, NO_CURATION, self.seed, variant_name(self.variant)
-        )
 
     def name(self) -> str:
         return f"sim={self.sim} policy={self.policy} {self.condition} seed={self.seed}"
@@ -86,92 +74,40 @@ def regime_of(condition: str) -> RegimeConfig:
     return composed_regime(condition)
 
 
-def overrides_of(cell: Cell, outputs: Path) -> list[str]:
-    """The study config's overrides of a cell: `clean` is conf/regime/clean.yaml (no defect at all), an
-    injector's name its own regime (that injector alone on 40% of the pool), trained without curation."""
-    chosen = [f"sim={cell.sim}", f"policy={cell.policy}", f"scale={cell.scale}", f"regime={cell.condition}"]
-    return chosen + [
-        f"metric={NO_CURATION}",
-        f"seed={cell.seed}",
-        "rerun=off",
-        f"paths.outputs={layout.validate_dir(outputs)}",
-    ]
-
-
-def spec_of(cell: Cell, outputs: Path, n_eval: int | None = None) -> JobSpec:
-    """The cell's job, built as `python -m study.run` builds it, in the cell's folder under its name."""
-    overrides = overrides_of(cell, outputs)
+def sweep_overrides(todo: Sequence[Cell], outputs: Path, n_eval: int | None, jobs: int) -> list[str]:
+    """`python -m study.run -m` arguments that run exactly the cells `todo` (a full grid of options)."""
+    axes = {
+        "sim": [c.sim for c in todo],
+        "policy": [c.policy for c in todo],
+        "regime": [c.condition for c in todo],
+        "seed": [str(c.seed) for c in todo],
+    }
+    values = {key: ",".join(dict.fromkeys(v)) for key, v in axes.items()}
+    scale = todo[0].scale
+    chosen = [f"+experiment={EXPERIMENT}", *(f"{k}={v}" for k, v in values.items()), f"scale={scale}"]
     if n_eval is not None:
-        n_rollouts = int(composed(overrides).scale.n_rollouts)
-        overrides += [f"scale.n_eval={n_eval}", f"scale.n_rollouts={min(n_rollouts, n_eval)}"]
-    spec = build_spec(composed(overrides), cell.folder(outputs))
-    return dataclasses.replace(spec, variant=variant_name(cell.variant), variant_values=cell.variant)
+        n_rollouts = int(composed([f"scale={scale}"]).scale.n_rollouts)
+        chosen += [f"scale.n_eval={n_eval}", f"scale.n_rollouts={min(n_rollouts, n_eval)}"]
+    return [*chosen, f"paths.outputs={layout.validate_dir(outputs)}", f"hydra.launcher.n_jobs={jobs}"]
 
 
-def run_cell(cell: Cell, outputs: Path, n_eval: int | None = None) -> tuple[dict[str, Any], bool]:
-    """(the job's results row, whether it ran now); a finished job of the same hash is read back."""
-    spec = spec_of(cell, outputs, n_eval)
-    result_path = spec.out_dir / layout.RESULT
-    if finished(spec.out_dir, spec.config_hash):
-        return _row(JobResult.load(result_path), cell), False
-    result_path.unlink(missing_ok=True)
-    return _row(run_job(spec), cell), True
+def run_sweep(todo: Sequence[Cell], outputs: Path, n_eval: int | None, jobs: int) -> int:
+    """Run the cells as one sweep of the batched launcher (finished jobs are read back); its exit status."""
+    command = [sys.executable, "-m", "study.run", "-m", *sweep_overrides(todo, outputs, n_eval, jobs)]
+    return subprocess.run(command, cwd=PROJECT_ROOT, check=False).returncode
 
 
-def _row(result: JobResult, cell: Cell) -> dict[str, Any]:
-    return result.row() | {"sim": cell.sim, "policy": cell.policy, "condition": cell.condition}
-
-
-def collect_cells(outputs: Path) -> list[dict[str, Any]]:
-    """The rows of every finished job of the check under `outputs`, whatever run made them."""
+def collect_cells(outputs: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """(the rows of every finished job of the check under `outputs`, the folders that failed or are not
+    whole): each row with its sim and policy options (the defaults where its variant names none)."""
+    table, problems = collect(layout.validate_dir(outputs))
+    if table.empty:
+        return [], problems
+    defaults = default_choices()
     rows = []
-    for folder in layout.job_folders(layout.validate_dir(outputs)):
-        try:
-            result = JobResult.load(folder / layout.RESULT)
-        except (OSError, CorruptResult):
+    for row in table.to_dict("records"):
+        if row.get("metric") != NO_CURATION or row.get("regime") not in CHECK_CONDITIONS:
             continue
-        values = result.variant_values
-        cell = Cell(values["sim"], values["policy"], result.regime, result.seed, result.scale)
-        rows.append(_row(result, cell))
-    return rows
-
-
-Report = Callable[[int, int, Cell, dict[str, Any] | None, str], None]
-
-
-def run_cells(
-    todo: Sequence[Cell], outputs: Path, n_eval: int | None, jobs: int, report: Report
-) -> tuple[list[dict[str, Any]], list[tuple[Cell, str]]]:
-    """Run (or read back) every cell; `report(k, total, cell, row or None, note)` after each one.
-    Returns the rows and the failures (cell, error); a failure does not stop the others."""
-    rows, failures = [], []
-    for k, (cell, row, note) in enumerate(_each(todo, outputs, n_eval, jobs), 1):
-        if row is None:
-            failures.append((cell, note))
-        else:
-            rows.append(row)
-        report(k, len(todo), cell, row, note)
-    return rows, failures
-
-
-def _each(
-    todo: Sequence[Cell], outputs: Path, n_eval: int | None, jobs: int
-) -> Iterator[tuple[Cell, dict[str, Any] | None, str]]:
-    if jobs <= 1:
-        for cell in todo:
-            yield _guarded(cell, outputs, n_eval)
-        return
-    # spawn: fresh interpreters, each job setting its own single-thread limits
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        futures = [pool.submit(_guarded, cell, outputs, n_eval) for cell in todo]
-        for future in as_completed(futures):
-            yield future.result()
-
-
-def _guarded(cell: Cell, outputs: Path, n_eval: int | None) -> tuple[Cell, dict[str, Any] | None, str]:
-    try:
-        row, ran = run_cell(cell, outputs, n_eval)
-    except Exception as err:  # noqa: BLE001 - one failed job is reported, the check goes on
-        return cell, None, f"FAILED: {type(err).__name__}: {err}"
-    return cell, row, "" if ran else "done before"
+        sim, policy = (row.get(g) if isinstance(row.get(g), str) else defaults[g] for g in ("sim", "policy"))
+        rows.append(row | {"sim": current_choice("sim", sim), "policy": policy, "condition": row["regime"]})
+    return rows, problems
