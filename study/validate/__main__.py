@@ -47,9 +47,8 @@ def _report(todo: list[Cell], rows: list[dict[str, Any]], root: Path, started: f
             print(f"[{k}/{len(todo)}] {cell.name()}: not finished", flush=True)
             continue
         before = " (done before)" if (root / row["path"] / layout.RESULT).stat().st_mtime < started else ""
-        print(
-            f"[{k}/{len(todo)}] {cell.name()}: {100 * row['success_rate_large']:.1f}% of {row['n_eval_large']}{before}"
-        )
+        success = f"{100 * row['success_rate_large']:.1f}% of {row['n_eval_large']}"
+        print(f"[{k}/{len(todo)}] {cell.name()}: {success}{before}", flush=True)
 
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
