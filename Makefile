@@ -142,7 +142,7 @@ readings: fit  ## the claims map under readings ours, author_code, paper_fit at 
 jigsaws: setup  ## audit a JIGSAWS root (academic research only): 3 tasks x {skill, GRS} x every offline metric -> $(OUT)/audit/jigsaws
 	@test -n "$(JIGSAWS_ROOT)" || { echo "usage: make jigsaws JIGSAWS_ROOT=<root holding <Task>/kinematics/AllGestures/, or the mirror's raw/ and processed/> (docs/jigsaws.md)"; exit 2; }
 	time $(PY) -m study.audit -m +audit_sweep=jigsaws dataset.path=$(abspath $(JIGSAWS_ROOT)) paths.outputs=$(abspath $(OUT))
-	$(PY) -m study.report.jigsaws --outputs $(abspath $(OUT))
+	$(PY) -m study.report.jigsaws --outputs $(abspath $(OUT)) --readme README.md
 
 clean:  ## remove generated outputs (keeps .venv)
 	rm -rf $(OUT)

@@ -344,3 +344,16 @@ def test_no_jigsaws_data_is_in_the_repository() -> None:
         r"(Suturing|Knot_Tying|Needle_Passing)_[A-I]\d{3}|meta_file_|AllGestures|jigsaws-data", re.I
     )
     assert [f for f in listed.stdout.splitlines() if trial.search(Path(f).name) or "AllGestures" in f] == []
+
+
+@pytest.mark.slow
+def test_the_report_rewrites_the_readme_lines_from_the_audits(swept: Path, tmp_path: Path) -> None:
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{report.README_START}\nold\n{report.README_END}\nrest\n")
+    assert report.main(["--outputs", str(swept), "--n-boot", "50", "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert "old" not in text and text.startswith("intro\n") and text.endswith("rest\n")
+    table = pd.read_csv(report.audits_dir(swept) / report.SUMMARY)
+    cells = int((table["metric"] != report.LENGTH).sum())
+    beating = int((table.loc[table["metric"] != report.LENGTH, "auroc_vs_length_low"] > 0).sum())
+    assert f"{beating} of {cells} (task, label, metric) cells beat the length baseline" in text

@@ -28,6 +28,7 @@ from study.audit.config import OFFLINE_METRICS  # what an audit of a recorded da
 from study.data.formats.jigsaws import TASKS, surgeon
 from study.metrics import METRICS, PAPER_DETECTORS
 from study.pipeline.layout import AUDIT_RESULT, CONFIG, SCORES, audit_dataset_dir
+from study.report.headline import rewrite
 from study.report.trial_stats import STATISTICS, auroc, permutation_p, statistics, surgeon_resamples
 
 FOLDER = "jigsaws"  # <outputs>/audit/jigsaws/<Task>_<label>/ (conf/audit_sweep/jigsaws.yaml)
@@ -312,12 +313,36 @@ def shown(table: pd.DataFrame) -> pd.DataFrame:
     return out.set_index("metric")
 
 
+README_START, README_END = "<!-- jigsaws:start -->", "<!-- jigsaws:end -->"
+
+
+def readme_block(table: pd.DataFrame) -> str:
+    """The README's lines on real operators, from the summary: metrics that beat length, length alone."""
+    cells = table[table["metric"] != LENGTH]
+    beating = beats_length(table)
+    alone = table[(table["metric"] == LENGTH) & (table["label"] == "skill")]
+    baseline = ", ".join(
+        f"{r.task} {interval(r.auroc, r.auroc_low, r.auroc_high)}" for r in alone.itertuples()
+    )
+    every = everywhere(cells)
+    return "\n".join(
+        [
+            f"JIGSAWS, {len(set(cells['task']))} tasks x {{skill, GRS}} (95% CIs over surgeons): "
+            f"{len(beating)} of {len(cells)} (task, label, metric) cells beat the length baseline's AUROC; "
+            f"length alone ranks experts first at AUROC {baseline}; "
+            f"{int(every['all_tasks'].sum())} metrics rank better trials higher on all three tasks. "
+            "Written by `make jigsaws` (page 13, docs/jigsaws.md).",
+        ]
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--outputs", default="outputs")
     parser.add_argument("--n-boot", type=int, default=N_BOOT)
+    parser.add_argument("--readme", default=None, help="also rewrite this file's JIGSAWS lines (README.md)")
     args = parser.parse_args(argv)
     audits = load_audits(args.outputs)
     if not audits:
@@ -350,6 +375,12 @@ def main(argv: list[str] | None = None) -> int:
         ", ".join(f"{r.metric} ({r.label})" for r in every[every["all_tasks"]].itertuples()) or "none",
     )
     print(f"summary written to {audits_dir(args.outputs) / SUMMARY}")
+    if args.readme:
+        text = Path(args.readme).read_text(encoding="utf-8")
+        Path(args.readme).write_text(
+            rewrite(text, readme_block(table), README_START, README_END), encoding="utf-8"
+        )
+        print(f"JIGSAWS lines in {args.readme} rewritten")
     return 0
 
 
