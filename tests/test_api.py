@@ -139,7 +139,7 @@ def _example() -> str:
 @pytest.mark.parametrize("fmt", ["lerobot", "robomimic"])
 def test_the_documented_example_runs(files: dict[str, Path], tmp_path: Path, fmt: str) -> None:
     code = _example()
-    assert len(code.strip().splitlines()) == 5
+    assert len([line for line in code.splitlines() if line.strip()]) == 5  # the README shows five
     scope = {"path": str(files[fmt]), "fmt": fmt, "out": str(tmp_path / "out")}
     exec(compile(code, str(API_DOC), "exec"), scope)  # noqa: S102  (the documentation's own lines)
     frame = scope["frame"]
