@@ -11,6 +11,8 @@ defaults:
 
 seed: 42     # iforest's trees and knn's reference subset (> 10^4 episodes) follow it; the study's default
 threads: 1   # BLAS threads per audit, so the jobs of a sweep never oversubscribe the cores
+# report.html beside the results (on | off); $DEMO_AUDIT_REPORT sets the default (the tests set it off)
+report: ${oc.env:DEMO_AUDIT_REPORT,on}
 
 paths:
   outputs: outputs   # relative paths are taken from the project root, as for study.run

@@ -23,6 +23,8 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig
 
 os.environ.setdefault("RERUN_ANALYTICS", "0")
+# No report.html unless a test asks (report=on): executing its notebook costs a kernel start per audit.
+os.environ.setdefault("DEMO_AUDIT_REPORT", "off")
 
 
 # One torch thread, as every job runs: on a shared machine more threads than free cores make each

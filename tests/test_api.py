@@ -146,3 +146,4 @@ def test_the_documented_example_runs(files: dict[str, Path], tmp_path: Path, fmt
     assert {"knn", "alignment", "knn_rank", "alignment_kept", "keep_knn"} <= set(frame.columns)
     written = {p.name for p in (tmp_path / "out").iterdir()}
     assert (DROP_LIST in written) if fmt == "lerobot" else ("curated.hdf5" in written)
+    assert "report.html" in written

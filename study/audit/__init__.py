@@ -4,6 +4,6 @@
 The Python API (`from study import audit; audit.score(...)`) is `study.audit.api`, over the same code.
 """
 
-from study.audit.api import keep, score, write_keep_lists
+from study.audit.api import keep, score, write_keep_lists, write_report
 
-__all__ = ["keep", "score", "write_keep_lists"]
+__all__ = ["keep", "score", "write_keep_lists", "write_report"]

@@ -11,6 +11,7 @@ audit.json's dict. pandas keeps `.attrs` through `copy`, `assign` and column edi
 
 from __future__ import annotations
 
+import json
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -21,18 +22,19 @@ from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, ValidationError
 
+from study.atomic import write_text
 from study.audit import app
 from study.audit.config import ALL, OFFLINE_METRICS, DatasetConfig, ExportConfig
 from study.audit.job import AuditSpec, _exports, load_dataset
 from study.learn.curation import keep_top, rank_demos
 from study.pipeline.config import hydra_session
-from study.pipeline.layout import SCORES
+from study.pipeline.layout import AUDIT_RESULT, SCORES
 from study.recording import RerunConfig
 
 ATTRS = "audit"  # the key of frame.attrs that holds the audit behind a frame
 KEEP_PREFIX = "keep_"  # audit.keep's column: keep_<metric>; the score-time one is <metric>_kept
 
-__all__ = ["keep", "score", "write_keep_lists"]
+__all__ = ["keep", "score", "write_keep_lists", "write_report"]
 
 
 def score(
@@ -101,6 +103,19 @@ def write_keep_lists(
     Path(out).mkdir(parents=True, exist_ok=True)
     # the audit's own export step, as one metric's audit runs it
     return _exports(spec, episodes, {by: {"kept": kept, "dropped_indices": dropped}})
+
+
+def write_report(frame: pd.DataFrame, out: str | Path) -> Path:
+    """report.html of the frame's audit in `out`, beside the scores.csv and audit.json it is read from
+    (the CLI's report, `study.audit.page`); its keep-lists are the score-time <metric>_kept."""
+    from study.audit.page import write_report as write_page  # the kernel's machinery: loaded when asked
+
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    columns = [c for c in frame.columns if not str(c).startswith(KEEP_PREFIX)]
+    write_text(folder / SCORES, frame[columns].to_csv(index=False))
+    write_text(folder / AUDIT_RESULT, json.dumps(_audit_of(frame)["result"], indent=2))
+    return write_page(folder)
 
 
 def _metric_names(metrics: Sequence[str] | str) -> list[str]:

@@ -134,6 +134,10 @@ def main(cfg: DictConfig) -> str:
         _remove_if_empty(out_dir, outputs_dir(cfg), HYDRA_MADE if sweep else set())
         raise
     report(result, out_dir)
+    if cfg.report == "on":
+        from study.audit.page import write_report  # the kernel's machinery: loaded only when asked
+
+        log.info("report: %s", write_report(out_dir))
     return OK
 
 

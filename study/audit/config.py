@@ -25,6 +25,7 @@ from study.recording.stream import RerunConfig
 LABEL_SOURCES = ("none", "filter_keys", "csv", "jigsaws")
 JIGSAWS_TARGETS = ("skill", "grs")  # source=jigsaws: the self-reported skill code, or the expert-rated GRS
 EXPORT_MODES = ("copy", "in_place", "off")
+REPORT_MODES = ("on", "off")  # report.html beside the audit (study.audit.page)
 ALL = "all"  # metric=all: every offline metric in one audit
 # Metrics an audit can run on a recorded dataset: not those that roll policies out in the simulator.
 OFFLINE_METRICS: tuple[str, ...] = tuple(
@@ -166,8 +167,10 @@ class AuditConfig:
     export: ExportConfig = field(default_factory=ExportConfig)
     rerun: RerunConfig = field(default_factory=RerunConfig)
     detection: DetectionConfig = field(default_factory=DetectionConfig)  # what the metrics see of lengths
+    report: str = "on"  # on | off: report.html beside the results
 
     def __post_init__(self) -> None:
+        require(self.report in REPORT_MODES, "report", self.report, " | ".join(REPORT_MODES))
         require_int("seed", self.seed, 0)
         require_int("threads", self.threads, 1)
 
