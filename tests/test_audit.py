@@ -407,7 +407,7 @@ def test_bench_audits_both_formats_with_every_detector(tmp_path: Path) -> None:
     table, costs = bench_audit(tmp_path, n_episodes=30)
     assert sorted(set(table["format"])) == ["lerobot", "robomimic"]
     assert sorted(table["metric"]) == sorted(PAPER_DETECTORS * 2)
-    assert (table["seconds"] > 0).all() and costs["export_seconds"] > 0
+    assert (table["seconds"] > 0).all() and costs["export_seconds"] > 0 and costs["report_seconds"] > 0
     assert (tmp_path / "audit" / "robomimic" / "knn" / SCORES).is_file()
 
 

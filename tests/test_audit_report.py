@@ -69,7 +69,7 @@ def test_metric_all_report_has_a_section_per_metric_and_opens_offline(
     metrics = __import__("json").loads((folder / AUDIT_RESULT).read_text())["metrics"]
     for metric in metrics:
         assert f"<h2>{metric}</h2>" in text
-    assert "AUROC" in text and "Spearman r with length" in text and "hdf5_filter_key" in text
+    assert "AUROC" in text and "Spearman r with length" in text and "hdf5_filter_key&quot;: &quot;audit_knn" in text
     assert "<script" not in text and "http" not in text.replace("http-equiv", "")  # nothing to fetch
     figures = _check_page(page, tmp_path / "report.png")
     assert len(figures) == 3 * len(metrics) + 1  # ranked, by label, paths per metric; the heatmap

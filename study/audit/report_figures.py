@@ -199,13 +199,13 @@ def commands(outputs: AuditOutputs, episodes: Episodes) -> str:
             ]
         elif fmt.keep_list == "filter_keys":
             key = ExportConfig().mask_name(metric)
-            where = exports.get("filter_key_file") or "the curated copy (audit.write_keep_lists)"
+            where = exports.get("filter_key_file") or "CURATED.hdf5"  # API audits: write_keep_lists' copy
             lines += [
-                f"**{metric}**: mask/{key} in {where}; train on it with robomimic:",
+                f"**{metric}**: the mask mask/{key} in {where}; train robomimic (>= 0.3) on it:",
                 "",
                 "```",
-                f"python robomimic/scripts/train.py --config CONFIG.json --dataset {where} "
-                f"# with train.hdf5_filter_key={key!r}",
+                f'# in CONFIG.json: "train": {{"hdf5_filter_key": "{key}", ...}}',
+                f"python robomimic/scripts/train.py --config CONFIG.json --dataset {where}",
                 "```",
                 "",
             ]

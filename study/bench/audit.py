@@ -5,7 +5,8 @@ each of the seven detectors audits it as `python -m study.audit -m
 metric=<all seven>` does: one process, the file read by the first audit and
 reused by the others (files unchanged), each audit writing scores.csv, the
 keep-list, its export (robomimic: the default, a copy of the file with the
-filter key added, deleted after timing to spare the disk) and the recording.
+filter key added, deleted after timing to spare the disk) and the recording;
+then report.html of the first audit, timed apart (`report_seconds`).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import pandas as pd
 
 from study.audit.config import DatasetConfig, ExportConfig
 from study.audit.job import AuditSpec, load_dataset, run_audit
+from study.audit.page import write_report
 from study.data.defects import DefectParams, make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import FileLayout
@@ -33,8 +35,11 @@ def _metric(name: str, fps: float):
     return metric_named(name, **({"rate_hz": fps} if "rate_hz" in fields else {}))
 
 
-def bench(workdir: Path, n_episodes: int = 10_000, seed: int = 0) -> tuple[pd.DataFrame, dict[str, float]]:
-    """Rows (format, metric, seconds, read_seconds) and the one-off costs (simulating, writing the files)."""
+def bench(
+    workdir: Path, n_episodes: int = 10_000, seed: int = 0, report: bool = True
+) -> tuple[pd.DataFrame, dict[str, float]]:
+    """Rows (format, metric, seconds, read_seconds) and the one-off costs (simulating, writing the files,
+    and with `report` the report.html of the first format's first audit, as report=on writes it)."""
     testbed = composed_testbed()
     t0 = time.perf_counter()
     pool = make_dataset(composed_regime("subtle"), DefectParams(), testbed, n_episodes, seed)
@@ -63,4 +68,8 @@ def bench(workdir: Path, n_episodes: int = 10_000, seed: int = 0) -> tuple[pd.Da
                 {"format": fmt, "metric": name, "seconds": time.perf_counter() - t0, "read_seconds": read}
             )
             (spec.out_dir / CURATED).unlink(missing_ok=True)
+            if report and "report_seconds" not in costs:
+                t0 = time.perf_counter()
+                write_report(spec.out_dir)
+                costs["report_seconds"] = time.perf_counter() - t0
     return pd.DataFrame(rows), costs
