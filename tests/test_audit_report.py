@@ -21,6 +21,7 @@ from tests.conftest import run_main
 from tests.test_api import files as files  # noqa: F401  (the fixture: small LeRobot and robomimic files)
 from tests.test_formats import corrupted
 from tests.test_formats import small as small  # noqa: F401  (the fixture the corrupted copies start from)
+from tests.test_jigsaws import root as root  # noqa: F401  (the fixture: a small JIGSAWS root)
 
 FIGURES_JS = f"""Array.from(document.querySelectorAll('figure.{FIGURE_CLASS} img')).map(i =>
   ({{ok: i.complete && i.naturalWidth > 0, inline: i.src.startsWith('data:image/png')}}))"""
@@ -69,7 +70,11 @@ def test_metric_all_report_has_a_section_per_metric_and_opens_offline(
     metrics = __import__("json").loads((folder / AUDIT_RESULT).read_text())["metrics"]
     for metric in metrics:
         assert f"<h2>{metric}</h2>" in text
-    assert "AUROC" in text and "Spearman r with length" in text and "hdf5_filter_key&quot;: &quot;audit_knn" in text
+    assert (
+        "AUROC" in text
+        and "Spearman r with length" in text
+        and "hdf5_filter_key&quot;: &quot;audit_knn" in text
+    )
     assert "<script" not in text and "http" not in text.replace("http-equiv", "")  # nothing to fetch
     figures = _check_page(page, tmp_path / "report.png")
     assert len(figures) == 3 * len(metrics) + 1  # ranked, by label, paths per metric; the heatmap
@@ -98,3 +103,17 @@ def test_report_off_by_default_in_tests_and_a_bad_dataset_writes_none(
     done = run_main(audit_main, *args, capture=capsys)
     assert done.returncode == 1 and problem in done.stderr and "Traceback" not in done.stderr
     assert not (tmp_path / "b").exists()
+
+
+def test_a_jigsaws_report_reads_the_task_the_audit_read(
+    root,  # noqa: ANN001, F811
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """The page rereads the dataset with the audit's own reader options (config.yaml): a JIGSAWS root
+    holds several tasks, and only dataset.jigsaws_task says which one was audited."""
+    path, _ = root
+    args = ["dataset.format=jigsaws", f"dataset.path={path}", "dataset.jigsaws_task=Suturing"]
+    folder = _audit(capsys, tmp_path, *args, "dataset.labels.source=jigsaws", "metric=length", "report=on")
+    text = (folder / REPORT).read_text()
+    assert "no curation tool" in text and "AUROC" in text and "<h2>length</h2>" in text

@@ -28,7 +28,7 @@ from study.audit.config import ALL, OFFLINE_METRICS, DatasetConfig, ExportConfig
 from study.audit.job import AuditSpec, _exports, load_dataset
 from study.learn.curation import keep_top, rank_demos
 from study.pipeline.config import hydra_session
-from study.pipeline.layout import AUDIT_RESULT, SCORES
+from study.pipeline.layout import AUDIT_RESULT, CONFIG, SCORES
 from study.recording import RerunConfig
 
 ATTRS = "audit"  # the key of frame.attrs that holds the audit behind a frame
@@ -115,6 +115,8 @@ def write_report(frame: pd.DataFrame, out: str | Path) -> Path:
     columns = [c for c in frame.columns if not str(c).startswith(KEEP_PREFIX)]
     write_text(folder / SCORES, frame[columns].to_csv(index=False))
     write_text(folder / AUDIT_RESULT, json.dumps(_audit_of(frame)["result"], indent=2))
+    dataset = OmegaConf.structured(_audit_of(frame)["dataset"])
+    write_text(folder / CONFIG, OmegaConf.to_yaml({"dataset": dataset}))  # how the report reads it again
     return write_page(folder)
 
 

@@ -16,12 +16,13 @@ import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.patches import Patch
+from omegaconf import OmegaConf
 
 from study.audit.config import DatasetConfig, ExportConfig
 from study.audit.job import load_dataset
 from study.data.formats import Episodes, dataset_format
 from study.metrics.detection import auroc
-from study.pipeline.layout import AUDIT_RESULT, SCORES
+from study.pipeline.layout import AUDIT_RESULT, CONFIG, SCORES
 from study.report.bootstrap import BOOT_SEED, ci
 
 CURVE_ABOVE = 500  # episodes: more bars than pixels, so a sorted-score curve instead
@@ -61,11 +62,16 @@ def load_outputs(folder: Path) -> AuditOutputs:
 
 
 def read_episodes_of(outputs: AuditOutputs) -> Episodes:
-    """The audited dataset, read with the features the audit read."""
+    """The audited dataset, read as the audit read it: its config.yaml's dataset node (a format's own
+    reader options too, JIGSAWS's task), else audit.json's features (an audit written without one)."""
     data = outputs.result["dataset"]
-    cfg = DatasetConfig(
-        format=data["format"], path=data["path"], state=data["state"], action=data["action"], fps=data["fps"]
-    )
+    if (outputs.folder / CONFIG).is_file():
+        node = OmegaConf.load(outputs.folder / CONFIG).dataset
+        cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(DatasetConfig), node))
+        cfg.path = data["path"]  # resolved when audited: the report may run from another folder
+    else:
+        cfg = DatasetConfig(data["format"], data["path"], state=data["state"], action=data["action"])
+    cfg.fps = data["fps"]
     return load_dataset(cfg)
 
 
