@@ -61,7 +61,9 @@ def test_score_equals_the_cli_scores_episode_by_episode(
     np.testing.assert_array_equal(by_id["knn"].to_numpy(), cli["score"].to_numpy())  # bit for bit
     np.testing.assert_array_equal(by_id["knn_rank"].to_numpy(), cli["rank"].to_numpy())
     np.testing.assert_array_equal(by_id["knn_kept"].to_numpy(), cli["kept"].to_numpy())
-    assert {"length", "length_rank", "length_kept"} <= set(frame.columns)
+    assert list(frame.columns[:7]) == [
+        "episode_id", "knn", "knn_rank", "knn_kept", "length", "length_rank", "length_kept"
+    ]  # fmt: skip
     assert frame["knn_kept"].sum() == 18  # round(0.75 * 24)
     assert not frame["knn"].equals(frame["length"]), "each metric its own column"
 

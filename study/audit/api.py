@@ -57,6 +57,8 @@ def score(
     with tempfile.TemporaryDirectory(prefix="demo-audit-") as tmp:
         result = app.audit(cfg, Path(tmp))
         frame = _read_scores(Path(tmp) / SCORES)
+    ordered = ["episode_id", *(f"{m}{end}" for m in names for end in ("", "_rank", "_kept"))]
+    frame = frame[ordered + [c for c in frame.columns if c not in ordered]]  # the metrics as asked
     frame.attrs[ATTRS] = {"dataset": OmegaConf.to_object(cfg.dataset), "result": result, "metrics": names}
     return frame
 
