@@ -39,6 +39,7 @@ SWEPT = {
     "fetch": PAPER_CONDITIONS,
     "length": (*PAPER_DETECTORS, "gripper_timing"),  # detection only, the follow-up's metric beside
     "followup": (*PAPER_DETECTORS, "gripper_timing", ORACLE, NO_CURATION),
+    "validate": (NO_CURATION,),  # the instrument check trains on whole pools
 }
 
 

@@ -16,7 +16,7 @@ from omegaconf import MISSING, OmegaConf
 
 from study.checks import require, require_int
 from study.data.formats import dataset_format
-from study.metrics import METRICS
+from study.metrics import OFFLINE_METRICS
 from study.pipeline.config import PathsConfig
 from study.pipeline.config import register as register_study
 from study.pipeline.detection import DetectionConfig
@@ -27,10 +27,6 @@ JIGSAWS_TARGETS = ("skill", "grs")  # source=jigsaws: the self-reported skill co
 EXPORT_MODES = ("copy", "in_place", "off")
 REPORT_MODES = ("on", "off")  # report.html beside the audit (study.audit.page)
 ALL = "all"  # metric=all: every offline metric in one audit
-# Metrics an audit can run on a recorded dataset: not those that roll policies out in the simulator.
-OFFLINE_METRICS: tuple[str, ...] = tuple(
-    m for m, cls in METRICS.items() if not getattr(cls, "needs_env", False)
-)
 
 
 @dataclass

@@ -37,6 +37,10 @@ DETECTORS: tuple[str, ...] = tuple(METRICS)
 PAPER_DETECTORS: tuple[str, ...] = tuple(PAPER_METRICS)
 CONDITIONS: tuple[str, ...] = (*DETECTORS, ORACLE, NO_CURATION)
 PAPER_CONDITIONS: tuple[str, ...] = (*PAPER_DETECTORS, ORACLE, NO_CURATION)
+# Metrics that score a recorded dataset alone: not those that roll policies out in the simulator.
+OFFLINE_METRICS: tuple[str, ...] = tuple(
+    m for m, cls in METRICS.items() if not getattr(cls, "needs_env", False)
+)
 # The sweeps' metric lists: conf/experiment/*.yaml reads them as `metric: ${metrics:<list>}`.
 SWEEP_LISTS: dict[str, tuple[str, ...]] = {
     "paper_conditions": PAPER_CONDITIONS,
@@ -90,6 +94,7 @@ __all__ = [
     "METRICS",
     "NO_CURATION",
     "ORACLE",
+    "OFFLINE_METRICS",
     "PAPER_CONDITIONS",
     "PAPER_DETECTORS",
     "PAPER_METRICS",

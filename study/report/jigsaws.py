@@ -24,9 +24,8 @@ import numpy as np
 import pandas as pd
 from omegaconf import OmegaConf
 
-from study.audit.config import OFFLINE_METRICS  # what an audit of a recorded dataset can run
 from study.data.formats.jigsaws import TASKS, surgeon
-from study.metrics import METRICS, PAPER_DETECTORS
+from study.metrics import METRICS, OFFLINE_METRICS, PAPER_DETECTORS
 from study.pipeline.layout import AUDIT_RESULT, CONFIG, SCORES, audit_dataset_dir
 from study.report.headline import rewrite
 from study.report.trial_stats import STATISTICS, auroc, permutation_p, statistics, surgeon_resamples
