@@ -149,3 +149,10 @@ def test_the_documented_example_runs(files: dict[str, Path], tmp_path: Path, fmt
     written = {p.name for p in (tmp_path / "out").iterdir()}
     assert (DROP_LIST in written) if fmt == "lerobot" else ("curated.hdf5" in written)
     assert "report.html" in written
+
+
+def test_the_readme_shows_the_example_the_tests_run() -> None:
+    """The README's Python block is docs/api.md's, which `test_the_documented_example_runs` executes."""
+    readme = (API_DOC.parents[1] / "README.md").read_text()
+    (documented,) = re.findall(r"```python\n(.*?)```", API_DOC.read_text(), flags=re.DOTALL)
+    assert re.findall(r"```python\n(.*?)```", readme, flags=re.DOTALL) == [documented]
