@@ -27,6 +27,6 @@ export:
 hydra:
   output_subdir: null
   run:
-    dir: ${export_dir:${paths.outputs},${regime.name},${seed},${scale.pool_size}}   # layout.export_dir
+    dir: ${export_dir:}   # layout.export_dir: <pool>[-<variant>], the variant of its physics and defects
   job:
     chdir: false

@@ -1,6 +1,8 @@
 """`python -m study.export [key=value ...]`: a study pool as LeRobot v3.0 and robomimic datasets.
 
-Writes into outputs/export/<regime>-seed<seed>-n<pool>/: `<pool>_lerobot/`
+Writes into outputs/export/<regime>-seed<seed>-n<pool>[-<variant>]/ (the variant, as a job folder's,
+lists the pool's physics and defects unlike the defaults', e.g. `-sim=compliant`; the default pool has
+none, so its folder is never overwritten by another pool's): `<pool>_lerobot/`
 (a v3.0 dataset folder), `<pool>_robomimic.hdf5` (labels also as filter keys
 clean, defective and one per injector) and `labels.csv` (episode_id,
 study_id, label). Auditing either file with `python -m study.audit` gives the

@@ -37,7 +37,7 @@ from study.metrics import sweep_list
 from study.pipeline import layout
 from study.pipeline.detection import DetectionConfig
 from study.pipeline.reading import ReadingConfig
-from study.pipeline.variant import choices_of, differences, variant_name
+from study.pipeline.variant import POOL_SECTIONS, choices_of, differences, variant_name
 from study.recording.stream import RerunConfig
 from study.testbed import SimConfig, TaskConfig, Testbed, TestbedConfig, make_testbed
 
@@ -110,7 +110,7 @@ def register() -> None:
         "audit_dataset_dir": _under_outputs(layout.audit_dataset_dir),
         "audit_dir": _under_outputs(layout.audit_dir),
         "curated_copy": _under_outputs(layout.curated_copy),
-        "export_dir": _under_outputs(_export_dir),
+        "export_dir": export_subdir,
     }
     for name, resolver in resolvers.items():
         if not OmegaConf.has_resolver(name):
@@ -143,9 +143,20 @@ def _under_outputs(folder: Callable[..., Path]) -> Callable[..., str]:
     return lambda outputs, *parts: str(folder(Path(_project_path_or_exit(outputs)), *parts))
 
 
-def _export_dir(outputs: Path, regime: str, seed: int, pool_size: int) -> Path:
-    """The export's folder of one pool (the pool of a study job with the same choices)."""
-    return layout.export_dir(outputs, layout.pool_name(regime, int(seed), int(pool_size)))
+def export_subdir(*, _root_: DictConfig) -> str:
+    """Resolver for the export's run dir: the folder of one pool (the pool of a study job with the same
+    choices), with the pool's variant when its physics or defects differ from the defaults."""
+    outputs = Path(_project_path_or_exit(str(_root_.paths.outputs)))
+    choices = _root_.hydra.runtime.choices if "hydra" in _root_ else None
+    pool = layout.pool_name(str(_root_.regime.name), int(_root_.seed), int(_root_.scale.pool_size))
+    return str(layout.export_dir(outputs, pool, variant_name(export_variant(_root_, choices))))
+
+
+def export_variant(cfg: DictConfig, runtime_choices: Mapping[str, Any] | None = None) -> dict[str, str]:
+    """What sets an exported pool apart from the default pool of its (regime, seed, pool size)."""
+    defaults = default_choices()
+    choices = {g: c for g, c in choices_of(cfg, runtime_choices, defaults).items() if g in defaults}
+    return differences(cfg, baseline(cfg, choices), choices, defaults, POOL_SECTIONS)
 
 
 def outputs_dir(cfg: DictConfig) -> Path:

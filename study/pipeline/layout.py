@@ -95,7 +95,8 @@ def book_index(outputs: Path) -> Path:
 #                                       drop_episodes.json (LeRobot)
 # <outputs>/audit/<dataset>/all/        scores.csv (a column per metric)  correlations.csv  audit.json ...
 # <outputs>/audit/<dataset>/curated.hdf5   the robomimic copy: one per audited file, one mask per metric
-# <outputs>/export/<regime>-seed<seed>-n<pool>/   <pool>_lerobot/  <pool>_robomimic.hdf5  labels.csv
+# <outputs>/export/<regime>-seed<seed>-n<pool>[-<variant>]/   <pool>_lerobot/  <pool>_robomimic.hdf5  labels.csv
+#     <variant>: the pool's physics and defects unlike the defaults' (study.pipeline.variant.POOL_SECTIONS)
 AUDIT, EXPORT = "audit", "export"
 KEEP_LIST = "keep.txt"
 DROP_LIST = "drop_episodes.json"
@@ -121,5 +122,7 @@ def pool_name(regime: str, seed: int, pool_size: int) -> str:
     return f"{regime}-seed{seed}-n{pool_size}"
 
 
-def export_dir(outputs: Path, pool: str) -> Path:
-    return Path(outputs) / EXPORT / pool
+def export_dir(outputs: Path, pool: str, variant: str = "") -> Path:
+    """One exported pool's folder; a pool of non-default physics or defects has its variant appended
+    (`subtle-seed42-n400-sim=compliant`), a sibling of the default's, never inside it."""
+    return Path(outputs) / EXPORT / (f"{pool}-{variant}" if variant else pool)

@@ -36,6 +36,9 @@ SECTIONS = (
     "evaluation",
     "detection",
 )
+# The sections whose values shape an exported pool (`python -m study.export`): no policy, metric or
+# evaluation; scale.pool_size is in the export's folder name already.
+POOL_SECTIONS = ("testbed", "task", "sim", "defects", "regime")
 TOP_LEVEL = ("stage",)  # top-level values that shape them too
 IN_PATH = {
     "regime.name",
@@ -98,13 +101,19 @@ def _text(value: Any) -> str:
 
 
 def differences(
-    cfg: DictConfig, base: DictConfig, choices: Mapping[str, str], defaults: Mapping[str, str]
+    cfg: DictConfig,
+    base: DictConfig,
+    choices: Mapping[str, str],
+    defaults: Mapping[str, str],
+    sections: tuple[str, ...] = SECTIONS,
 ) -> dict[str, str]:
     """`group: choice` for non-default options, then `key: value` for values of `cfg` unlike `base`'s
-    (what the defaults list composes for the same choices)."""
-    named = {g: choices[g] for g in NAMED if g in choices and choices[g] != defaults.get(g)}
-    changed = {k: _text(cfg[k]) for k in TOP_LEVEL if k in cfg and _text(cfg[k]) != _text(base[k])}
-    for section in SECTIONS:
+    (what the defaults list composes for the same choices), within `sections` (an export's pool is
+    shaped by fewer of them than a job)."""
+    named = {g: choices[g] for g in NAMED if g in sections and g in choices and choices[g] != defaults.get(g)}
+    top = [k for k in TOP_LEVEL if sections == SECTIONS]
+    changed = {k: _text(cfg[k]) for k in top if k in cfg and _text(cfg[k]) != _text(base[k])}
+    for section in sections:
         reference = {k: v for k, v, _ in _leaves(base[section], section)}
         for key, value, derived in _leaves(cfg[section], section):
             if key in IN_PATH or derived:
