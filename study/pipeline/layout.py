@@ -95,7 +95,7 @@ def book_index(outputs: Path) -> Path:
 #                                       drop_episodes.json (LeRobot)
 # <outputs>/audit/<dataset>/all/        scores.csv (a column per metric)  correlations.csv  audit.json ...
 # <outputs>/audit/<dataset>/curated.hdf5   the robomimic copy: one per audited file, one mask per metric
-# <outputs>/export/<regime>-seed<seed>-n<pool>[-<variant>]/   <pool>_lerobot/  <pool>_robomimic.hdf5  labels.csv
+# <outputs>/export/<regime>-seed<seed>-n<pool>[-<variant>]/  <pool>_lerobot/  <pool>_robomimic.hdf5 labels.csv
 #     <variant>: the pool's physics and defects unlike the defaults' (study.pipeline.variant.POOL_SECTIONS)
 AUDIT, EXPORT = "audit", "export"
 KEEP_LIST = "keep.txt"
