@@ -18,7 +18,8 @@ paths:
 dataset:
   format: lerobot    # lerobot (a v3.0 dataset folder) | robomimic (an .hdf5 file) | jigsaws (a JIGSAWS root)
   path: ???          # relative paths are taken from the working directory
-  name: null         # the output folder's name; null: the folder or file name without its suffix
+  name: null         # the output folder's name; null: the folder or file name without its suffix and a short
+                     # hash of its resolved path and read options (low_dim-3fa9c1): two files never share one
   state: null        # feature name(s) concatenated into the state; null: observation.state | every low-dim obs/<key>
   action: null       # feature name(s) of the action; null: action | actions
   fps: null          # frames per second; null: the dataset's (info.json fps, env_args control_freq)
@@ -47,15 +48,15 @@ export:
   robomimic: copy               # mask/<filter_key> goes into a copy (curated.hdf5) | in_place | off
   filter_key: audit_{metric}    # {metric}: the metric's name, so metric=all writes one mask per metric
   # One curated copy per audited file, beside the metric folders: every audit of the file adds its masks.
-  copy_to: ${curated_copy:${paths.outputs},${dataset_name:${oc.select:dataset.path,""},${dataset.name}}}
+  copy_to: ${curated_copy:${paths.outputs},${dataset_folder:}}
 
 hydra:
   output_subdir: null           # no .hydra folder: config.yaml is written beside the results, once they exist
   # <outputs>/audit/<dataset>/<metric>/: the folders are study.pipeline.layout's (audit_dir, ...)
   run:
-    dir: ${audit_dir:${paths.outputs},${dataset_name:${oc.select:dataset.path,""},${dataset.name}},${metric.name}}
+    dir: ${audit_dir:${paths.outputs},${dataset_folder:},${metric.name}}
   sweep:
-    dir: ${audit_dataset_dir:${paths.outputs},${dataset_name:${oc.select:dataset.path,""},${dataset.name}}}
+    dir: ${audit_dataset_dir:${paths.outputs},${dataset_folder:}}
     subdir: ${metric.name}   # the metric's folder in the dataset's: layout.audit_dir (a test holds them equal)
   job:
     chdir: false

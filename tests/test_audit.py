@@ -22,7 +22,7 @@ from omegaconf import OmegaConf
 
 from study.audit.app import audit_metric
 from study.audit.app import main as audit_main
-from study.audit.config import DatasetConfig, ExportConfig, LabelsConfig
+from study.audit.config import DatasetConfig, ExportConfig, LabelsConfig, dataset_folder
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.audit.labels import read_labels
 from study.bench.audit import bench as bench_audit
@@ -117,7 +117,7 @@ def test_round_trip_scores_equal_the_study(
     )
     assert done.returncode == 0, done.stderr[-3000:]
     study_id = pd.read_csv(exported["labels"]).set_index("episode_id")["study_id"]
-    name = f"{POOL}_{fmt}"
+    name = dataset_folder(tmp_path, {"path": str(exported[fmt]), "format": fmt})
     for metric in PAPER_DETECTORS:
         folder = audit_dir(tmp_path, name, metric)
         table = pd.read_csv(folder / SCORES)
@@ -334,7 +334,8 @@ def test_every_detector_composes_into_an_audit_metric(compose_audit, metric: str
     if hasattr(built, "rate_hz"):
         assert built.rate_hz == pytest.approx(30.0), "the dataset's frame rate, not the simulator's"
     run_dir = OmegaConf.to_container(cfg.hydra.run, resolve=True)["dir"]
-    assert Path(run_dir) == audit_dir(PROJECT_ROOT / "outputs", "my_pusht", metric)
+    folder = dataset_folder(PROJECT_ROOT / "outputs", {"path": "/data/my_pusht", "format": "lerobot"})
+    assert Path(run_dir) == audit_dir(PROJECT_ROOT / "outputs", folder, metric)
 
 
 def test_label_reading_and_frame_rate_free_metrics_need_no_fps(compose_audit) -> None:

@@ -259,7 +259,7 @@ def test_a_sweep_runs_every_audit_into_one_curated_copy(robosuite: dict[str, Pat
     assert done.returncode == 1, done.stdout + done.stderr
     assert "metric=oracle: metric=oracle is not an audit metric" in done.stderr
     assert "1 of the 3 audits of this sweep failed" in done.stdout + done.stderr
-    folder = outputs / "audit" / "lift"
+    (folder,) = (outputs / "audit").glob("lift-*")  # the readable name and the path's hash
     assert sorted(p.name for p in folder.iterdir()) == [CURATED, "entropy", "length", "multirun.yaml"]
     for metric in ("length", "entropy"):
         result = json.loads((folder / metric / AUDIT_RESULT).read_text())

@@ -270,12 +270,13 @@ def test_the_cli_audits_a_root_and_rejects_a_bad_one_leaving_nothing(root, tmp_p
     args += ["dataset.labels.source=jigsaws", "metric=length", "rerun=off", f"paths.outputs={out}"]
     done = cli("study.audit", *args, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-3000:]
-    scores = pd.read_csv(out / "audit" / "JIGSAWS" / "length" / SCORES)
+    (folder,) = (out / "audit").glob("JIGSAWS-*")  # the readable name and the path's hash
+    scores = pd.read_csv(folder / "length" / SCORES)
     assert list(scores.columns) == ["episode_id", "score", "rank", "kept", "label", "grs"]
     truth = {t: len(v) for t, v in data.items()}
     assert dict(zip(scores["episode_id"], scores["score"], strict=True)) == truth  # no label slips
     assert scores.set_index("episode_id").loc["Suturing_D001", "grs"] == GRS["D001"]
-    audit = json.loads((out / "audit" / "JIGSAWS" / "length" / AUDIT_RESULT).read_text())
+    audit = json.loads((folder / "length" / AUDIT_RESULT).read_text())
     assert audit["detection"]["positive"] == ["E"] and audit["detection"]["n_labelled"] == len(GRS)
     (path / "Suturing" / "kinematics" / "AllGestures" / "Suturing_B001.txt").unlink()
     bad = cli("study.audit", *args[:-1], f"paths.outputs={tmp_path / 'bad'}", cwd=tmp_path)

@@ -319,10 +319,11 @@ def test_scorecard_from_the_audit_of_a_users_dataset(subtle_pool, tmp_path: Path
     built = scorecard.build(outputs, "jerk", n_boot=300)
     table = pd.read_csv(built["audit"]).set_index("metric")
     assert set(table.index) == {"jerk", "knn", "length"}
-    audit = json.loads((outputs / "audit" / "pool_robomimic" / "jerk" / layout.AUDIT_RESULT).read_text())
+    (folder,) = (outputs / "audit").glob("pool_robomimic-*")  # the readable name and the path's hash
+    audit = json.loads((folder / "jerk" / layout.AUDIT_RESULT).read_text())
     assert table.loc["jerk", "auroc"] == pytest.approx(audit["detection"]["auroc"])
     assert table.loc["jerk", "auroc_low"] <= table.loc["jerk", "auroc"] <= table.loc["jerk", "auroc_high"]
     assert table.loc["jerk", "keep_overlap"] == 1.0 and table.loc["knn", "keep_overlap"] < 1.0
     by_auroc = table["auroc"].rank(ascending=False, method="min")
     assert (table["auroc_rank"] == by_auroc).all()
-    assert "dataset `pool_robomimic`" in built["markdown"].read_text()
+    assert f"dataset `{folder.name}`" in built["markdown"].read_text()  # the folder: unique per file

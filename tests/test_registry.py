@@ -10,6 +10,7 @@ import yaml
 from hydra.errors import InstantiationException
 from hydra.utils import get_class
 
+from study.audit.config import dataset_folder
 from study.metrics import (
     CONDITIONS,
     DETECTORS,
@@ -107,8 +108,8 @@ def test_the_audit_folders_are_the_layouts(compose) -> None:
     """(The export's folder is layout.export_dir: test_audit's `exported` finds the CLI's files there.)"""
     audit = compose("metric=knn", "dataset.path=/data/my_pusht", config_name="audit", hydra=True)
     outputs = PROJECT_ROOT / "outputs"
-    assert Path(audit.hydra.run.dir) == layout.audit_dir(outputs, "my_pusht", "knn")
-    assert Path(audit.hydra.sweep.dir) / audit.hydra.sweep.subdir == layout.audit_dir(
-        outputs, "my_pusht", "knn"
-    )
-    assert Path(audit.export.copy_to) == layout.curated_copy(outputs, "my_pusht")
+    name = dataset_folder(outputs, {"path": "/data/my_pusht", "format": "lerobot"})
+    assert name.startswith("my_pusht-"), "the readable name and a hash of the resolved path"
+    assert Path(audit.hydra.run.dir) == layout.audit_dir(outputs, name, "knn")
+    assert Path(audit.hydra.sweep.dir) / audit.hydra.sweep.subdir == layout.audit_dir(outputs, name, "knn")
+    assert Path(audit.export.copy_to) == layout.curated_copy(outputs, name)

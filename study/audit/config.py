@@ -7,17 +7,21 @@ name or a list (concatenated in that order); null means the format's default.
 
 from __future__ import annotations
 
+import hashlib
+import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, OmegaConf
+from omegaconf import MISSING, DictConfig, ListConfig, OmegaConf
 
 from study.checks import require, require_int
 from study.data.formats import dataset_format
 from study.metrics import METRICS
-from study.pipeline.config import PathsConfig
+from study.pipeline import layout
+from study.pipeline.config import PathsConfig, project_path
 from study.pipeline.config import register as register_study
 from study.pipeline.detection import DetectionConfig
 from study.recording.stream import RerunConfig
@@ -173,7 +177,7 @@ class AuditConfig:
 
 
 def dataset_name(path: str, name: str | None) -> str:
-    """The audit's folder name: `name`, or the dataset's folder name, or its file name without suffix."""
+    """The dataset's readable name: `name`, or its folder name, or its file name without suffix."""
     if name:
         return str(name)
     if not path:
@@ -182,8 +186,59 @@ def dataset_name(path: str, name: str | None) -> str:
     return resolved.name if resolved.is_dir() else resolved.stem  # a folder's dots are part of its name
 
 
+# The dataset options that change what an audit reads, so that shape its scores and its curated copy.
+CONTENT_KEYS = ("format", "state", "action", "jigsaws_task", "jigsaws_missing")
+HASH_LENGTH = 6
+
+
+def dataset_folder(outputs: Path, dataset: Mapping[str, Any]) -> str:
+    """The audit folder's name: `dataset.name` if the user chose one, else the readable name and a short
+    hash of the resolved path and the options that shape what is read (`low_dim-3fa9c1`), so two files
+    that share a name never share a folder or a curated copy. A folder of the readable name alone
+    (written before the hash) is still this dataset's if one of its audit.json records this very path."""
+    path, name = str(dataset.get("path") or ""), dataset.get("name")
+    readable = dataset_name(path, name)
+    if name or not path:
+        return readable
+    resolved = str(Path(path).expanduser().resolve())
+    if _audited_here(Path(outputs) / layout.AUDIT / readable, resolved):
+        return readable
+    return f"{readable}-{content_hash(resolved, dataset)}"
+
+
+def content_hash(resolved: str, dataset: Mapping[str, Any]) -> str:
+    options = {k: dataset.get(k) for k in CONTENT_KEYS}
+    labels = dataset.get("labels") or {}
+    if labels.get("source") == "jigsaws":  # which JIGSAWS label is the target shapes the labels read
+        options["labels.target"] = labels.get("target")
+    text = json.dumps([resolved, options], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
+
+
+def _audited_here(folder: Path, resolved: str) -> bool:
+    """Whether an old-style folder holds an audit (one metric's or metric=all's) of the file at `resolved`."""
+    for result in sorted(folder.glob(f"*/{layout.AUDIT_RESULT}")) if folder.is_dir() else []:
+        try:
+            recorded = json.loads(result.read_text())["dataset"]["path"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue  # unreadable or foreign: not evidence that the folder is this dataset's
+        if str(recorded) == resolved:
+            return True
+    return False
+
+
+def _dataset_folder(*, _root_: DictConfig) -> str:
+    """Resolver: `dataset_folder` of the composed config (dataset.path may still be missing)."""
+    outputs = Path(project_path(str(_root_.paths.outputs)))
+    dataset = _root_.dataset
+    values = {k: OmegaConf.select(dataset, k, default=None, throw_on_missing=False) for k in dataset}
+    plain = (DictConfig, ListConfig)
+    values = {k: OmegaConf.to_container(v) if isinstance(v, plain) else v for k, v in values.items()}
+    return dataset_folder(outputs, values)
+
+
 def register() -> None:
-    """The schema, `metric=all`, and the study's resolvers (project_path, reciprocal) plus dataset_name.
+    """The schema, `metric=all`, and the study's resolvers (project_path, reciprocal) plus dataset_folder.
 
     `metric=all` composes each offline metric's own config (conf/metric/<name>.yaml) under
     metric.members.<name>, so `metric.members.knn.k=3` sets one of them.
@@ -193,5 +248,5 @@ def register() -> None:
     store.store(name="audit_schema", node=AuditConfig)
     members = [f"{name}@members.{name}" for name in OFFLINE_METRICS]
     store.store(group="metric", name=ALL, node={"defaults": [*members, "_self_"], "name": ALL})
-    if not OmegaConf.has_resolver("dataset_name"):
-        OmegaConf.register_new_resolver("dataset_name", dataset_name)
+    if not OmegaConf.has_resolver("dataset_folder"):
+        OmegaConf.register_new_resolver("dataset_folder", _dataset_folder)
