@@ -4,17 +4,23 @@ dataset, and the curated copy that keeps every earlier audit's mask."""
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
+import h5py
 import pytest
 from hydra import compose, initialize_config_dir
 from hydra.core.hydra_config import HydraConfig
 
 import study.export  # noqa: F401  (registers the export's schema)
+from study.audit.config import ExportConfig
 from study.audit.config import register as register_audit
+from study.audit.exports import write_filter_keys
+from study.data.formats import filter_keys
 from study.pipeline.config import CONF
-from study.pipeline.layout import AUDIT_RESULT
+from study.pipeline.layout import AUDIT_RESULT, CURATED
+from tests.test_formats import _robomimic_like
 
 
 def _export_dir(overrides: Sequence[str], outputs: Path) -> Path:
@@ -78,3 +84,25 @@ def test_an_old_folder_of_this_very_file_is_still_found(tmp_path: Path) -> None:
     assert _audit_dir([f"dataset.path={path}"], tmp_path) != old.parent, "another file's old folder"
     (old / AUDIT_RESULT).write_text(json.dumps({"dataset": {"path": str(path)}}))
     assert _audit_dir([f"dataset.path={path}"], tmp_path) == old.parent
+
+
+def test_a_rebuilt_curated_copy_keeps_the_earlier_masks_or_says_why_not(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    source, copy = tmp_path / "low_dim.hdf5", tmp_path / "audit" / CURATED
+    _robomimic_like(source)
+    export = ExportConfig()
+    write_filter_keys(source, {"knn": ["demo_0", "demo_10"]}, export, copy)
+    os.utime(source, ns=(1, 1))  # the source is touched: the copy is rebuilt
+    written = write_filter_keys(source, {"length": ["demo_1"]}, export, copy)
+    masks = filter_keys(copy)
+    assert masks["audit_knn"] == ["demo_0", "demo_10"] and masks["audit_length"] == ["demo_1"]
+    assert "mask/audit_knn" in written["rebuilt_copy"]["carried"]
+    assert "mask/audit_knn carried over" in caplog.text
+
+    with h5py.File(source, "a") as f:  # a demo the earlier mask lists is gone
+        del f["data/demo_10"]
+    written = write_filter_keys(source, {"length": ["demo_1"]}, export, copy)
+    assert "audit_knn" not in filter_keys(copy)
+    assert "demo_10" in written["rebuilt_copy"]["dropped"]["mask/audit_knn"]
+    assert "mask/audit_knn dropped" in caplog.text

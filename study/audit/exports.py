@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import fcntl
 import json
+import logging
 import os
 import shutil
 import stat
@@ -28,7 +29,9 @@ import h5py
 from study.atomic import atomic_path, write_text
 from study.audit.config import ExportConfig
 from study.data.formats import dataset_error, filter_keys
-from study.data.formats.robomimic import write_masks
+from study.data.formats.robomimic import demo_names, write_masks
+
+log = logging.getLogger("study.audit")
 
 VALID, TRAIN = "valid", "train"  # robomimic's split names: <filter_key>_train / <filter_key>_valid
 SOURCE_ATTR = "demo_audit_source"  # on the copy's root: the file it copies and that file's size and mtime
@@ -82,13 +85,15 @@ def write_filter_keys(
         planned |= masks
         keys[metric] = [f"mask/{k}" for k in masks]
     target = source if cfg.robomimic == "in_place" else copy_to
+    rebuilt: dict[str, dict[str, str]] = {}
     with _locked(target.parent):
         if target != source:
-            _ensure_copy(source, target)
+            rebuilt = _ensure_copy(source, target, set(planned))
         write_masks(target, planned)
     valid = set(existing.get(VALID, ()))
     return {
         "file": str(target),
+        "rebuilt_copy": rebuilt or None,  # the earlier copy's masks: carried over or dropped, and why
         "keys": keys,
         "validation_key": f"mask/{VALID}" if VALID in existing else None,
         "left_to_validation": {m: sum(d in valid for d in demos) for m, demos in kept.items()},
@@ -100,16 +105,39 @@ def _signature(path: Path) -> str:
     return json.dumps([str(path.resolve()), info.st_size, info.st_mtime_ns])
 
 
-def _ensure_copy(source: Path, copy: Path) -> None:
-    """Copy `source` to `copy` unless `copy` already is a copy of this very version of it."""
+def _ensure_copy(source: Path, copy: Path, rewritten: set[str]) -> dict[str, dict[str, str]]:
+    """Copy `source` to `copy` unless `copy` already is a copy of this very version of it.
+
+    A copy of an earlier version is rebuilt, and the masks earlier audits wrote into it are not lost
+    without a word: each one whose demos all still exist is carried over, the others are dropped;
+    both are logged (a carried mask was ranked on the earlier version: rerun its audit to refresh it).
+    Returns {"carried": {key: why}, "dropped": {key: why}}, empty when nothing was rebuilt."""
+    earlier: dict[str, list[str]] = {}
     if copy.is_file():
         with h5py.File(copy, "r") as f:
             if f.attrs.get(SOURCE_ATTR) == _signature(source):
-                return
+                return {}
+        own = set(filter_keys(source))  # the source's own masks come with the new copy
+        earlier = {k: v for k, v in filter_keys(copy).items() if k not in own and k not in rewritten}
     with atomic_path(copy) as tmp:
         shutil.copyfile(source, tmp)
         with h5py.File(tmp, "a") as f:
             f.attrs[SOURCE_ATTR] = _signature(source)
+            demos = set(demo_names(f, tmp))
+        carried = {k: v for k, v in earlier.items() if set(v) <= demos}
+        write_masks(tmp, carried)
+    report: dict[str, dict[str, str]] = {"carried": {}, "dropped": {}}
+    for key, listed in earlier.items():
+        if key in carried:
+            why = f"ranked on the earlier version of {source.name}: rerun its audit to refresh it"
+            report["carried"][f"mask/{key}"] = why
+            log.warning("curated copy rebuilt (%s changed): mask/%s carried over, %s", source.name, key, why)
+        else:
+            gone = sorted(set(listed) - demos)
+            why = f"lists {len(gone)} demo(s) the file no longer has ({', '.join(gone[:3])})"
+            report["dropped"][f"mask/{key}"] = why
+            log.warning("curated copy rebuilt (%s changed): mask/%s dropped, %s", source.name, key, why)
+    return report if earlier else {}
 
 
 @contextmanager

@@ -286,6 +286,7 @@ def _exports(spec: AuditSpec, episodes: Episodes, per_metric: dict[str, dict]) -
         "filter_key_file": written["file"],
         "validation_key": written["validation_key"],
         "left_to_validation": written["left_to_validation"],
+        "rebuilt_copy": written["rebuilt_copy"],  # null, or the earlier copy's masks carried or dropped
     }
     return exports
 
