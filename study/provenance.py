@@ -1,7 +1,9 @@
 """Hashes that key cached pools and finished jobs: of config values, and of the code behind them.
 
 The code hash follows imports, not a hand-kept file list: it covers a module's
-source and, recursively, the source of every `study` module it refers to, so a
+source and, recursively, the source of every `study` module it refers to, and of
+every module of its own top-level package (a user's metric package and its
+helpers); installed third-party distributions count by name and version, so a
 new helper that a metric starts to use is covered the day it is imported. Code a
 config builds by name (`_target_: study.metrics.knn.KNN`) is never imported by the
 job's own modules, so `target_modules` finds it in the config values.
@@ -12,6 +14,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib
+import importlib.metadata
 import inspect
 import json
 import sys
@@ -27,16 +30,39 @@ def config_hash(values: Mapping[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _home(obj: object) -> ModuleType | None:
-    """The `study` module an object of a namespace comes from, if any."""
+def _top(name: str) -> str:
+    return name.partition(".")[0]
+
+
+def _module_of(obj: object) -> str | None:
     name = obj.__name__ if inspect.ismodule(obj) else getattr(obj, "__module__", None)
-    if not isinstance(name, str) or not (name == PACKAGE or name.startswith(PACKAGE + ".")):
+    return name if isinstance(name, str) else None
+
+
+def _home(obj: object, packages: frozenset[str]) -> ModuleType | None:
+    """The module of `packages` an object of a namespace comes from, if any."""
+    name = _module_of(obj)
+    return sys.modules.get(name) if name is not None and _top(name) in packages else None
+
+
+def installed_distribution(top: str) -> str | None:
+    """'name==version' of the installed third-party distribution a top-level package comes from, or None
+    for the study, a user's package on the path or installed editable (counted by source), and the
+    standard library. A module under site-packages changes only with its distribution's version."""
+    module = sys.modules.get(top)
+    where = str(getattr(module, "__file__", None) or "")
+    if top == PACKAGE or not any(part in where for part in ("site-packages", "dist-packages")):
         return None
-    return sys.modules.get(name)
+    names = importlib.metadata.packages_distributions().get(top)
+    if not names:
+        return None
+    return f"{names[0]}=={importlib.metadata.version(names[0])}"
 
 
 def imported_closure(root: str, exclude: tuple[str, ...] = ()) -> list[ModuleType]:
-    """`root` and every `study` module reachable through the names it and they import, sorted."""
+    """`root` and every module reachable through the names it and they import within `study` and the
+    root's own top-level package (a user's metric and the helpers of its package), sorted."""
+    packages = frozenset({PACKAGE, _top(root)})
     seen: dict[str, ModuleType] = {}
     stack = [sys.modules[root]]
     while stack:
@@ -44,17 +70,39 @@ def imported_closure(root: str, exclude: tuple[str, ...] = ()) -> list[ModuleTyp
         if module.__name__ in seen or module.__name__.startswith(exclude):
             continue
         seen[module.__name__] = module
-        stack.extend(m for obj in vars(module).values() if (m := _home(obj)) is not None)
+        stack.extend(m for obj in vars(module).values() if (m := _home(obj, packages)) is not None)
     return [seen[name] for name in sorted(seen)]
+
+
+def _distributions(modules: list[ModuleType]) -> list[str]:
+    """The third-party distributions a user's modules use, by name and version (not the study's own:
+    its dependencies are pinned by its lock file, and adding them would re-key every finished job)."""
+    found = set()
+    for module in modules:
+        if _top(module.__name__) == PACKAGE:
+            continue
+        for obj in vars(module).values():
+            name = _module_of(obj)
+            if name is not None and _top(name) not in (PACKAGE, _top(module.__name__)):
+                found.add(installed_distribution(_top(name)))
+    return sorted(d for d in found if d is not None)
 
 
 @functools.cache
 def code_digest(root: str, exclude: tuple[str, ...] = ()) -> str:
-    """Hash of the source of `root`'s import closure within `study` (see `imported_closure`)."""
+    """Hash of the source of `root`'s import closure (see `imported_closure`); a root in an installed
+    third-party distribution (a `_target_` of scikit-learn's) counts by that distribution's version."""
     __import__(root)
     h = hashlib.sha256()
-    for module in imported_closure(root, exclude):
+    distribution = installed_distribution(_top(root))
+    if distribution is not None:
+        h.update(distribution.encode())
+        return h.hexdigest()[:16]
+    modules = imported_closure(root, exclude)
+    for module in modules:
         h.update(module.__name__.encode() + _source(module).encode())
+    for used in _distributions(modules):
+        h.update(used.encode())
     return h.hexdigest()[:16]
 
 
