@@ -12,6 +12,7 @@ that metric's composed config with the reading's options for it on top.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,8 +32,23 @@ class ReadingConfig:
     metrics: dict[str, Any] = field(default_factory=dict)
 
 
-def metric_config(metric: DictConfig, reading: DictConfig, known: tuple[str, ...]) -> DictConfig:
-    """`metric` with `reading.metrics[metric.name]` merged on top; names outside `known` are rejected."""
+def explicit_metric_keys(overrides: Sequence[str]) -> list[str]:
+    """The metric options a command line sets by key (`metric.k=3`, `+metric.k=3` -> `k`)."""
+    keys = []
+    for override in overrides:
+        key = override.partition("=")[0].lstrip("+")
+        if key.startswith("metric.") and "=" in override:
+            keys.append(key.removeprefix("metric."))
+    return keys
+
+
+def metric_config(
+    metric: DictConfig, reading: DictConfig, known: tuple[str, ...], explicit: Sequence[str] = ()
+) -> DictConfig:
+    """`metric` with `reading.metrics[metric.name]` merged on top, then the options in `explicit` (set
+    on the command line) back to the user's values: a reading fills in the paper's open choices, it
+    never overrides what the user asked for (the folder is labelled by that, too). Names outside
+    `known` are rejected."""
     unknown = sorted(set(reading.metrics) - set(known))
     if unknown:
         raise ConfigError(
@@ -45,4 +61,6 @@ def metric_config(metric: DictConfig, reading: DictConfig, known: tuple[str, ...
     merged = metric.copy()
     OmegaConf.set_struct(merged, False)  # a reading may set an option the metric's YAML leaves at its default
     merged.merge_with(options)
+    for key in explicit:
+        OmegaConf.update(merged, key, OmegaConf.select(metric, key), merge=False)
     return merged

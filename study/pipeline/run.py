@@ -50,7 +50,7 @@ from study.pipeline.job import (
     prepare_job,
     train_jobs,
 )
-from study.pipeline.reading import metric_config
+from study.pipeline.reading import explicit_metric_keys, metric_config
 from study.pipeline.result import JobResult
 from study.pipeline.variant import variant_name
 from study.progress import progress
@@ -87,7 +87,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
             f"unknown config key(s): {', '.join(unknown)}; see `python -m study.run --cfg job` for the keys"
         )
     typed = OmegaConf.to_object(cfg)
-    metric_cfg = metric_config(cfg.metric, cfg.reading, DETECTORS)
+    metric_cfg = metric_config(cfg.metric, cfg.reading, DETECTORS, explicit_metric_keys(task_overrides()))
     metric = None if metric_cfg.get("_target_") is None else _build_metric(metric_cfg)
     variant = job_variant(cfg, runtime_choices)
     return JobSpec(
@@ -114,6 +114,11 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
         task=typed.task,
         detection=typed.detection,
     )
+
+
+def task_overrides() -> list[str]:
+    """The command line's overrides of this job (Hydra's record), or none outside a Hydra run."""
+    return [str(o) for o in HydraConfig.get().overrides.task] if HydraConfig.initialized() else []
 
 
 def _build_metric(metric_cfg: DictConfig) -> Any:

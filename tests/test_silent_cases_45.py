@@ -1,0 +1,30 @@
+"""Misleading or silent cases of issue 45 (C): each is a clear early error naming the key and the fix,
+or behaves as the folder's name says."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+from pathlib import Path
+
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, open_dict, read_write
+
+from study.pipeline.run import build_spec
+
+
+def _spec(compose: Callable[..., DictConfig], *overrides: str):  # noqa: ANN202
+    """The typed job of `python -m study.run <overrides>`, built as RejectBeforeRun builds it."""
+    config = compose(*overrides, hydra=True)
+    HydraConfig.instance().set_config(config)
+    task = copy.deepcopy(config)
+    with read_write(task), open_dict(task):
+        del task["hydra"]
+    return build_spec(task, Path(config.hydra.run.dir), config.hydra.runtime.choices)
+
+
+def test_an_explicit_metric_option_wins_over_the_reading(compose) -> None:  # noqa: ANN001
+    spec = _spec(compose, "reading=author_code", "metric=knn", "metric.k=3")
+    assert spec.metric.k == 3, "the folder says metric.k=3: the scores are k=3's"
+    assert "metric.k=3" in spec.variant
+    assert _spec(compose, "reading=author_code", "metric=knn").metric.k == 5, "the reading's own value"
