@@ -7,10 +7,14 @@ import copy
 from collections.abc import Callable
 from pathlib import Path
 
+import pytest
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, open_dict, read_write
 
-from study.pipeline.run import build_spec
+from study.pipeline.run import build_spec, main
+from tests.conftest import run_main
+
+SMOKE = ("scale=smoke", "rerun=off")
 
 
 def _spec(compose: Callable[..., DictConfig], *overrides: str):  # noqa: ANN202
@@ -28,3 +32,14 @@ def test_an_explicit_metric_option_wins_over_the_reading(compose) -> None:  # no
     assert spec.metric.k == 3, "the folder says metric.k=3: the scores are k=3's"
     assert "metric.k=3" in spec.variant
     assert _spec(compose, "reading=author_code", "metric=knn").metric.k == 5, "the reading's own value"
+
+
+@pytest.mark.parametrize("key", ["policy.chunk", "policy.history"])
+def test_a_policy_window_longer_than_the_horizon_is_refused(
+    key: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    done = run_main(main, f"{key}=1000", *SMOKE, f"paths.outputs={tmp_path}", capture=capsys)
+    assert done.returncode != 0 and "Traceback" not in done.stderr
+    assert f"config rejected: {key}=1000 is out of range: allowed <= the testbed's horizon (" in done.stderr
+    assert f"lower {key}" in done.stderr
+    assert not tmp_path.exists() or not any(tmp_path.iterdir())

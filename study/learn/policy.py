@@ -76,6 +76,18 @@ class PolicyConfig:
             f"false with objective={self.objective} (its outputs are unbounded)",
         )
 
+    def check_horizon(self, horizon: int) -> None:
+        """A history or chunk longer than an episode has no training pair to learn from: refused before
+        any work, naming the horizon (it trained on padding alone, without a word)."""
+        for key in ("history", "chunk"):
+            value = getattr(self, key)
+            require(
+                value <= horizon,
+                f"policy.{key}",
+                value,
+                f"<= the testbed's horizon ({horizon} steps per episode); lower policy.{key}",
+            )
+
 
 class Normalizer(nn.Module):
     """Per-dimension affine map fitted to the training set (stored as buffers).

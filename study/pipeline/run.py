@@ -39,7 +39,7 @@ from study.metrics import CONDITIONS, DETECTORS, METRICS
 from study.metrics.base import EnvHandle, with_env
 from study.metrics.interface import PROBE_SIZE, check_behaviour, check_declaration
 from study.pipeline import layout, lock
-from study.pipeline.config import CONF, StudyConfig, job_variant, outputs_dir, register
+from study.pipeline.config import CONF, FULL, StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.fingerprint import check_commit, job_hash
 from study.pipeline.integrity import unfinished_reason
 from study.pipeline.job import (
@@ -138,7 +138,10 @@ def _build_metric(metric_cfg: DictConfig) -> Any:
 def check_metric(spec: JobSpec) -> None:
     """A metric from outside the study must keep the interface (`study.metrics.interface.RULES`):
     checked on a probe pool of the job's testbed and regime before the job builds, scores or
-    trains anything. The study's own metrics are held to the same rules by the test suite."""
+    trains anything. The study's own metrics are held to the same rules by the test suite. A policy
+    whose history or chunk outlasts an episode is refused here too (it needs the testbed's horizon)."""
+    if spec.stage == FULL:
+        spec.policy.check_horizon(spec.make_testbed().horizon)
     metric = spec.metric
     if metric is None or type(metric) in METRICS.values():
         return
