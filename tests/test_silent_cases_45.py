@@ -7,12 +7,17 @@ import copy
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, open_dict, read_write
 
+from study.audit.config import DatasetConfig, ExportConfig
+from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.pipeline.run import build_spec, main
+from study.recording import RerunConfig
 from tests.conftest import run_main
+from tests.test_formats import _robomimic_like
 
 SMOKE = ("scale=smoke", "rerun=off")
 
@@ -43,3 +48,27 @@ def test_a_policy_window_longer_than_the_horizon_is_refused(
     assert f"config rejected: {key}=1000 is out of range: allowed <= the testbed's horizon (" in done.stderr
     assert f"lower {key}" in done.stderr
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
+
+
+class Flat:
+    """A metric that ranks nothing: every episode scores the same."""
+
+    name = "flat"
+
+    def score(self, views: object) -> np.ndarray:
+        return np.zeros(len(views))  # type: ignore[arg-type]
+
+
+def test_an_audit_whose_scores_all_tie_drops_nothing(tmp_path: Path) -> None:
+    _robomimic_like(tmp_path / "low_dim.hdf5")
+    spec = AuditSpec(
+        dataset=DatasetConfig(format="robomimic", path=str(tmp_path / "low_dim.hdf5")),
+        metric_name="flat",
+        metric=Flat(),
+        export=ExportConfig(),
+        rerun=RerunConfig(mode="off"),
+        out_dir=tmp_path / "audit",
+    )
+    with pytest.raises(ValueError, match="all 4 episodes tie at score 0, so the ranking would drop 1 of"):
+        run_audit(spec, load_dataset(spec.dataset))
+    assert not (tmp_path / "audit").exists(), "nothing written"

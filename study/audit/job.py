@@ -30,6 +30,7 @@ from study.audit.labels import EpisodeLabels, detection, read_labels
 from study.audit.table import consensus_table, rank_correlations, score_table, wide_table
 from study.checks import ConfigError
 from study.data.formats import Episodes, dataset_error, dataset_format, read_episodes
+from study.learn.curation import n_kept
 from study.metrics import confound
 from study.metrics.base import Metric, checked_scores
 from study.pipeline.detection import AUTO, DetectionConfig, truncated_views
@@ -155,6 +156,12 @@ def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
     for name, metric in spec.metrics.items():
         t0 = time.perf_counter()
         scores = _scores(spec, name, metric, episodes)
+        tie = _tie(name, scores, spec.dataset.keep_fraction)
+        if tie and not spec.members:
+            raise ValueError(f"{tie}; nothing is dropped or written: {TIE_FIX}")
+        if tie:  # metric=all: the other members still rank; this one's drops are named as meaningless
+            notes.append(f"{tie}: do not drop by it ({TIE_FIX})")
+            log.warning(notes[-1])
         tables[name] = score_table(episodes, scores, spec.dataset.keep_fraction, labels)
         per_metric[name] = _metric_result(name, metric, episodes, tables[name], scores, labels)
         per_metric[name]["score_seconds"] = time.perf_counter() - t0
@@ -202,6 +209,22 @@ def _run_audit(spec: AuditSpec, episodes: Episodes) -> dict[str, Any]:
     }
     write_text(out / AUDIT_RESULT, json.dumps(result, indent=2))
     return result
+
+
+TIE_FIX = (
+    "check that the metric reads columns that vary (dataset.state, dataset.action), or choose another metric"
+)
+
+
+def _tie(name: str, scores: np.ndarray, keep_fraction: float) -> str | None:
+    """Scores that are all equal rank nothing: dropping by them would drop by episode order."""
+    n = len(scores)
+    if n < 2 or keep_fraction >= 1.0 or not np.all(scores == scores[0]):
+        return None
+    return (
+        f"metric {name}: all {n} episodes tie at score {float(scores[0]):g}, so the ranking would drop "
+        f"{n - n_kept(keep_fraction, n)} of them by episode order, not by quality"
+    )
 
 
 def audit_window(config: DetectionConfig) -> int | None:
