@@ -7,6 +7,7 @@ import copy
 from collections.abc import Callable
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 from hydra.core.hydra_config import HydraConfig
@@ -14,6 +15,7 @@ from omegaconf import DictConfig, open_dict, read_write
 
 from study.audit.config import DatasetConfig, ExportConfig
 from study.audit.job import AuditSpec, load_dataset, run_audit
+from study.data.formats import DatasetError, read_episodes
 from study.pipeline.run import build_spec, main
 from study.recording import RerunConfig
 from tests.conftest import run_main
@@ -72,3 +74,23 @@ def test_an_audit_whose_scores_all_tie_drops_nothing(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="all 4 episodes tie at score 0, so the ranking would drop 1 of"):
         run_audit(spec, load_dataset(spec.dataset))
     assert not (tmp_path / "audit").exists(), "nothing written"
+
+
+def test_demo_1_beside_demo_01_is_an_error_naming_both(tmp_path: Path) -> None:
+    path = tmp_path / "low_dim.hdf5"
+    _robomimic_like(path)
+    with h5py.File(path, "a") as f:
+        f.copy("data/demo_1", "data/demo_01")
+    with pytest.raises(DatasetError, match=r"data/demo_01 and data/demo_1 are both demo index 1"):
+        read_episodes("robomimic", path)
+
+
+def test_overlapping_train_and_valid_splits_are_a_warning_naming_them(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    path = tmp_path / "low_dim.hdf5"
+    _robomimic_like(path)  # mask/train: demo_0, demo_1, demo_2
+    with h5py.File(path, "a") as f:
+        f.create_dataset("mask/valid", data=np.array(["demo_2", "demo_10"], dtype="S"))
+    read_episodes("robomimic", path)
+    assert "mask/train and mask/valid share 1 demo(s) (demo_2)" in caplog.text

@@ -18,6 +18,7 @@ key, unless chosen by name); images (3 or more dimensions) are skipped.
 from __future__ import annotations
 
 import json
+import logging
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -29,6 +30,7 @@ import numpy as np
 from study.atomic import atomic_path
 from study.data.formats.episodes import Episodes, as_columns, check_episode, dataset_error, feature_list
 
+log = logging.getLogger("study.data")
 DEMO = re.compile(r"^demo_(\d+)$")
 DEFAULT_ACTION = "actions"
 OBS = "obs"
@@ -134,6 +136,15 @@ def demo_names(f: h5py.File, path: Path) -> list[str]:
         raise dataset_error(
             path, "no data/demo_N groups", "a robomimic file keeps its trajectories under data/demo_N"
         )
+    twins = [(a, b) for a, b in zip(names, names[1:], strict=False) if demo_index(a) == demo_index(b)]
+    if twins:  # demo_1 and demo_01: one index, two demos; an episode index would name either
+        a, b = twins[0]
+        raise dataset_error(
+            path,
+            f"data/{a} and data/{b} are both demo index {demo_index(a)}"
+            + (f" ({len(twins)} such pairs)" if len(twins) > 1 else ""),
+            "rename or delete one of them: each demo_N needs its own N",
+        )
     for name in names:
         if not isinstance(f["data"][name], h5py.Group):
             raise dataset_error(
@@ -160,6 +171,22 @@ def check_masks(f: h5py.File, path: Path, names: Sequence[str]) -> None:
             + (f", and {', '.join(missing[1:4])}" if len(missing) > 1 else ""),
             "remove them from the masks (or restore the demos): robomimic fails on such a key",
         )
+    _warn_overlapping_splits(path, _masks(f))
+
+
+def _warn_overlapping_splits(path: Path, masks: Mapping[str, Sequence[str]]) -> None:
+    """A train split and its valid split that share demos validate on training data: named, not refused
+    (robomimic itself asserts on it only when training)."""
+    for name in sorted(masks):
+        prefix = name.removesuffix("train")
+        if name.endswith("train") and prefix + "valid" in masks and (prefix == "" or prefix.endswith("_")):
+            shared = sorted(set(masks[name]) & set(masks[prefix + "valid"]), key=lambda d: (len(d), d))
+            if shared:
+                log.warning(
+                    "%s: mask/%s and mask/%svalid share %d demo(s) (%s): the validation split is not held "
+                    "out; rewrite the split (robomimic's split_train_val.py) so they share none",
+                    path, name, prefix, len(shared), ", ".join(shared[:3]),
+                )  # fmt: skip
 
 
 def _low_dim_obs(demo: h5py.Group, path: Path, name: str) -> list[str]:
