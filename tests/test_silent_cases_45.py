@@ -94,3 +94,11 @@ def test_overlapping_train_and_valid_splits_are_a_warning_naming_them(
         f.create_dataset("mask/valid", data=np.array(["demo_2", "demo_10"], dtype="S"))
     read_episodes("robomimic", path)
     assert "mask/train and mask/valid share 1 demo(s) (demo_2)" in caplog.text
+
+
+def test_an_hdf5_file_given_as_lerobot_says_to_use_robomimic(tmp_path: Path) -> None:
+    path = tmp_path / "low_dim.hdf5"
+    _robomimic_like(path)
+    with pytest.raises(DatasetError, match="this is an HDF5 file") as caught:
+        read_episodes("lerobot", path)
+    assert "use dataset.format=robomimic" in str(caught.value) and "meta/info.json" not in str(caught.value)

@@ -113,3 +113,12 @@ def check_episode(
                 "metrics need finite numbers: repair or drop this episode",
                 episode,
             )
+
+
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"  # the first 8 bytes of every HDF5 file
+
+
+def is_hdf5(path: Path) -> bool:
+    """Whether the file is HDF5 (a robomimic file), whatever its suffix."""
+    with Path(path).open("rb") as f:
+        return f.read(len(HDF5_SIGNATURE)) == HDF5_SIGNATURE

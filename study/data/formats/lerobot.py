@@ -33,7 +33,14 @@ import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
-from study.data.formats.episodes import Episodes, as_columns, check_episode, dataset_error, feature_list
+from study.data.formats.episodes import (
+    Episodes,
+    as_columns,
+    check_episode,
+    dataset_error,
+    feature_list,
+    is_hdf5,
+)
 
 CODEBASE_VERSION = "v3.0"
 INFO, STATS, TASKS, EPISODES_DIR = "meta/info.json", "meta/stats.json", "meta/tasks.parquet", "meta/episodes"
@@ -118,6 +125,8 @@ def read_lerobot(
 
 def read_info(root: Path) -> dict[str, Any]:
     """meta/info.json, checked for the v3.0 layout."""
+    if root.is_file() and is_hdf5(root):  # the common mix-up: a robomimic file given as a LeRobot folder
+        raise dataset_error(root, "this is an HDF5 file", "use dataset.format=robomimic")
     path = root / INFO
     if not path.is_file():
         hint = " (a v2.x dataset has meta/episodes.jsonl instead)" if (root / "meta").is_dir() else ""
