@@ -102,3 +102,16 @@ def test_an_hdf5_file_given_as_lerobot_says_to_use_robomimic(tmp_path: Path) -> 
     with pytest.raises(DatasetError, match="this is an HDF5 file") as caught:
         read_episodes("lerobot", path)
     assert "use dataset.format=robomimic" in str(caught.value) and "meta/info.json" not in str(caught.value)
+
+
+def test_a_sweep_with_one_value_out_of_range_runs_no_job(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`seed=0,-1` ran seed 0 and then refused seed -1."""
+    done = run_main(
+        main, "-m", "seed=0,-1", "stage=detect", *SMOKE, f"paths.outputs={tmp_path}", capture=capsys
+    )
+    assert done.returncode != 0 and "Traceback" not in done.stderr
+    assert "config rejected before any job ran: job #1 (seed=-1" in done.stderr
+    assert "seed=-1 is out of range" in done.stderr
+    assert not (tmp_path / "runs").exists(), "no job ran"
