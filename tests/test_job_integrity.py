@@ -199,7 +199,7 @@ def test_a_job_commits_only_while_it_holds_its_folders_lock(tmp_path: Path) -> N
 def test_a_rejected_job_writes_nothing_into_a_folder_another_process_holds(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    bad = ("-m", "metric=none", "policy.lr=-1", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
+    bad = ("-m", "metric=none", "+policy.lrr=1", "scale=smoke", "rerun=off", f"paths.outputs={tmp_path}")
     assert run_main(pipeline_run.main, *bad, capture=capsys).returncode != 0
     (failure,) = tmp_path.rglob(layout.FAILURE)
     failure.unlink()

@@ -111,8 +111,8 @@ def test_a_rejected_config_never_touches_a_finished_result(
     assert after.pop(layout.FAILURE, None) is None or mode == "multirun"
     after.pop(layout.TRACEBACK, None)
     assert after == before, "result.json, scores, policy and config.yaml are all kept"
-    if mode == "multirun":
-        table = pd.read_parquet(layout.results_path(finished))
+    if mode == "multirun" and layout.results_path(finished).exists():  # a sweep refused before any job
+        table = pd.read_parquet(layout.results_path(finished))  # aggregates nothing (test_silent_cases_45)
         assert list(table["metric"]) == ["none"], "the finished job stays in results.parquet"
     (folder / layout.FAILURE).unlink(missing_ok=True)
     (folder / layout.TRACEBACK).unlink(missing_ok=True)
@@ -136,19 +136,21 @@ def test_a_corrupt_result_is_an_unfinished_job_and_the_rest_aggregate(
 
 
 def test_a_config_error_in_a_sweep_is_recorded_and_the_sweep_exits_non_zero(tmp_path: Path) -> None:
+    """(A value out of range refuses the whole sweep before any job: test_silent_cases_45; an error that
+    only building the job finds is recorded in its folder.)"""
     done = cli(
         "study.run",
         "-m",
         "metric=none",
         "seed=1,2",
-        "rerun.max_demos=-1",
+        "+rerun.max_demoz=1",
         "scale=smoke",
         f"paths.outputs={tmp_path}",
     )
     assert done.returncode != 0
     failures = sorted(tmp_path.rglob(layout.FAILURE))
     assert len(failures) == 2
-    assert "rerun.max_demos=-1" in json.loads(failures[0].read_text())["error"]
+    assert "rerun.max_demoz (did you mean rerun.max_demos?)" in json.loads(failures[0].read_text())["error"]
 
 
 def test_no_curation_rejects_a_keep_fraction_it_would_ignore(
