@@ -115,3 +115,15 @@ def test_a_sweep_with_one_value_out_of_range_runs_no_job(
     assert "config rejected before any job ran: job #1 (seed=-1" in done.stderr
     assert "seed=-1 is out of range" in done.stderr
     assert not (tmp_path / "runs").exists(), "no job ran"
+
+
+@pytest.mark.parametrize("mode", [(), ("-m",)], ids=["run", "multirun"])
+def test_a_typo_without_plus_says_did_you_mean(
+    mode: tuple[str, ...], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Hydra advised `+policy.lrr=1`, which adds a key that no code reads."""
+    done = run_main(main, *mode, "policy.lrr=1", *SMOKE, f"paths.outputs={tmp_path}", capture=capsys)
+    assert done.returncode == 1 and "Traceback" not in done.stderr
+    assert "unknown config key policy.lrr (did you mean policy.lr?)" in done.stderr
+    assert "+policy.lrr" not in done.stderr
+    assert not tmp_path.exists() or not any(tmp_path.iterdir())

@@ -32,7 +32,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from study.atomic import write_problem, write_text
 from study.checks import ConfigError
-from study.cli import one_line_errors
+from study.cli import one_line_errors, typo_hints
 from study.data.defects import make_dataset
 from study.learn.batched import Outcome
 from study.metrics import CONDITIONS, DETECTORS, METRICS
@@ -211,6 +211,7 @@ def _write_config(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> None:
     write_text(out_dir / layout.CONFIG, f"# overrides: {' '.join(overrides)}\n" + OmegaConf.to_yaml(cfg))
 
 
+@typo_hints("study.run", StudyConfig)
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="config")
 @one_line_errors("study.run")
 def main(cfg: DictConfig) -> str:
