@@ -154,4 +154,7 @@ def test_the_sweep_table_keeps_the_protocols_cell_apart_and_states_what_each_tra
         (0.4, 0.5, "oracle"),
     ]
     assert set(table["trained_on"]) == {20} and set(table["seeds"]) == {10}
+    none = cell[cell["metric"] == "knn"].assign(metric="none", **{"curation.keep_fraction": None})
+    beside = length.sweep_table(pd.concat([protocol, cell, none], ignore_index=True))
+    assert (0.2, 0.25, "none") in beside.index, "none's variant has no keep: it joins the cell run beside it"
     assert len(length.followup_jobs(pd.concat([protocol, cell], ignore_index=True))) == len(protocol)

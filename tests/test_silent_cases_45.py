@@ -127,3 +127,22 @@ def test_a_typo_without_plus_says_did_you_mean(
     assert "unknown config key policy.lrr (did you mean policy.lr?)" in done.stderr
     assert "+policy.lrr" not in done.stderr
     assert not tmp_path.exists() or not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("job", "ignored"),
+    [
+        (("metric=none",), ("curation.keep_fraction=0.5",)),
+        (("stage=detect",), ("policy=diffusion",)),
+        (("stage=detect",), ("policy.lr=0.01",)),
+    ],
+)
+def test_an_option_the_job_ignores_makes_no_second_folder(compose, job: tuple, ignored: tuple) -> None:  # noqa: ANN001
+    plain, with_it = _spec(compose, *job, *SMOKE), _spec(compose, *job, *ignored, *SMOKE)
+    assert with_it.out_dir == plain.out_dir and with_it.variant == plain.variant
+    assert with_it.config_hash == plain.config_hash, "a resume finds the same job done"
+
+
+def test_an_option_a_job_reads_still_names_its_folder(compose) -> None:  # noqa: ANN001
+    assert "curation.keep_fraction=0.5" in _spec(compose, "metric=knn", "curation.keep_fraction=0.5").variant
+    assert "policy.lr=0.01" in _spec(compose, "policy.lr=0.01").variant

@@ -37,7 +37,7 @@ from study.metrics import sweep_list
 from study.pipeline import layout
 from study.pipeline.detection import DetectionConfig
 from study.pipeline.reading import ReadingConfig
-from study.pipeline.variant import POOL_SECTIONS, choices_of, differences, variant_name
+from study.pipeline.variant import POOL_SECTIONS, choices_of, differences, ignored, variant_name, without
 from study.recording.stream import RerunConfig
 from study.testbed import SimConfig, TaskConfig, Testbed, TestbedConfig, make_testbed
 
@@ -222,7 +222,7 @@ def job_variant(cfg: DictConfig, runtime_choices: Mapping[str, Any] | None = Non
     """What sets this job apart from the defaults (see `study.pipeline.variant`)."""
     defaults = default_choices()
     choices = choices_of(cfg, runtime_choices, defaults)
-    return differences(cfg, baseline(cfg, choices), choices, defaults)
+    return without(differences(cfg, baseline(cfg, choices), choices, defaults), ignored(cfg))
 
 
 def baseline(cfg: DictConfig, choices: Mapping[str, str]) -> DictConfig:

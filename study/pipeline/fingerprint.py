@@ -13,6 +13,7 @@ from study.learn.precision import resolve_precision
 from study.pipeline import layout, lock
 from study.pipeline import parent as sweep_parent
 from study.pipeline.job import JobSpec
+from study.pipeline.variant import ignored
 from study.provenance import code_digest, config_hash, target_modules
 
 # The code a job's numbers come from is the import closure of `run_job`, less the Rerun side channel,
@@ -37,7 +38,7 @@ def job_hash(cfg: DictConfig, fresh: bool = False) -> str:
     `policy.precision: auto` counts as what it resolves to on this CPU: a bf16 result made
     where bf16 is fast is not a finished fp32 job on a CPU where auto chose fp32."""
     values = OmegaConf.to_container(cfg, resolve=True)
-    for key in ("paths", "rerun", "threads"):
+    for key in ("paths", "rerun", "threads", *ignored(cfg)):  # and what the job reads nothing of
         values.pop(key, None)
     policy = values.get("policy")
     if isinstance(policy, dict) and "precision" in policy:

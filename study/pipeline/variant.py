@@ -21,6 +21,8 @@ from typing import Any
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
+from study.metrics import NO_CURATION
+
 # The sections whose values shape a job's numbers.
 SECTIONS = (
     "testbed",
@@ -121,6 +123,22 @@ def differences(
             if key not in reference or _text(reference[key]) != _text(value):
                 changed[key] = _text(value)
     return named | changed
+
+
+DETECT = "detect"  # study.pipeline.config's stage that stops after scoring (config imports this module)
+
+
+def ignored(cfg: DictConfig) -> tuple[str, ...]:
+    """The option prefixes a job reads nothing of: they name no folder and key no hash, so they make no
+    second folder of the same job. `metric=none` keeps every demo (curation.*); `stage=detect`
+    trains no policy (policy=..., policy.*)."""
+    skipped = ("curation",) if str(cfg.metric.name) == NO_CURATION else ()
+    return skipped + (("policy",) if str(cfg.get("stage")) == DETECT else ())
+
+
+def without(values: Mapping[str, Any], prefixes: tuple[str, ...]) -> dict[str, Any]:
+    """`values` less every key that is one of `prefixes` or lies under one (`policy`, `policy.lr`)."""
+    return {k: v for k, v in values.items() if not any(k == p or k.startswith(p + ".") for p in prefixes)}
 
 
 def variant_name(parts: Mapping[str, str]) -> str:

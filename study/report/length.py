@@ -148,6 +148,16 @@ def _number(jobs: pd.DataFrame, column: str) -> pd.Series:
     return pd.to_numeric(values, errors="coerce")
 
 
+def _keep_of_none(jobs: pd.DataFrame, keep: pd.Series) -> pd.Series:
+    """`none` keeps every demo, so its variant names no keep fraction (study.pipeline.variant.ignored):
+    it joins the cell whose other jobs (run beside it) have its contamination and train on as many."""
+    cells = jobs.assign(keep=keep)[keep.notna()].groupby(["rate", "n_train_demos"])["keep"].unique()
+    unique = {k: v[0] for k, v in cells.items() if len(v) == 1}
+    none = (jobs["metric"] == "none") & keep.isna()
+    found = [unique.get((r, n), np.nan) for r, n in zip(jobs["rate"], jobs["n_train_demos"], strict=True)]
+    return keep.where(~none, pd.Series(found, index=jobs.index, dtype=float))
+
+
 def sweep_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SEED) -> pd.DataFrame:
     """The follow-up's contamination x keep sweep (`make followup-sweep`): per (rate, keep, condition)
     the demos trained on and the curated success (%) with its CI over seeds."""
@@ -155,7 +165,7 @@ def sweep_table(results: pd.DataFrame, n_boot: int = N_BOOT, seed: int = BOOT_SE
     jobs = results[(reading == "followup") & (results["regime"] == "early_release")].copy()
     # a rate equal to the early-release regime's own default is no variant key: the job left it there
     jobs["rate"] = _number(jobs, "regime.contamination").fillna(EARLY_RELEASE_RATE)
-    jobs["keep"] = _number(jobs, "curation.keep_fraction")
+    jobs["keep"] = _keep_of_none(jobs, _number(jobs, "curation.keep_fraction"))
     jobs = jobs[(jobs["rate"] != PROTOCOL_RATE) & jobs["keep"].notna()]
     rows = []
     for (rate, keep, metric), cell in jobs.groupby(["rate", "keep", "metric"]):
