@@ -23,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from study.checks import require, require_int
-from study.cli import one_line_errors
+from study.cli import one_line_errors, typo_hints
 from study.data.defects import make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import FileLayout
@@ -59,6 +59,7 @@ register()
 ConfigStore.instance().store(name="export_schema", node=ExportAppConfig)
 
 
+@typo_hints("study.export", ExportAppConfig)
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="export")
 @one_line_errors("study.export")
 def main(cfg: DictConfig) -> None:

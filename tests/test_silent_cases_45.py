@@ -146,3 +146,16 @@ def test_an_option_the_job_ignores_makes_no_second_folder(compose, job: tuple, i
 def test_an_option_a_job_reads_still_names_its_folder(compose) -> None:  # noqa: ANN001
     assert "curation.keep_fraction=0.5" in _spec(compose, "metric=knn", "curation.keep_fraction=0.5").variant
     assert "policy.lr=0.01" in _spec(compose, "policy.lr=0.01").variant
+
+
+def test_a_typo_in_an_audit_or_export_key_says_did_you_mean(capsys: pytest.CaptureFixture[str]) -> None:
+    from study.audit.app import main as audit_main
+    from study.export import main as export_main
+
+    done = run_main(audit_main, "dataset.pathh=x.hdf5", capture=capsys)
+    assert (
+        done.returncode == 1
+        and "unknown config key dataset.pathh (did you mean dataset.path?)" in done.stderr
+    )
+    done = run_main(export_main, "export.formatz=[lerobot]", capture=capsys)
+    assert done.returncode == 1 and "did you mean export.formats?" in done.stderr

@@ -19,10 +19,10 @@ from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from study.audit.config import ALL, OFFLINE_METRICS, register
+from study.audit.config import ALL, OFFLINE_METRICS, AuditConfig, register
 from study.audit.job import AuditSpec, load_dataset, run_audit
 from study.audit.sweep import OK
-from study.cli import one_line_errors
+from study.cli import one_line_errors, typo_hints
 from study.data.formats import dataset_error
 from study.metrics import METRICS, Metric
 from study.pipeline.config import CONF, outputs_dir
@@ -115,6 +115,7 @@ def audit(cfg: DictConfig, out_dir: Path) -> dict:
 
 
 # An absolute config path: the audit runs from wherever the user's data is, not only the project root.
+@typo_hints("study.audit", AuditConfig)
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="audit")
 @one_line_errors("study.audit")
 def main(cfg: DictConfig) -> str:
