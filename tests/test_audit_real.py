@@ -179,7 +179,9 @@ def test_metric_all_scores_every_offline_metric_into_one_table(
         "ee_columns": [0, 1, 2],
         "ee_names": ["states[0]", "states[1]", "states[2]"],
     }
-    assert [w.split(" ")[0] for w in result["warnings"]] == ["smoothness", "ensemble"]
+    # and a member whose scores all tie is named: its drops would be by episode order
+    assert [w.split(" ")[0] for w in result["warnings"]] == ["smoothness", "ensemble", *tied]
+    assert all("ranks nothing: all 3 episodes tie" in w for w in result["warnings"][2:])
     chunks, _ = read(tmp_path / "all" / RECORDING)
     assert column(chunks["dataset"], "state_features") == ["states"]
     assert column(chunks["dataset"], "action_features") == ["actions"]

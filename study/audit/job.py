@@ -222,8 +222,8 @@ def _tie(name: str, scores: np.ndarray, keep_fraction: float) -> str | None:
     if n < 2 or keep_fraction >= 1.0 or not np.all(scores == scores[0]):
         return None
     return (
-        f"metric {name}: all {n} episodes tie at score {float(scores[0]):g}, so the ranking would drop "
-        f"{n - n_kept(keep_fraction, n)} of them by episode order, not by quality"
+        f"{name} ranks nothing: all {n} episodes tie at score {float(scores[0]):g}, so the ranking would "
+        f"drop {n - n_kept(keep_fraction, n)} of them by episode order, not by quality"
     )
 
 
