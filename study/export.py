@@ -1,6 +1,8 @@
 """`python -m study.export [key=value ...]`: a study pool as LeRobot v3.0 and robomimic datasets.
 
-Writes into outputs/export/<regime>-seed<seed>-n<pool>/: `<pool>_lerobot/`
+Writes into outputs/export/<regime>-seed<seed>-n<pool>[-<variant>]/ (the variant, as a job folder's,
+lists the pool's physics and defects unlike the defaults', e.g. `-sim=compliant`; the default pool has
+none, so its folder is never overwritten by another pool's): `<pool>_lerobot/`
 (a v3.0 dataset folder), `<pool>_robomimic.hdf5` (labels also as filter keys
 clean, defective and one per injector) and `labels.csv` (episode_id,
 study_id, label). Auditing either file with `python -m study.audit` gives the
@@ -21,7 +23,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from study.checks import require, require_int
-from study.cli import one_line_errors
+from study.cli import one_line_errors, typo_hints
 from study.data.defects import make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import FileLayout
@@ -57,6 +59,7 @@ register()
 ConfigStore.instance().store(name="export_schema", node=ExportAppConfig)
 
 
+@typo_hints("study.export", ExportAppConfig)
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="export")
 @one_line_errors("study.export")
 def main(cfg: DictConfig) -> None:

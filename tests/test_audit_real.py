@@ -179,7 +179,9 @@ def test_metric_all_scores_every_offline_metric_into_one_table(
         "ee_columns": [0, 1, 2],
         "ee_names": ["states[0]", "states[1]", "states[2]"],
     }
-    assert [w.split(" ")[0] for w in result["warnings"]] == ["smoothness", "ensemble"]
+    # and a member whose scores all tie is named: its drops would be by episode order
+    assert [w.split(" ")[0] for w in result["warnings"]] == ["smoothness", "ensemble", *tied]
+    assert all("ranks nothing: all 3 episodes tie" in w for w in result["warnings"][2:])
     chunks, _ = read(tmp_path / "all" / RECORDING)
     assert column(chunks["dataset"], "state_features") == ["states"]
     assert column(chunks["dataset"], "action_features") == ["actions"]
@@ -259,7 +261,7 @@ def test_a_sweep_runs_every_audit_into_one_curated_copy(robosuite: dict[str, Pat
     assert done.returncode == 1, done.stdout + done.stderr
     assert "metric=oracle: metric=oracle is not an audit metric" in done.stderr
     assert "1 of the 3 audits of this sweep failed" in done.stdout + done.stderr
-    folder = outputs / "audit" / "lift"
+    (folder,) = (outputs / "audit").glob("lift-*")  # the readable name and the path's hash
     assert sorted(p.name for p in folder.iterdir()) == [CURATED, "entropy", "length", "multirun.yaml"]
     for metric in ("length", "entropy"):
         result = json.loads((folder / metric / AUDIT_RESULT).read_text())

@@ -32,14 +32,14 @@ from omegaconf import DictConfig, OmegaConf, open_dict, read_write
 
 from study.atomic import write_problem, write_text
 from study.checks import ConfigError
-from study.cli import one_line_errors
+from study.cli import one_line_errors, typo_hints
 from study.data.defects import make_dataset
 from study.learn.batched import Outcome
 from study.metrics import CONDITIONS, DETECTORS, METRICS
 from study.metrics.base import EnvHandle, with_env
 from study.metrics.interface import PROBE_SIZE, check_behaviour, check_declaration
 from study.pipeline import layout, lock
-from study.pipeline.config import CONF, StudyConfig, job_variant, outputs_dir, register
+from study.pipeline.config import CONF, FULL, StudyConfig, job_variant, outputs_dir, register
 from study.pipeline.fingerprint import check_commit, job_hash
 from study.pipeline.integrity import unfinished_reason
 from study.pipeline.job import (
@@ -50,7 +50,7 @@ from study.pipeline.job import (
     prepare_job,
     train_jobs,
 )
-from study.pipeline.reading import metric_config
+from study.pipeline.reading import explicit_metric_keys, metric_config
 from study.pipeline.result import JobResult
 from study.pipeline.variant import variant_name
 from study.progress import progress
@@ -87,7 +87,7 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
             f"unknown config key(s): {', '.join(unknown)}; see `python -m study.run --cfg job` for the keys"
         )
     typed = OmegaConf.to_object(cfg)
-    metric_cfg = metric_config(cfg.metric, cfg.reading, DETECTORS)
+    metric_cfg = metric_config(cfg.metric, cfg.reading, DETECTORS, explicit_metric_keys(task_overrides()))
     metric = None if metric_cfg.get("_target_") is None else _build_metric(metric_cfg)
     variant = job_variant(cfg, runtime_choices)
     return JobSpec(
@@ -116,6 +116,11 @@ def build_spec(cfg: DictConfig, out_dir: Path, runtime_choices: Mapping[str, Any
     )
 
 
+def task_overrides() -> list[str]:
+    """The command line's overrides of this job (Hydra's record), or none outside a Hydra run."""
+    return [str(o) for o in HydraConfig.get().overrides.task] if HydraConfig.initialized() else []
+
+
 def _build_metric(metric_cfg: DictConfig) -> Any:
     """The metric its YAML names: `_target_` called with every other key (`name` included)."""
     try:
@@ -133,7 +138,10 @@ def _build_metric(metric_cfg: DictConfig) -> Any:
 def check_metric(spec: JobSpec) -> None:
     """A metric from outside the study must keep the interface (`study.metrics.interface.RULES`):
     checked on a probe pool of the job's testbed and regime before the job builds, scores or
-    trains anything. The study's own metrics are held to the same rules by the test suite."""
+    trains anything. The study's own metrics are held to the same rules by the test suite. A policy
+    whose history or chunk outlasts an episode is refused here too (it needs the testbed's horizon)."""
+    if spec.stage == FULL:
+        spec.policy.check_horizon(spec.make_testbed().horizon)
     metric = spec.metric
     if metric is None or type(metric) in METRICS.values():
         return
@@ -203,6 +211,7 @@ def _write_config(out_dir: Path, cfg: DictConfig, overrides: list[str]) -> None:
     write_text(out_dir / layout.CONFIG, f"# overrides: {' '.join(overrides)}\n" + OmegaConf.to_yaml(cfg))
 
 
+@typo_hints("study.run", StudyConfig)
 @hydra.main(version_base="1.3", config_path=str(CONF), config_name="config")
 @one_line_errors("study.run")
 def main(cfg: DictConfig) -> str:
