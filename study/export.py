@@ -28,7 +28,7 @@ from study.data.defects import make_dataset
 from study.data.formats import FORMATS
 from study.data.formats.lerobot_write import FileLayout
 from study.data.formats.pool import export_pool
-from study.pipeline.config import CONF, StudyConfig, outputs_dir, register
+from study.pipeline.config import CONF, MAX_SEED, StudyConfig, outputs_dir, register
 from study.pipeline.layout import pool_name
 from study.testbed import make_testbed
 
@@ -84,6 +84,7 @@ def _remove_if_empty(folder: Path, outputs: Path) -> None:
 
 
 def export(cfg: DictConfig, out_dir: Path) -> None:
+    require_int("seed", cfg.seed, 0, MAX_SEED)  # numpy's own text would not name the key
     regime, sim, defects = (OmegaConf.to_object(cfg[k]) for k in ("regime", "sim", "defects"))
     scale, export = OmegaConf.to_object(cfg.scale), OmegaConf.to_object(cfg.export)
     testbed_config = OmegaConf.to_object(cfg.testbed)

@@ -25,7 +25,7 @@ import numpy as np
 
 from study import checks
 from study.data.demos import DemoView
-from study.testbed import BatchEnv, Testbed
+from study.testbed import BatchEnv, Layout, Testbed
 
 
 class Metric(Protocol):
@@ -111,6 +111,23 @@ def check_pool_size(metric: Metric, pool_size: int) -> None:
     check = getattr(metric, "check_pool_size", None)
     if callable(check):
         check(pool_size)
+
+
+# A metric's column options and the width of the arrays they index (a state's, an action's).
+COLUMN_OPTIONS = {"ee_columns": "state_dim", "action_columns": "action_dim"}
+
+
+def check_columns(metric: Metric, layout: Layout, testbed: str) -> None:
+    """Reject, before any pool is built, a column option beyond the testbed's state or action."""
+    for option, width_of in COLUMN_OPTIONS.items():
+        columns, width = getattr(metric, option, None), getattr(layout, width_of)
+        bad = [c for c in columns or () if not (isinstance(c, int) and 0 <= c < width)]
+        if bad:
+            what = width_of.split("_")[0]
+            raise checks.ConfigError(
+                f"metric.{option}={list(columns)} names column(s) {bad} that the {testbed} testbed's {what} "
+                f"lacks: it has {width} columns, so choose among 0..{width - 1}"
+            )
 
 
 def require(ok: bool, param: str, value: object, allowed: str) -> None:

@@ -49,7 +49,7 @@ from study.learn.policy import PolicyConfig
 from study.learn.precision import resolve_precision
 from study.learn.train import TrainResult
 from study.metrics import NO_CURATION, ORACLE
-from study.metrics.base import EnvHandle, Metric, check_pool_size, with_env
+from study.metrics.base import EnvHandle, Metric, check_columns, check_pool_size, with_env
 from study.metrics.detection import auroc, per_defect_auroc
 from study.metrics.reference import with_reference
 from study.pipeline.config import DETECT, FULL, ScaleConfig
@@ -105,8 +105,11 @@ class JobSpec:
                 f"scale.pool_size={self.scale.pool_size} demos at keep fraction {self.keep_fraction:g}); "
                 "raise scale.pool_size or curation.keep_fraction, or lower scale.n_train"
             )
+        testbed = self.make_testbed()
+        if self.metric is not None:
+            check_columns(self.metric, testbed.layout, testbed.name)
         window = self.detection.window
-        if isinstance(window, int) and window > (horizon := self.make_testbed().horizon):
+        if isinstance(window, int) and window > (horizon := testbed.horizon):
             raise ConfigError(
                 f"detection.truncate_t={window} is longer than every demo ({horizon}-step episodes): "
                 f"choose at most {horizon}"

@@ -50,9 +50,13 @@ CELL_TIMEOUT = 600
 def notebook_sources(folder: Path, only: list[str] | None = None) -> list[Path]:
     """The numbered notebook sources in run order, optionally only those whose stem starts with a prefix."""
     paths = sorted(p for p in folder.glob("[0-9][0-9]_*.py"))
-    if only:
-        paths = [p for p in paths if any(p.stem.startswith(o) for o in only)]
-    return paths
+    missed = [o for o in only or [] if not any(p.stem.startswith(o) for p in paths)]
+    if missed:
+        raise ValueError(
+            f"--only {' '.join(missed)} names no notebook of {folder}: choose among "
+            f"{', '.join(p.stem for p in paths)} (a prefix such as 01 will do)"
+        )
+    return [p for p in paths if not only or any(p.stem.startswith(o) for o in only)]
 
 
 def write_kernelspec(folder: Path, outputs: Path) -> Path:
@@ -177,6 +181,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"--jobs {args.jobs} is out of range: allowed integers >= 1")
+    try:
+        notebook_sources(Path(args.notebooks).resolve(), args.only)  # a miss named before any work
+    except ValueError as err:
+        parser.error(str(err))
     outputs = Path(project_path(args.outputs)).resolve()
     if not outputs.is_dir():
         print(f"error: outputs folder {outputs} does not exist; run a sweep first", file=sys.stderr)

@@ -27,7 +27,7 @@ from study.atomic import write_text
 from study.cli import one_line_errors
 from study.metrics import LABELS, METRICS, NO_CURATION, ORACLE, family_of
 from study.pipeline import layout
-from study.pipeline.config import project_path
+from study.pipeline.config import CONF, project_path
 from study.report.bootstrap import BOOT_SEED, N_BOOT, ci, gap_recovered, resampled_means
 from study.report.results import load_results, results_table, stale_note
 
@@ -332,6 +332,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.n_boot < MIN_BOOT:  # 0 gives [nan, nan], 1 a CI that can exclude its own point estimate
         parser.error(f"--n-boot {args.n_boot} is out of range: allowed integers >= {MIN_BOOT}")
+    scales = sorted(p.stem for p in (CONF / "scale").glob("*.yaml"))
+    if args.scale is not None and args.scale not in scales:
+        parser.error(f"--scale {args.scale} is not a scale: allowed {' | '.join(scales)} (conf/scale/)")
     outputs = Path(project_path(args.outputs))
     if note := stale_note(outputs):
         print(f"scorecard: {note}", file=sys.stderr)
