@@ -58,3 +58,23 @@ def test_the_book_names_an_only_that_matches_no_page(
     assert done.value.code == 2
     err = capsys.readouterr().err
     assert "--only 99_nope names no notebook" in err and "01_detection" in err
+
+
+def test_a_broken_up_instrument_is_named_in_the_folder() -> None:
+    """`+instrument=paper_literal sim=rigid` ran the learner alone, in a folder that said nothing of it."""
+    from tests.test_layout import job_folder
+
+    whole = job_folder("paths.outputs=/o", "+instrument=paper_literal")
+    broken = job_folder("paths.outputs=/o", "+instrument=paper_literal", "sim=rigid")
+    assert whole == "runs/paper/subtle/knn/sim=compliant,policy=mlp/seed=42"
+    assert broken == "runs/paper/subtle/knn/instrument=paper_literal,policy=mlp/seed=42"
+
+
+def test_a_metric_value_of_the_wrong_type_is_not_blamed_on_an_import(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    done = run_main(
+        run, "metric=bc_loss", "metric.training.lr=abc", *SMOKE, f"paths.outputs={tmp_path}", capture=capsys
+    )
+    assert done.returncode == 1 and "a parameter has a value of the wrong type" in done.stderr
+    assert "must be importable" not in done.stderr

@@ -222,7 +222,18 @@ def job_variant(cfg: DictConfig, runtime_choices: Mapping[str, Any] | None = Non
     """What sets this job apart from the defaults (see `study.pipeline.variant`)."""
     defaults = default_choices()
     choices = choices_of(cfg, runtime_choices, defaults)
-    return without(differences(cfg, baseline(cfg, choices), choices, defaults), ignored(cfg))
+    variant = without(differences(cfg, baseline(cfg, choices), choices, defaults), ignored(cfg))
+    instrument = str((runtime_choices or {}).get("instrument") or "")
+    if instrument and any(choices.get(g) != c for g, c in instrument_choices(instrument).items()):
+        return {"instrument": instrument} | variant  # broken up by a later override: say so in the folder
+    return variant
+
+
+@cache
+def instrument_choices(name: str) -> dict[str, str]:
+    """The group options `+instrument=<name>` chooses (its sim and policy)."""
+    choices = composed([f"+instrument={name}"], hydra=True).hydra.runtime.choices
+    return {g: str(choices[g]) for g in ("sim", "policy") if choices.get(g) is not None}
 
 
 def baseline(cfg: DictConfig, choices: Mapping[str, str]) -> DictConfig:

@@ -128,6 +128,12 @@ def _build_metric(metric_cfg: DictConfig) -> Any:
     except InstantiationException as err:
         if isinstance(err.__cause__, ValueError):
             raise  # a parameter out of range: the metric's own message names the key
+        cause = err.__cause__
+        if isinstance(cause, TypeError) and "argument" not in str(cause):  # not a YAML key it lacks
+            raise ConfigError(  # a value of the wrong type (metric.training.lr=abc): the value, not an import
+                f"metric={metric_cfg.name}: a parameter has a value of the wrong type ({cause}); check "
+                f"the metric.* values you set against conf/metric/{metric_cfg.name}.yaml"
+            ) from err
         raise ConfigError(
             f"metric={metric_cfg.name}: cannot build {metric_cfg._target_} ({err}). Its module must be "
             "importable (`pip install -e <your package>` or PYTHONPATH), and its YAML keys other than "
