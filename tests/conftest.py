@@ -113,6 +113,12 @@ def _hydra_main(main: Callable[[], Any], args: Sequence[str]) -> tuple[int, str]
 # alone in a long module (longest-first scheduling). A module not named here runs after them.
 SLOWEST_MODULES = (
     "test_notebooks",  # ~420 s: the smoke sweeps, the fit and the book (its module-scoped fixtures)
+    "test_seams",  # the CLI through a toy of each axis: a batched sweep, a multirun, three jobs
+    "test_audit_report",  # kernels and headless Chromium
+    "test_jigsaws",  # the miniature sweep: 6 audits
+    "test_validate",  # a sweep of the batched launcher
+    "test_orphans",  # a sweep killed and waited for
+    "test_api",
     "test_run",
     "test_batched",
     "test_bad_inputs",

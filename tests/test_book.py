@@ -146,6 +146,7 @@ def test_a_cell_writing_to_stderr_fails_the_build_naming_page_cell_and_text(
     (notebooks / "01_noisy.py").write_text(noisy)
     index = tmp_path / "index.html"
     monkeypatch.setattr(book, "build_book", lambda outputs, chapters: site.BookBuild(index, 0.0))
+    monkeypatch.setattr(book, "prepare_sweep", lambda outputs: (None, []))  # no sweep: only the pages run
     code = book.main(["--outputs", str(outputs), "--notebooks", str(notebooks), "--jobs", "2"])
     out, err = capsys.readouterr()
     assert code == 1 and out.strip().splitlines()[-1] == str(index)

@@ -280,8 +280,9 @@ def test_a_notebook_reports_missing_jobs_instead_of_failing(sweep: Path, tmp_pat
 
 
 def test_a_failing_notebook_is_named_and_exits_non_zero(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    monkeypatch.setattr(paper, "prepare_sweep", lambda outputs: (None, []))  # no sweep: only the pages run
     folder = tmp_path / "nbs"
     folder.mkdir()
     (folder / "00_ok.py").write_text("# %%\nprint('fine')\n")

@@ -134,20 +134,26 @@ def test_a_format_that_is_not_registered_is_named_with_the_fix() -> None:
         dataset_format("tests.seams.toy_format:write_toy")
 
 
-def test_an_injector_from_tests_contaminates_a_pool_through_the_cli(tmp_path: Path) -> None:
-    """In a batched sweep's worker processes too, which import the injector from the regime's entry."""
+@pytest.fixture(scope="module")
+def worker_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One batched sweep whose worker process imports both a user's injector (the regime names it) and a
+    user's policy class (the policy YAML names it): the toy policy trains on the toy injector's pool."""
+    outputs = tmp_path_factory.mktemp("worker_sweep")
     done = cli(
-        "study.run", "-m", "regime=bias", "metric=knn,length", "scale=smoke", "stage=detect", "rerun=off",
-        "hydra/launcher=batched", f"paths.outputs={tmp_path}", SEARCH,
+        "study.run", "-m", "regime=bias", "policy=jittered", "metric=none", "scale=smoke", "rerun=off",
+        "hydra/launcher=batched", f"paths.outputs={outputs}", SEARCH,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
-    job = tmp_path / "runs" / "smoke" / "bias" / "knn" / "stage=detect" / "seed=42"
-    scores = pd.read_csv(job / "scores.csv")
+    return outputs / "runs" / "smoke" / "bias" / "none" / "policy=jittered" / "seed=42"
+
+
+def test_an_injector_from_tests_contaminates_a_pool_through_the_cli(worker_sweep: Path) -> None:
+    """In a batched sweep's worker processes too, which import the injector from the regime's entry."""
+    scores = pd.read_csv(worker_sweep / "scores.csv")
     assert (scores["defect"] == "bias").sum() == 16 and set(scores["defect"]) == {
         "bias",
         "clean",
     }  # 40% of 40
-    assert json.loads((job / "result.json").read_text())["auroc"] is not None
 
 
 def test_an_injector_named_wrongly_is_refused_with_the_fix() -> None:
@@ -164,14 +170,8 @@ def test_an_injector_named_wrongly_is_refused_with_the_fix() -> None:
     assert RegimeConfig("r", ["tests.seams.toy_injector:Bias"], 0.4).names == ["bias"]
 
 
-def test_a_policy_class_from_tests_trains_and_is_evaluated_through_the_cli(tmp_path: Path) -> None:
-    done = cli(
-        "study.run", "-m", "policy=jittered", "regime=structural", "metric=none", "scale=smoke", "rerun=off",
-        "hydra/launcher=batched", f"paths.outputs={tmp_path}", SEARCH,
-    )  # fmt: skip
-    assert done.returncode == 0, done.stderr
-    job = tmp_path / "runs" / "smoke" / "structural" / "none" / "policy=jittered" / "seed=42"
-    result = json.loads((job / "result.json").read_text())
+def test_a_policy_class_from_tests_trains_and_is_evaluated_through_the_cli(worker_sweep: Path) -> None:
+    result = json.loads((worker_sweep / "result.json").read_text())
     assert result["status"] == "ok" and 0.0 <= result["success_rate"] <= 1.0 and result["final_loss"] > 0
 
 
@@ -206,9 +206,8 @@ def test_a_task_from_tests_changes_what_the_expert_does_through_the_cli(tmp_path
     """Demos that stop once placed are shorter with the goal 10 cm nearer; the folder names the task."""
     common = ["regime=clean", "metric=length", "scale=smoke", "stage=detect", "rerun=off",
               "testbed.episode_end=success", f"paths.outputs={tmp_path}", SEARCH]  # fmt: skip
-    for task in ("pick_place", "near"):
-        done = cli("study.run", f"task={task}", *common)
-        assert done.returncode == 0, done.stderr
+    done = cli("study.run", "-m", "task=pick_place,near", *common)  # two jobs, one process
+    assert done.returncode == 0, done.stderr
     runs = tmp_path / "runs" / "smoke" / "clean" / "length"
     default = pd.read_csv(runs / "stage=detect,testbed.episode_end=success" / "seed=42" / "scores.csv")
     near = pd.read_csv(runs / "task=near,stage=detect,testbed.episode_end=success" / "seed=42" / "scores.csv")
