@@ -11,7 +11,9 @@ Composing checks types, not ranges (`seed=-1` composes; the schema's `__post_ini
 when the typed config is built). So before the first batch, every job of the whole sweep is built
 as typed values once (each defaults tree composed once, as the launcher composes), and a sweep
 with a value out of range is refused before any job runs, naming the job and the key: `seed=0,-1`
-ran seed 0 and then refused seed -1.
+ran seed 0 and then refused seed -1. Each override value is typed in the first job that has it (a
+severity grid of 175 jobs types 31), so the check costs a few seconds, not one typing per job; a pair of
+values that is refused only together is still refused when its job is built.
 """
 
 from __future__ import annotations
@@ -36,7 +38,11 @@ class StudySweeper(BasicSweeper):
 
         assert self.hydra_context is not None and self.config is not None
         composer = SweepComposer(self.hydra_context, self.config)
+        seen: set[str] = set()
         for num, overrides in enumerate(jobs):
+            if seen.issuperset(overrides):
+                continue  # each of its values was typed in an earlier job: a value out of range is found once
+            seen.update(overrides)
             task = composer.compose(overrides)
             with open_dict(task):
                 del task["hydra"]
