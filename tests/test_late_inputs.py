@@ -78,3 +78,13 @@ def test_a_metric_value_of_the_wrong_type_is_not_blamed_on_an_import(
     )
     assert done.returncode == 1 and "a parameter has a value of the wrong type" in done.stderr
     assert "must be importable" not in done.stderr
+
+
+def test_an_explicit_key_the_metric_lacks_is_not_written_into_it(compose) -> None:
+    """A command line's `metric.n_neighbours=...` (another metric's key) left entropy unbuildable."""
+    from study.metrics import DETECTORS
+    from study.pipeline.reading import metric_config
+
+    cfg = compose("metric=entropy", "reading=author_code")
+    merged = metric_config(cfg.metric, cfg.reading, DETECTORS, ["n_neighbours"])
+    assert "n_neighbours" not in merged and merged.sign == -1  # the reading's own options still apply

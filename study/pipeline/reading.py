@@ -61,6 +61,9 @@ def metric_config(
     merged = metric.copy()
     OmegaConf.set_struct(merged, False)  # a reading may set an option the metric's YAML leaves at its default
     merged.merge_with(options)
+    absent = object()
     for key in explicit:
-        OmegaConf.update(merged, key, OmegaConf.select(metric, key), merge=False)
+        value = OmegaConf.select(metric, key, default=absent)
+        if value is not absent:  # only this metric's own keys: another job's override is no option of it
+            OmegaConf.update(merged, key, value, merge=False)
     return merged
